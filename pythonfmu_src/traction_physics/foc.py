@@ -1,0 +1,111 @@
+"""Indirect (rotor) field-oriented current control with an ideal inverter (paper ref. [12]).
+
+Bose, Modern Power Electronics and AC Drives (2002), section 8.3: the rotor
+flux angle is the integral of the electrical rotor speed plus the commanded
+slip frequency; flux and torque current references follow from psi_r* and
+T_e*. Synchronous-frame PI current regulators with cross-coupling and back-EMF
+decoupling produce the voltage command; the ideal inverter applies it,
+limited in magnitude, held over the sample period in the stationary frame.
+
+One call of ``FieldOrientedControl.sample`` is one sample instant of the
+discrete controller; its state (flux angle, flux estimate, PI integrators)
+is explicit so that an FMU can save and restore it.
+"""
+from __future__ import annotations
+
+import math
+
+from .clarke import inverse_park, park
+from .parameters import FocParams, MachineParams
+
+_TWO_PI = 2.0 * math.pi
+
+
+class FieldOrientedControl:
+    """Discrete indirect field-oriented control of the stator current.
+
+    Gains by internal-model design (Harnefors & Nee 1998): K_p = alpha sigma L_s,
+    K_i = alpha R_sigma, so that with decoupling the current loop is first order
+    with bandwidth alpha. Anti-windup by back-calculation of the limited voltage.
+    """
+
+    STATE = ("theta", "psi_est", "integ_d", "integ_q")
+
+    def __init__(self, machine: MachineParams, params: FocParams):
+        self.machine = machine
+        self.params = params
+        alpha = params.current_bandwidth
+        self.K_p = alpha * machine.sigma * machine.L_s
+        self.K_i = alpha * machine.R_sigma
+        self._sigma_L_s = machine.sigma * machine.L_s
+        self._L_m = machine.L_m
+        self._Lm_over_Lr = machine.L_m / machine.L_r
+        self._inv_tau_r = 1.0 / machine.tau_r
+        self._k_T = machine.torque_constant
+        self._n_p = machine.pole_pairs
+        self._T_s = params.sample_time
+        self._psi_floor = 0.05 * params.psi_r_ref
+        self.reset_magnetised()
+
+    def reset_magnetised(self) -> None:
+        """State of a drive that has been magnetised at rest: flux at psi_r*, theta = 0.
+
+        The d-axis integrator holds the resistive drop R_s i_d* of that steady state,
+        so the current loop starts without a transient.
+        """
+        i_d_ref = self.params.psi_r_ref / self._L_m
+        self.theta = 0.0
+        self.psi_est = self.params.psi_r_ref
+        self.integ_d = self.machine.R_s * i_d_ref
+        self.integ_q = 0.0
+
+    def reset_demagnetised(self) -> None:
+        """State of a drive switched on with no flux in the machine."""
+        self.theta = 0.0
+        self.psi_est = 0.0
+        self.integ_d = 0.0
+        self.integ_q = 0.0
+
+    def get_state(self) -> tuple[float, ...]:
+        return tuple(getattr(self, name) for name in self.STATE)
+
+    def set_state(self, state) -> None:
+        for name, value in zip(self.STATE, state):
+            setattr(self, name, float(value))
+
+    def current_references(self, T_e_ref: float) -> tuple[float, float]:
+        """(i_d*, i_q*) from psi_r* and T_e*, with i_q* limited by the current limit."""
+        p = self.params
+        i_d_ref = p.psi_r_ref / self._L_m
+        psi = max(self.psi_est, self._psi_floor)
+        i_q_ref = T_e_ref / (self._k_T * psi)
+        i_q_max = math.sqrt(max(p.I_max**2 - i_d_ref**2, 0.0))
+        return i_d_ref, max(-i_q_max, min(i_q_max, i_q_ref))
+
+    def sample(self, i_alpha: float, i_beta: float, omega_motor: float,
+               T_e_ref: float) -> tuple[float, float]:
+        """One sample: measured currents [A], shaft speed [rad/s], T_e* [N.m] -> (u_alpha, u_beta) [V]."""
+        T_s = self._T_s
+        i_d_ref, i_q_ref = self.current_references(T_e_ref)
+        psi = max(self.psi_est, self._psi_floor)
+        omega_slip = self._L_m * self._inv_tau_r * i_q_ref / psi  # slip relation L_m R_r i_q* / (L_r psi_r)
+        omega_e = self._n_p * omega_motor + omega_slip
+        cos_t, sin_t = math.cos(self.theta), math.sin(self.theta)
+        i_d, i_q = park(i_alpha, i_beta, cos_t, sin_t)
+        e_d, e_q = i_d_ref - i_d, i_q_ref - i_q
+        # PI plus decoupling of the cross-coupling and back-EMF terms
+        u_d_pi = self.K_p * e_d + self.integ_d
+        u_q_pi = self.K_p * e_q + self.integ_q
+        u_d = u_d_pi - omega_e * self._sigma_L_s * i_q
+        u_q = u_q_pi + omega_e * (self._sigma_L_s * i_d + self._Lm_over_Lr * psi)
+        # Inverter voltage limit, then back-calculation anti-windup (gain 1/K_p)
+        magnitude = math.hypot(u_d, u_q)
+        scale = min(1.0, self.params.U_max / magnitude) if magnitude > 0.0 else 1.0
+        u_d_lim, u_q_lim = scale * u_d, scale * u_q
+        self.integ_d += self.K_i * T_s * (e_d + (u_d_lim - u_d) / self.K_p)
+        self.integ_q += self.K_i * T_s * (e_q + (u_q_lim - u_q) / self.K_p)
+        u_alpha, u_beta = inverse_park(u_d_lim, u_q_lim, cos_t, sin_t)
+        # Current-model flux estimate (t_r dpsi/dt = L_m i_d* - psi) and angle update
+        self.psi_est += T_s * self._inv_tau_r * (self._L_m * i_d_ref - self.psi_est)
+        self.theta = math.remainder(self.theta + omega_e * T_s, _TWO_PI)
+        return u_alpha, u_beta

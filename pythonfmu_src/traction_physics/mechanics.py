@@ -1,0 +1,147 @@
+"""Wheelset-roller mechanics, eq. 2-1 to 2-3, with the consistent torque balance.
+
+    J_eqv d(omega_motor)/dt = T_e - 2 R_wheel F / i      (eq. 2-1, corrected: docs/physics.md)
+    omega_wheel = omega_motor / i                          (eq. 2-2)
+    J_roller d(omega_roller)/dt = 2 R_roller F            (eq. 2-3)
+
+F is the creep force of one wheel-roller contact (two contacts), positive
+when it accelerates the roller.
+
+The creep force is very stiff at small creepage (dF/dgamma ~ 4e5 N, growing
+as 1/V), so explicit integrators need microsecond steps and fail near
+standstill (docs/numerics.md). ``step`` integrates the rig with a method
+that is stable for this mode at any speed: referred to the contact surfaces,
+the rig has a momentum P = M_w v_w + M_r v_r, whose rate (i / R_wheel) T_e is
+independent of F and is integrated exactly, and a creep velocity
+dv = v_roller - v_wheel, which carries the stiff mode and is integrated by
+the two-stage, L-stable, stiffly accurate SDIRK method of Alexander (1977),
+each stage a safeguarded scalar Newton solve.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .parameters import ContactParams, PolachCondition, RigParams
+from .polach import creep_force_and_slopes, creepage, traction_coefficient
+
+#: Alexander's SDIRK2 diagonal coefficient, 1 - 1/sqrt(2)
+_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
+
+
+class SolverError(ArithmeticError):
+    """An internal solve failed; the message names the quantity and the time."""
+
+
+def derivatives(rig: RigParams, T_e: float, F: float) -> tuple[float, float]:
+    """(d omega_motor/dt, d omega_roller/dt) from T_e [N.m] and the creep force F [N], eq. 2-1, 2-3."""
+    domega_motor = (T_e - 2.0 * rig.R_wheel * F / rig.gear_ratio) / rig.J_eqv
+    domega_roller = 2.0 * rig.R_roller * F / rig.J_roller
+    return domega_motor, domega_roller
+
+
+@dataclass(frozen=True)
+class RigOutputs:
+    """Everything a rig state implies: speeds, creepage, creep force, traction coefficient."""
+
+    omega_motor: float
+    omega_wheel: float
+    omega_roller: float
+    v_wheel: float
+    v_roller: float
+    V: float
+    creepage: float
+    creep_force: float
+    mu: float
+    adhesion: float
+
+
+def outputs(rig: RigParams, contact: ContactParams, cond: PolachCondition,
+            omega_motor: float, omega_roller: float) -> RigOutputs:
+    """Derived rig quantities (eq. 2-2, 2-8 to 2-12) at a state."""
+    omega_wheel = omega_motor / rig.gear_ratio  # eq. 2-2
+    v_wheel = rig.R_wheel * omega_wheel
+    v_roller = rig.R_roller * omega_roller
+    V = 0.5 * (v_roller + v_wheel)  # eq. 2-11
+    gamma = creepage(v_roller, v_wheel, contact.creep_speed_floor)  # eq. 2-12
+    F, _, _ = creep_force_and_slopes(cond, contact, rig.F_N, v_roller - v_wheel, V)
+    mu = traction_coefficient(cond, v_roller - v_wheel)  # eq. 2-10
+    return RigOutputs(omega_motor, omega_wheel, omega_roller, v_wheel, v_roller, V,
+                      gamma, F, mu, F / rig.F_N)
+
+
+class RigIntegrator:
+    """Advances the rig state (omega_motor, omega_roller) over a step with T_e held.
+
+    ``step`` may be called with any h > 0; the integration is stable for any h
+    (L-stable in the stiff creep mode) and second-order accurate.
+    """
+
+    def __init__(self, rig: RigParams, contact: ContactParams, newton_tol: float = 1e-12,
+                 max_iterations: int = 50):
+        self.rig = rig
+        self.contact = contact
+        self.newton_tol = newton_tol
+        self.max_iterations = max_iterations
+        self._M_w = rig.M_wheel
+        self._M_r = rig.M_roller
+        self._M = self._M_w + self._M_r
+        self._c = 2.0 * (1.0 / self._M_r + 1.0 / self._M_w)  # d(dv)/dt per unit F
+        self._dV_ddv = (self._M_w - self._M_r) / (2.0 * self._M)
+        self._wheel_speed_per_omega = rig.R_wheel / rig.gear_ratio
+        self._force_per_torque = rig.gear_ratio / rig.R_wheel
+
+    def step(self, cond: PolachCondition, T_e: float, omega_motor: float,
+             omega_roller: float, h: float, time: float = float("nan")) -> tuple[float, float]:
+        """New (omega_motor, omega_roller) after h seconds [rad/s]."""
+        v_w = self._wheel_speed_per_omega * omega_motor
+        v_r = self.rig.R_roller * omega_roller
+        P0 = self._M_w * v_w + self._M_r * v_r
+        dv0 = v_r - v_w
+        P_rate = self._force_per_torque * T_e  # dP/dt, exact for T_e held
+        forcing = P_rate / self._M_w  # the part of d(dv)/dt that T_e drives
+        gh = _GAMMA * h
+        # stage 1 at t + gamma h
+        dv1 = self._solve_stage(cond, dv0, P0 + gh * P_rate, gh, forcing, time)
+        k1 = (dv1 - dv0) / gh
+        # stage 2 at t + h (stiffly accurate: the stage value is the result)
+        base = dv0 + (1.0 - _GAMMA) * h * k1
+        dv2 = self._solve_stage(cond, base, P0 + h * P_rate, gh, forcing, time)
+        P1 = P0 + h * P_rate
+        v_w1 = (P1 - self._M_r * dv2) / self._M
+        v_r1 = v_w1 + dv2
+        return v_w1 / self._wheel_speed_per_omega, v_r1 / self.rig.R_roller
+
+    def _solve_stage(self, cond, base: float, P: float, gh: float, forcing: float,
+                     time: float) -> float:
+        """Solve x = base + gh (c F(x, V(x)) - forcing) for the creep velocity x.
+
+        g(x) = x - base - gh (c F - forcing) is increasing for |gamma| < 2, and
+        |F| < (1 + 1/pi) mu0 F_N bounds the root: Newton steps that leave the
+        bracket are replaced by bisection.
+        """
+        F_N = self.rig.F_N
+        bound = gh * self._c * (1.0 + 1.0 / math.pi) * cond.mu0 * F_N * 1.0001
+        lo = base - gh * forcing - bound
+        hi = base - gh * forcing + bound
+        x = min(max(base, lo), hi)
+        P_over_M = P / self._M
+        for _ in range(self.max_iterations):
+            V = P_over_M + x * self._dV_ddv
+            F, slope_dv, slope_V = creep_force_and_slopes(cond, self.contact, F_N, x, V)
+            g = x - base - gh * (self._c * F - forcing)
+            if g > 0.0:
+                hi = x
+            else:
+                lo = x
+            dg = 1.0 - gh * self._c * (slope_dv + slope_V * self._dV_ddv)
+            x_new = x - g / dg if dg > 0.0 else 0.5 * (lo + hi)
+            if not lo <= x_new <= hi:
+                x_new = 0.5 * (lo + hi)
+            if abs(x_new - x) <= self.newton_tol * (1.0 + abs(P_over_M)):
+                return x_new
+            x = x_new
+        raise SolverError(
+            f"rig creep velocity Newton solve did not converge at t={time:.9g} s "
+            f"(dv={x!r} m/s, bracket [{lo!r}, {hi!r}])"
+        )

@@ -1,0 +1,243 @@
+"""Physical parameters of the rig, the traction motor and their controllers.
+
+Every value the paper (Zhao & Liang, section 3.2) gives is used as given; every
+value it leaves out is chosen here and justified in ``docs/parameters.md``.
+The dataclasses are frozen: a parameter set is a value, not a mutable object.
+Derived quantities are properties, so they can never disagree with the inputs.
+
+All units are SI: H, ohm, m, kg.m^2, N, Pa, rad/s, s, V, A.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+
+class ParameterError(ValueError):
+    """A parameter has a value that makes no physical sense."""
+
+
+def _check(obj, name: str, ok: bool, expected: str) -> None:
+    if not ok:
+        value = getattr(obj, name)
+        raise ParameterError(
+            f"{type(obj).__name__}.{name} must be {expected}, got {value!r}"
+        )
+
+
+def _check_finite(obj) -> None:
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(
+                f"{type(obj).__name__}.{f.name} must be a number, got {value!r}"
+            )
+        _check(obj, f.name, math.isfinite(value), "finite")
+
+
+def _check_positive(obj, *names: str) -> None:
+    for name in names:
+        _check(obj, name, getattr(obj, name) > 0, "> 0")
+
+
+@dataclass(frozen=True)
+class MachineParams:
+    """Induction machine, T-equivalent circuit referred to the stator (paper 3.2).
+
+    L_m, L_s, L_r [H]: magnetising, stator and rotor inductances.
+    R_s, R_r [ohm]: stator and rotor resistances.
+    pole_pairs [1]: the paper's n_p is not given; two pole pairs (docs).
+    """
+
+    L_m: float = 0.361
+    L_s: float = 0.362
+    L_r: float = 0.362
+    R_s: float = 3.2
+    R_r: float = 2.2
+    pole_pairs: int = 2
+
+    def __post_init__(self):
+        _check_finite(self)
+        _check_positive(self, "L_m", "L_s", "L_r", "R_s", "R_r", "pole_pairs")
+        _check(self, "pole_pairs", float(self.pole_pairs).is_integer(), "an integer")
+        _check(self, "L_m", self.L_m < min(self.L_s, self.L_r),
+               "smaller than L_s and L_r (positive leakage)")
+
+    @property
+    def sigma(self) -> float:
+        """Leakage factor sigma = 1 - L_m^2 / (L_s L_r) (below eq. 2-7)."""
+        return 1.0 - self.L_m**2 / (self.L_s * self.L_r)
+
+    @property
+    def tau_r(self) -> float:
+        """Rotor time constant t_r = L_r / R_r [s] (below eq. 2-7)."""
+        return self.L_r / self.R_r
+
+    @property
+    def R_sigma(self) -> float:
+        """Total resistance seen by the stator current, R_s + R_r (L_m/L_r)^2 [ohm]."""
+        return self.R_s + self.R_r * (self.L_m / self.L_r) ** 2
+
+    @property
+    def torque_constant(self) -> float:
+        """k_T in T_e = k_T (psi_alpha i_beta - psi_beta i_alpha), 3/2 n_p L_m / L_r [N.m/(Wb.A)]."""
+        return 1.5 * self.pole_pairs * self.L_m / self.L_r
+
+
+@dataclass(frozen=True)
+class RigParams:
+    """Wheelset-roller rig mechanics (paper 3.2, Fig. 1).
+
+    R_wheel, R_roller [m]; gear_ratio i [1] (omega_wheel = omega_motor / i);
+    J_motor, J_wheel, J_roller [kg.m^2] (J_wheel: the whole wheelset, J_roller:
+    both rollers); F_N [N] normal force on each wheel.
+    """
+
+    R_wheel: float = 0.1
+    R_roller: float = 0.2
+    gear_ratio: float = 3.0
+    J_motor: float = 0.015
+    J_wheel: float = 0.895
+    J_roller: float = 0.895
+    F_N: float = 5000.0
+
+    def __post_init__(self):
+        _check_finite(self)
+        _check_positive(self, *(f.name for f in fields(self)))
+
+    @property
+    def J_eqv(self) -> float:
+        """Inertia at the motor shaft, J_motor + J_wheel / i^2 (below eq. 2-3)."""
+        return self.J_motor + self.J_wheel / self.gear_ratio**2
+
+    @property
+    def J_total(self) -> float:
+        """Inertia of the whole rig at the motor shaft when nothing slips."""
+        ratio = self.R_wheel / (self.gear_ratio * self.R_roller)
+        return self.J_eqv + self.J_roller * ratio**2
+
+    @property
+    def M_wheel(self) -> float:
+        """Wheelset side inertia referred to the wheel surface, i^2 J_eqv / R_wheel^2 [kg]."""
+        return self.gear_ratio**2 * self.J_eqv / self.R_wheel**2
+
+    @property
+    def M_roller(self) -> float:
+        """Roller inertia referred to its surface, J_roller / R_roller^2 [kg]."""
+        return self.J_roller / self.R_roller**2
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Elastic contact of wheel on roller (eq. 2-9; values not in the paper, see docs).
+
+    G [Pa] shear modulus; a, b [m] semi-axes of the contact ellipse;
+    C11 [1] Kalker's longitudinal coefficient; creep_speed_floor [m/s] the
+    speed below which the creepage denominator is held (standstill regularisation).
+    """
+
+    G: float = 8.08e10
+    a: float = 1.3e-3
+    b: float = 1.2e-3
+    C11: float = 4.37
+    creep_speed_floor: float = 0.01
+
+    def __post_init__(self):
+        _check_finite(self)
+        _check_positive(self, *(f.name for f in fields(self)))
+
+    @property
+    def stiffness(self) -> float:
+        """k_c = G pi a b C11 / 4 [N], so that eq. 2-9 reads epsilon = k_c gamma / (F_N mu)."""
+        return self.G * math.pi * self.a * self.b * self.C11 / 4.0
+
+
+@dataclass(frozen=True)
+class PolachCondition:
+    """One friction condition of Polach's model in his own notation (Wear 2005).
+
+    mu = mu0 ((1 - A) exp(-B w) + A), w the slip velocity [m/s] (eq. 2-10);
+    k_A, k_S reduction factors in the adhesion and slip areas (eq. 2-8).
+    """
+
+    mu0: float
+    A: float
+    B: float
+    k_A: float = 1.0
+    k_S: float = 0.4
+
+    def __post_init__(self):
+        _check_finite(self)
+        _check_positive(self, "mu0", "k_S")
+        _check(self, "A", 0.0 <= self.A <= 1.0, "between 0 and 1 (mu_inf / mu0)")
+        _check(self, "B", self.B >= 0.0, ">= 0 s/m")
+        _check(self, "k_A", self.k_S <= self.k_A <= 1.0, "between k_S and 1 (k_S <= k_A <= 1)")
+
+
+@dataclass(frozen=True)
+class FocParams:
+    """Indirect field-oriented current control and inverter (paper ref. [12]).
+
+    psi_r_ref [Wb] rotor flux command; current_bandwidth [rad/s] closed-loop
+    bandwidth of the synchronous-frame PI current regulators; sample_time [s]
+    of the current controller; U_max [V] inverter voltage limit (peak phase);
+    I_max [A] stator current limit (peak phase).
+    """
+
+    psi_r_ref: float = 5.0
+    current_bandwidth: float = 2 * math.pi * 1500.0
+    sample_time: float = 5e-5
+    U_max: float = 750.0 / math.sqrt(3.0)
+    I_max: float = 80.0
+
+    def __post_init__(self):
+        _check_finite(self)
+        _check_positive(self, *(f.name for f in fields(self)))
+
+
+def speed_pi_gains(bandwidth: float, inertia: float) -> tuple[float, float]:
+    """PI gains (K_p, K_i) for a speed loop of bandwidth alpha [rad/s] on inertia J.
+
+    K_p = alpha J puts the loop crossover at alpha; the integral zero
+    K_i / K_p = alpha / 3 sits close below it, which gives the step overshoot
+    of a stiff, plain speed loop (docs/parameters.md).
+    """
+    if not (bandwidth > 0 and inertia > 0):
+        raise ParameterError(
+            f"speed_pi_gains needs bandwidth > 0 and inertia > 0, got {bandwidth!r} and {inertia!r}"
+        )
+    K_p = bandwidth * inertia
+    return K_p, K_p * bandwidth / 3.0
+
+
+#: Default speed-loop bandwidth [rad/s]: stiff enough that a pi rad/s step asks
+#: for far more torque than mu0 = 0.06 carries, as in the paper (docs/parameters.md).
+SPEED_LOOP_BANDWIDTH = 2 * math.pi * 300.0
+_K_P_DEFAULT, _K_I_DEFAULT = speed_pi_gains(SPEED_LOOP_BANDWIDTH, RigParams().J_total)
+
+
+@dataclass(frozen=True)
+class SpeedLoopParams:
+    """Discrete speed PI that turns the speed error into T_e* (Fig. 8).
+
+    K_p [N.m.s/rad], K_i [N.m/rad], T_max [N.m] torque command limit,
+    sample_time [s].
+    """
+
+    K_p: float = _K_P_DEFAULT
+    K_i: float = _K_I_DEFAULT
+    T_max: float = 1000.0
+    sample_time: float = 1e-4
+
+    def __post_init__(self):
+        _check_finite(self)
+        _check_positive(self, *(f.name for f in fields(self)))
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """Everything physical about the rig: machine, mechanics and contact."""
+
+    machine: MachineParams = MachineParams()
+    rig: RigParams = RigParams()
+    contact: ContactParams = ContactParams()

@@ -1,0 +1,149 @@
+"""Polach creep force and creepage, eq. 2-8 to 2-12.
+
+Notation is Polach's (Wear 258, 2005): mu = mu0 ((1 - A) exp(-B w) + A) with
+w the slip velocity [m/s], A = mu_inf / mu0 and B [s/m]. The paper's Table 1
+labels these "D" and "B" the other way round; ``TABLE1`` is Polach's reading,
+``TABLE1_LITERAL`` the paper's literal one (docs/physics.md).
+
+Sign convention (docs/physics.md): creepage is negative while the wheel drives
+(wheel surface faster than the roller) and the creep force is positive when it
+accelerates the roller.
+"""
+from __future__ import annotations
+
+import math
+
+from .parameters import ContactParams, ParameterError, PolachCondition
+
+#: The paper's Table 1 in Polach's notation: its "B" (0.4 throughout) is
+#: Polach's A, its "D" is Polach's B [s/m] (Polach 2005, Table 2).
+TABLE1 = {
+    "dry": PolachCondition(mu0=0.55, A=0.40, B=0.60),
+    "wet": PolachCondition(mu0=0.30, A=0.40, B=0.20),
+    "low": PolachCondition(mu0=0.06, A=0.40, B=0.20),
+    "very_low": PolachCondition(mu0=0.03, A=0.40, B=0.10),
+}
+
+#: Table 1 read literally against eq. 2-10: A = "D", B = "B" = 0.4 s/m.
+TABLE1_LITERAL = {
+    "dry": PolachCondition(mu0=0.55, A=0.60, B=0.40),
+    "wet": PolachCondition(mu0=0.30, A=0.20, B=0.40),
+    "low": PolachCondition(mu0=0.06, A=0.20, B=0.40),
+    "very_low": PolachCondition(mu0=0.03, A=0.10, B=0.40),
+}
+
+READINGS = {"polach": TABLE1, "literal": TABLE1_LITERAL}
+
+
+def table1(name: str, reading: str = "polach") -> PolachCondition:
+    """A named Table 1 condition ('dry', 'wet', 'low', 'very_low') in a given reading."""
+    if reading not in READINGS:
+        raise ParameterError(f"Table 1 reading must be one of {sorted(READINGS)}, got {reading!r}")
+    table = READINGS[reading]
+    if name not in table:
+        raise ParameterError(f"Table 1 condition must be one of {sorted(table)}, got {name!r}")
+    return table[name]
+
+
+def creepage(v_roller: float, v_wheel: float, speed_floor: float = 0.0) -> float:
+    """Longitudinal creepage, eq. 2-12: 2 (v_roller - v_wheel) / (v_roller + v_wheel).
+
+    Written as (v_roller - v_wheel) / max(|V|, speed_floor) with V of eq. 2-11, so it
+    keeps its meaning when running backwards and stays finite at standstill.
+    """
+    V = 0.5 * (v_roller + v_wheel)
+    return (v_roller - v_wheel) / max(abs(V), speed_floor)
+
+
+def traction_coefficient(cond: PolachCondition, slip_velocity: float) -> float:
+    """Traction coefficient mu, eq. 2-10 in Polach's notation; w = |gamma| V [m/s]."""
+    return cond.mu0 * ((1.0 - cond.A) * math.exp(-cond.B * abs(slip_velocity)) + cond.A)
+
+
+def _shape(cond: PolachCondition, eps: float) -> float:
+    """The bracket of eq. 2-8: k_A eps / (1 + (k_A eps)^2) + arctan(k_S eps)."""
+    ka_eps = cond.k_A * eps
+    return ka_eps / (1.0 + ka_eps * ka_eps) + math.atan(cond.k_S * eps)
+
+
+def _shape_slope(cond: PolachCondition, eps: float) -> float:
+    """d/d(eps) of the bracket of eq. 2-8."""
+    ka_eps2 = (cond.k_A * eps) ** 2
+    ks_eps2 = (cond.k_S * eps) ** 2
+    return cond.k_A * (1.0 - ka_eps2) / (1.0 + ka_eps2) ** 2 + cond.k_S / (1.0 + ks_eps2)
+
+
+def polach_force(cond: PolachCondition, contact: ContactParams, F_N: float,
+                 gamma: float, V: float) -> float:
+    """Polach's creep force magnitude-with-sign of gamma, eq. 2-8 and 2-9 [N].
+
+    Odd in gamma; the force on the roller is ``-polach_force`` (see creep_force).
+    """
+    mu = traction_coefficient(cond, gamma * V)
+    eps = contact.stiffness * gamma / (F_N * mu)  # eq. 2-9
+    return 2.0 * F_N * mu / math.pi * _shape(cond, eps)  # eq. 2-8
+
+
+def creep_force(cond: PolachCondition, contact: ContactParams, F_N: float,
+                v_roller: float, v_wheel: float) -> float:
+    """Creep force on one wheel-roller contact, positive when it accelerates the roller [N]."""
+    V = 0.5 * (v_roller + v_wheel)
+    gamma = creepage(v_roller, v_wheel, contact.creep_speed_floor)
+    return -polach_force(cond, contact, F_N, gamma, max(abs(V), contact.creep_speed_floor))
+
+
+def creep_force_and_slopes(cond: PolachCondition, contact: ContactParams, F_N: float,
+                           dv: float, V: float) -> tuple[float, float, float]:
+    """Creep force F on the roller with dF/d(dv) at fixed V and dF/dV at fixed dv.
+
+    dv = v_roller - v_wheel [m/s], V the mean surface speed of eq. 2-11 [m/s];
+    below ``creep_speed_floor`` |V| is held at the floor (and dF/dV = 0).
+    Used by the implicit rig integrator (Newton on dv).
+    """
+    V_eff = max(abs(V), contact.creep_speed_floor)
+    gamma = dv / V_eff
+    decay = math.exp(-cond.B * abs(dv))  # slip velocity w = |gamma| V = |dv|
+    mu = cond.mu0 * ((1.0 - cond.A) * decay + cond.A)  # eq. 2-10
+    k_c = contact.stiffness
+    eps = k_c * gamma / (F_N * mu)  # eq. 2-9
+    h = _shape(cond, eps)
+    h_slope = _shape_slope(cond, eps)
+    force = -2.0 * F_N * mu / math.pi * h  # eq. 2-8, force on the roller
+    dforce_dgamma = -2.0 * k_c / math.pi * h_slope
+    dforce_dmu = -2.0 * F_N / math.pi * (h - eps * h_slope)
+    dmu_ddv = -cond.mu0 * (1.0 - cond.A) * cond.B * decay * math.copysign(1.0, dv)
+    slope_dv = dforce_dgamma / V_eff + dforce_dmu * dmu_ddv
+    slope_V = -dforce_dgamma * gamma / V_eff if abs(V) > contact.creep_speed_floor else 0.0
+    if V < 0.0:
+        slope_V = -slope_V
+    return force, slope_dv, slope_V
+
+
+def optimum_creepage(cond: PolachCondition, contact: ContactParams, F_N: float,
+                     V: float, gamma_max: float = 1.0) -> tuple[float, float]:
+    """Creepage gamma_opt > 0 that maximises eq. 2-8 at forward speed V, and that peak force.
+
+    The curve is searched on a logarithmic grid in (1e-6, gamma_max], then refined
+    by bounded Brent minimisation around the best grid point. If the curve still
+    rises at gamma_max (slow speeds, see docs/physics.md) gamma_max is returned.
+    Returns (gamma_opt [1], F_max [N]).
+    """
+    if not V > 0:
+        raise ParameterError(f"optimum_creepage needs forward speed V > 0 m/s, got {V!r}")
+    if not 0 < gamma_max <= 2:
+        raise ParameterError(f"optimum_creepage needs 0 < gamma_max <= 2, got {gamma_max!r}")
+    from scipy.optimize import minimize_scalar
+
+    def force(log_gamma: float) -> float:
+        return polach_force(cond, contact, F_N, math.exp(log_gamma), V)
+
+    lo, hi = math.log(1e-6), math.log(gamma_max)
+    n = 400
+    grid = [lo + (hi - lo) * k / n for k in range(n + 1)]
+    k_best = max(range(n + 1), key=lambda k: force(grid[k]))
+    if k_best == n:
+        return gamma_max, force(hi)
+    bracket = (grid[max(k_best - 1, 0)], grid[k_best + 1])
+    result = minimize_scalar(lambda x: -force(x), bounds=bracket, method="bounded",
+                             options={"xatol": 1e-10})
+    return math.exp(result.x), -result.fun

@@ -1,0 +1,33 @@
+"""Discrete speed PI that turns the speed error into the torque command T_e* (Fig. 8)."""
+from __future__ import annotations
+
+from .parameters import SpeedLoopParams
+
+
+class SpeedController:
+    """T_e* = K_p e + K_i sum(e T_s), limited to +-T_max, e = omega* - omega_motor.
+
+    Anti-windup by back-calculation with gain 1/K_p: while the output is limited
+    the integrator tracks the value that keeps the output at the limit.
+    """
+
+    STATE = ("integ",)
+
+    def __init__(self, params: SpeedLoopParams):
+        self.params = params
+        self.integ = 0.0
+
+    def get_state(self) -> tuple[float, ...]:
+        return (self.integ,)
+
+    def set_state(self, state) -> None:
+        (self.integ,) = (float(x) for x in state)
+
+    def sample(self, omega_ref: float, omega_motor: float) -> float:
+        """One sample: speed command and measured motor speed [rad/s] -> T_e* [N.m]."""
+        p = self.params
+        error = omega_ref - omega_motor
+        unlimited = p.K_p * error + self.integ
+        limited = max(-p.T_max, min(p.T_max, unlimited))
+        self.integ += p.K_i * p.sample_time * (error + (limited - unlimited) / p.K_p)
+        return limited
