@@ -24,9 +24,16 @@ _TWO_PI = 2.0 * math.pi
 class FieldOrientedControl:
     """Discrete indirect field-oriented control of the stator current.
 
-    Gains by internal-model design (Harnefors & Nee 1998): K_p = alpha sigma L_s,
-    K_i = alpha R_sigma, so that with decoupling the current loop is first order
-    with bandwidth alpha. Anti-windup by back-calculation of the limited voltage.
+    In the rotor-flux frame the stator voltage equations are (Bose, section 8.3)
+
+        u_d = R_sigma i_d + sigma L_s di_d/dt - omega_e sigma L_s i_q - (L_m R_r / L_r^2) psi_r
+        u_q = R_s i_q + sigma L_s di_q/dt + omega_e sigma L_s i_d + omega_e (L_m / L_r) psi_r
+
+    The coupling terms are fed forward, so each PI regulates a first-order plant
+    sigma L_s s + R (R = R_sigma on d, R_s on q), and internal-model design
+    (Harnefors & Nee 1998), K_p = alpha sigma L_s, K_i = alpha R, makes each loop
+    first order with bandwidth alpha. Anti-windup by back-calculation of the
+    limited voltage.
     """
 
     STATE = ("theta", "psi_est", "integ_d", "integ_q")
@@ -36,7 +43,9 @@ class FieldOrientedControl:
         self.params = params
         alpha = params.current_bandwidth
         self.K_p = alpha * machine.sigma * machine.L_s
-        self.K_i = alpha * machine.R_sigma
+        self.K_i_d = alpha * machine.R_sigma
+        self.K_i_q = alpha * machine.R_s
+        self._flux_drop = machine.L_m * machine.R_r / machine.L_r**2
         self._sigma_L_s = machine.sigma * machine.L_s
         self._L_m = machine.L_m
         self._Lm_over_Lr = machine.L_m / machine.L_r
@@ -50,13 +59,13 @@ class FieldOrientedControl:
     def reset_magnetised(self) -> None:
         """State of a drive that has been magnetised at rest: flux at psi_r*, theta = 0.
 
-        The d-axis integrator holds the resistive drop R_s i_d* of that steady state,
+        The d-axis integrator holds the voltage R_sigma i_d* of that steady state,
         so the current loop starts without a transient.
         """
         i_d_ref = self.params.psi_r_ref / self._L_m
         self.theta = 0.0
         self.psi_est = self.params.psi_r_ref
-        self.integ_d = self.machine.R_s * i_d_ref
+        self.integ_d = self.machine.R_sigma * i_d_ref
         self.integ_q = 0.0
 
     def reset_demagnetised(self) -> None:
@@ -96,14 +105,14 @@ class FieldOrientedControl:
         # PI plus decoupling of the cross-coupling and back-EMF terms
         u_d_pi = self.K_p * e_d + self.integ_d
         u_q_pi = self.K_p * e_q + self.integ_q
-        u_d = u_d_pi - omega_e * self._sigma_L_s * i_q
+        u_d = u_d_pi - omega_e * self._sigma_L_s * i_q - self._flux_drop * psi
         u_q = u_q_pi + omega_e * (self._sigma_L_s * i_d + self._Lm_over_Lr * psi)
         # Inverter voltage limit, then back-calculation anti-windup (gain 1/K_p)
         magnitude = math.hypot(u_d, u_q)
         scale = min(1.0, self.params.U_max / magnitude) if magnitude > 0.0 else 1.0
         u_d_lim, u_q_lim = scale * u_d, scale * u_q
-        self.integ_d += self.K_i * T_s * (e_d + (u_d_lim - u_d) / self.K_p)
-        self.integ_q += self.K_i * T_s * (e_q + (u_q_lim - u_q) / self.K_p)
+        self.integ_d += self.K_i_d * T_s * (e_d + (u_d_lim - u_d) / self.K_p)
+        self.integ_q += self.K_i_q * T_s * (e_q + (u_q_lim - u_q) / self.K_p)
         u_alpha, u_beta = inverse_park(u_d_lim, u_q_lim, cos_t, sin_t)
         # Current-model flux estimate (t_r dpsi/dt = L_m i_d* - psi) and angle update
         self.psi_est += T_s * self._inv_tau_r * (self._L_m * i_d_ref - self.psi_est)

@@ -1,0 +1,24 @@
+"""The tool's exception family: each error carries what the user must fix.
+
+``InputError`` means bad input (exit code 2), ``RunError`` a run that failed
+(exit code 1). ``traction_physics.parameters.ParameterError`` (a meaningless
+physical parameter) counts as bad input.
+"""
+
+
+class CosimError(Exception):
+    """Base of every error the tool reports to its user in one line."""
+
+    exit_code = 1
+
+
+class InputError(CosimError):
+    """A file, key, option or value the user gave is wrong."""
+
+    exit_code = 2
+
+
+class RunError(CosimError):
+    """A run started but could not complete."""
+
+    exit_code = 1
