@@ -14,7 +14,7 @@ import click
 from traction_physics.parameters import ParameterError
 
 from . import __version__
-from .errors import CosimError
+from .errors import CosimError, InputError
 
 DEFAULT_REFERENCE_OUT = Path("results/paper-reference.csv")
 
@@ -104,6 +104,25 @@ def reference(out, stop_time, output_interval, reading, method, rtol, plot):
     click.echo(f"wall time {wall:.1f} s, real-time factor {stop_time / wall:.2f}")
     for line in key_figures(frame):
         click.echo(line)
+
+
+@main.command()
+@click.argument("names", nargs=-1)
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("fmus"),
+              show_default=True, help="Folder for the built FMUs.")
+@click.option("--source", type=click.Path(file_okay=False, exists=True, path_type=Path),
+              default=None, help="Folder with the FMU sources (default: the installed pythonfmu_src).")
+@click.option("--force", is_flag=True, help="Rebuild even when up to date.")
+def build(names, out, source, force):
+    """Build the FMUs (all three, or the NAMES given), rebuilding only what changed."""
+    from .fmu_build import FMU_NAMES, build_all, built_digest
+
+    unknown = [n for n in names if n not in FMU_NAMES]
+    if unknown:
+        raise InputError(f"unknown FMU {unknown[0]!r}: expected one of {', '.join(FMU_NAMES)}")
+    for path, rebuilt in build_all(out, names or FMU_NAMES, source, force):
+        state = "built" if rebuilt else "up to date"
+        click.echo(f"{path}  {state}  (sources sha256:{built_digest(path)})")
 
 
 if __name__ == "__main__":

@@ -182,7 +182,7 @@ def simulate_closed_loop(setup: ReferenceSetup = ReferenceSetup(),
     if not setup.magnetised:
         foc.reset_demagnetised()
     speed = SpeedController(setup.speed_loop)
-    integrate = _Integrator(plant, setup)
+    integrate = _HoldIntegrator(plant.rhs, plant.jac, setup.method, setup.rtol, setup.atol)
     y = np.array(initial_state(setup))
     rows, T_e_ref, omega_ref = [], 0.0, setup.speed_command(0.0)
     for n in range(n_samples + 1):
@@ -197,38 +197,127 @@ def simulate_closed_loop(setup: ReferenceSetup = ReferenceSetup(),
         if n == n_samples:
             break
         plant.u_alpha, plant.u_beta = foc.sample(y[0], y[1], y[4], T_e_ref)
-        y = integrate(y, t, (n + 1) * T_s)
+        edges = _split([setup.friction], t, (n + 1) * T_s)
+        for a, b in zip(edges, edges[1:]):
+            plant.cond = setup.friction(a)
+            y = integrate(y, a, b)
     return pd.DataFrame(rows)
 
 
-class _Integrator:
-    """Integrates the plant over one hold interval, split where the friction changes."""
+class _HoldIntegrator:
+    """Integrates y' = rhs(t, y) over one interval of held inputs with a stiff solver.
 
-    def __init__(self, plant: _Plant, setup: ReferenceSetup):
-        self.plant = plant
-        self.setup = setup
-        if setup.method == "LSODA":
-            self._ode = ode(plant.rhs, plant.jac).set_integrator(
-                "lsoda", rtol=setup.rtol, atol=setup.atol, nsteps=100000)
+    Every call is a restart: the held inputs jump at the interval's start.
+    """
 
-    def __call__(self, y, t0: float, t1: float):
-        friction = self.setup.friction
-        edges = [t0, *friction.breakpoints(t0, t1), t1]
-        for a, b in zip(edges, edges[1:]):
-            self.plant.cond = friction(a)
-            y = self._segment(y, a, b)
-        return y
+    def __init__(self, rhs, jac, method: str, rtol: float, atol: float):
+        self.rhs, self.jac = rhs, jac
+        self.method, self.rtol, self.atol = method, rtol, atol
+        if method == "LSODA":
+            self._ode = ode(rhs, jac).set_integrator("lsoda", rtol=rtol, atol=atol, nsteps=100000)
 
-    def _segment(self, y, a: float, b: float):
-        setup = self.setup
-        if setup.method == "LSODA":
-            self._ode.set_initial_value(y, a)  # a restart: the held inputs jump at a
+    def __call__(self, y, a: float, b: float):
+        if self.method == "LSODA":
+            self._ode.set_initial_value(y, a)
             y = self._ode.integrate(b)
             ok, message = self._ode.successful(), f"LSODA status {self._ode.get_return_code()}"
         else:
-            sol = solve_ivp(self.plant.rhs, (a, b), y, method=setup.method, jac=self.plant.jac,
-                            rtol=setup.rtol, atol=setup.atol)
+            sol = solve_ivp(self.rhs, (a, b), y, method=self.method, jac=self.jac,
+                            rtol=self.rtol, atol=self.atol)
             y, ok, message = sol.y[:, -1], sol.success, sol.message
         if not ok or not np.all(np.isfinite(y)):
-            raise ArithmeticError(f"reference solver {setup.method} failed at t={a:.9g} s: {message}")
+            raise ArithmeticError(f"reference solver {self.method} failed at t={a:.9g} s: {message}")
         return y
+
+
+def _split(schedules, t0: float, t1: float) -> list[float]:
+    """[t0, ..., t1] with every breakpoint of the schedules inside (t0, t1)."""
+    inner = sorted({t for s in schedules for t in s.breakpoints(t0, t1)})
+    return [t0, *inner, t1]
+
+
+def simulate_motor(T_e_ref: PiecewiseConstant, omega_motor: float, t_stop: float,
+                   plant: PlantParams = PlantParams(), foc_params: FocParams = FocParams(),
+                   magnetised: bool = True, rtol: float = 1e-10, atol: float = 1e-10,
+                   output_interval: float = 1e-4) -> pd.DataFrame:
+    """The motor part of the reference: machine + field-oriented control at a fixed shaft speed.
+
+    T_e_ref is sampled by the current controller at its instants, as the drive does.
+    """
+    k = machine.MachineCoefficients.of(plant.machine)
+    omega_r = k.pole_pairs * omega_motor
+    u = [0.0, 0.0]
+
+    def rhs(t, x):
+        return machine.derivatives(k, *x, omega_r, *u)
+
+    def jac(t, x):
+        return np.array([[-k.a, 0.0, k.c * k.inv_tau_r, k.c * omega_r],
+                         [0.0, -k.a, -k.c * omega_r, k.c * k.inv_tau_r],
+                         [k.g, 0.0, -k.inv_tau_r, -omega_r],
+                         [0.0, k.g, omega_r, -k.inv_tau_r]])
+
+    T_s = foc_params.sample_time
+    output_every = _ticks(output_interval, T_s, "output_interval")
+    foc = FieldOrientedControl(plant.machine, foc_params)
+    psi = foc_params.psi_r_ref
+    x = np.array([psi / plant.machine.L_m, 0.0, psi, 0.0])
+    if not magnetised:
+        foc.reset_demagnetised()
+        x = np.zeros(4)
+    integrate = _HoldIntegrator(rhs, jac, "LSODA", rtol, atol)
+    rows = []
+    n_samples = round(t_stop / T_s)
+    for n in range(n_samples + 1):
+        t = n * T_s
+        if n % output_every == 0:
+            rows.append({"time": t, "i_alpha": x[0], "i_beta": x[1],
+                         "psi_r": machine.flux_magnitude(x[2], x[3]),
+                         "T_e": machine.torque(k, *x), "u_alpha": u[0], "u_beta": u[1]})
+        if n == n_samples:
+            break
+        u[:] = foc.sample(x[0], x[1], omega_motor, T_e_ref(t))
+        x = integrate(x, t, t + T_s)
+    return pd.DataFrame(rows)
+
+
+def simulate_rig(T_e: PiecewiseConstant, friction: PiecewiseConstant, t_stop: float,
+                 omega_motor_start: float, plant: PlantParams = PlantParams(),
+                 method: str = "Radau", rtol: float = 1e-10, atol: float = 1e-12,
+                 output_interval: float = 1e-4) -> pd.DataFrame:
+    """The rig part of the reference: mechanics and Polach contact under a torque schedule."""
+    rig, contact = plant.rig, plant.contact
+    state = {"T_e": 0.0, "cond": None}
+
+    def contact_force(y):
+        v_w = rig.R_wheel * y[0] / rig.gear_ratio
+        v_r = rig.R_roller * y[1]
+        return creep_force_and_slopes(state["cond"], contact, rig.F_N, v_r - v_w, 0.5 * (v_r + v_w))
+
+    def rhs(t, y):
+        F, _, _ = contact_force(y)
+        return [(state["T_e"] - 2.0 * rig.R_wheel * F / rig.gear_ratio) / rig.J_eqv,  # eq. 2-1
+                2.0 * rig.R_roller * F / rig.J_roller]  # eq. 2-3
+
+    def jac(t, y):
+        _, s_dv, s_V = contact_force(y)
+        r_w = rig.R_wheel / rig.gear_ratio
+        dF = np.array([(-s_dv + 0.5 * s_V) * r_w, (s_dv + 0.5 * s_V) * rig.R_roller])
+        return np.vstack([-2.0 * r_w / rig.J_eqv * dF, 2.0 * rig.R_roller / rig.J_roller * dF])
+
+    integrate = _HoldIntegrator(rhs, jac, method, rtol, atol)
+    ratio = rig.R_wheel / (rig.gear_ratio * rig.R_roller)
+    y = np.array([omega_motor_start, omega_motor_start * ratio])
+    n_rows = round(t_stop / output_interval)
+    rows = []
+    for n in range(n_rows + 1):
+        t = n * output_interval
+        r = rig_outputs(rig, contact, friction(t), y[0], y[1])
+        rows.append({"time": t, "T_e": T_e(t), **{f: getattr(r, f) for f in r.__dataclass_fields__}})
+        if n == n_rows:
+            break
+        edges = _split([T_e, friction], t, (n + 1) * output_interval)
+        for a, b in zip(edges, edges[1:]):
+            state["T_e"], state["cond"] = T_e(a), friction(a)
+            y = integrate(y, a, b)
+    return pd.DataFrame(rows)

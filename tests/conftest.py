@@ -1,5 +1,7 @@
 import pytest
 
+from cosim.fmu_build import FMU_NAMES, build_all
+
 
 def pytest_addoption(parser):
     parser.addoption("--runslow", action="store_true", default=False,
@@ -13,3 +15,10 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+@pytest.fixture(scope="session")
+def built_fmus(tmp_path_factory):
+    """The three FMUs built from the working tree into a session folder: name -> path."""
+    out = tmp_path_factory.mktemp("fmus")
+    return {path.stem: path for path, _ in build_all(out)}

@@ -39,3 +39,18 @@ def test_bad_input_is_one_line_and_exit_code_2(args, fragment, tmp_path):
     assert fragment in lines[0]
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_build_writes_three_fmus_then_reports_them_up_to_date(tmp_path):
+    first = cosim("build", "--out", str(tmp_path))
+    assert first.returncode == 0, first.stderr
+    assert sorted(p.name for p in tmp_path.glob("*.fmu")) == [
+        "ReadhesionController.fmu", "RollerRig.fmu", "TractionMotor.fmu"]
+    assert first.stdout.count(" built ") == 3
+    second = cosim("build", "--out", str(tmp_path))
+    assert second.stdout.count("up to date") == 3
+
+
+def test_build_of_an_unknown_fmu_is_bad_input():
+    result = cosim("build", "Pantograph")
+    assert result.returncode == 2 and "unknown FMU 'Pantograph'" in result.stderr

@@ -105,3 +105,10 @@ def test_integrator_survives_standstill():
 def test_meaningless_rig_parameters_are_refused_by_name(name, value):
     with pytest.raises(ParameterError, match=rf"RigParams\.{name} must be"):
         RigParams(**{name: value})
+
+
+def test_failed_newton_solve_raises_naming_the_quantity_and_time():
+    from traction_physics.mechanics import SolverError
+    integ = RigIntegrator(RIG, CONTACT, max_iterations=1)
+    with pytest.raises(SolverError, match=r"rig creep velocity Newton solve did not converge at t=0.25 s"):
+        integ.step(TABLE1["dry"], 300.0, 2 * math.pi, 2 * math.pi / 6 * 0.9, 1e-4, time=0.25)

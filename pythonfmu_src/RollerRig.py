@@ -1,0 +1,109 @@
+"""Roller rig FMU: wheelset-roller mechanics (eq. 2-1 to 2-3, consistent torque
+balance) and Polach creep force (eq. 2-8 to 2-12).
+
+The input T_e and the friction inputs are held over a communication step,
+which is cut into equal internal steps of at most ``step_size``; each is
+integrated by the L-stable rig integrator (docs/numerics.md), stable for the
+stiff creep mode at any speed.
+"""
+import math
+
+from pythonfmu import Fmi2Slave
+
+from fmu_support import FmuShell
+from traction_physics.mechanics import RigIntegrator, outputs
+from traction_physics.parameters import ContactParams, PolachCondition, RigParams
+from traction_physics.polach import TABLE1
+
+_R, _C, _DRY = RigParams(), ContactParams(), TABLE1["dry"]
+
+#: Internal step [s], chosen by accuracy against the reference (docs/numerics.md):
+#: at 5e-5 s the creep force is within 2 % of mu0 F_N even where the wheel re-adheres.
+DEFAULT_STEP_SIZE = 5e-5
+
+
+class RollerRig(FmuShell, Fmi2Slave):
+    description = "Single wheelset on a roller rig with Polach creep forces (Zhao & Liang rig)"
+    internal_names = ("omega_motor", "omega_roller")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        d = self._declare
+        d("T_e", "input", "N.m", "Electromagnetic torque of the traction motor", 0.0)
+        d("mu0", "input", "1", "Friction coefficient mu0 (eq. 2-10)", _DRY.mu0)
+        d("k_A", "input", "1", "Polach reduction factor in the adhesion area (eq. 2-8)", _DRY.k_A)
+        d("k_S", "input", "1", "Polach reduction factor in the slip area (eq. 2-8)", _DRY.k_S)
+        d("A", "input", "1", "Polach A = mu_inf / mu0 (eq. 2-10, Polach's notation)", _DRY.A)
+        d("B", "input", "s/m", "Polach B, decay of mu with slip velocity (eq. 2-10)", _DRY.B)
+        d("omega_motor", "output", "rad/s", "Motor shaft speed", 0.0)
+        d("omega_wheel", "output", "rad/s", "Wheelset speed, omega_motor / i (eq. 2-2)", 0.0)
+        d("omega_roller", "output", "rad/s", "Roller speed", 0.0)
+        d("v_wheel", "output", "m/s", "Wheel surface speed R_wheel omega_wheel", 0.0)
+        d("v_roller", "output", "m/s", "Roller surface speed R_roller omega_roller", 0.0)
+        d("V", "output", "m/s", "Mean forward speed (eq. 2-11)", 0.0)
+        d("creepage", "output", "1", "Longitudinal creepage, negative while the wheel drives (eq. 2-12)", 0.0)
+        d("creep_force", "output", "N", "Creep force per wheel, positive accelerating the roller (eq. 2-8)", 0.0)
+        d("mu", "output", "1", "Traction coefficient (eq. 2-10)", 0.0)
+        d("adhesion", "output", "1", "Used adhesion creep_force / F_N", 0.0)
+        d("R_wheel", "parameter", "m", "Wheel radius", _R.R_wheel)
+        d("R_roller", "parameter", "m", "Roller radius", _R.R_roller)
+        d("gear_ratio", "parameter", "1", "Gear ratio i, omega_wheel = omega_motor / i", _R.gear_ratio)
+        d("J_motor", "parameter", "kg.m2", "Motor rotor inertia", _R.J_motor)
+        d("J_wheel", "parameter", "kg.m2", "Wheelset inertia", _R.J_wheel)
+        d("J_roller", "parameter", "kg.m2", "Inertia of both rollers", _R.J_roller)
+        d("F_N", "parameter", "N", "Normal force per wheel", _R.F_N)
+        d("G", "parameter", "Pa", "Shear modulus of wheel and roller", _C.G)
+        d("a", "parameter", "m", "Contact ellipse semi-axis, rolling direction", _C.a)
+        d("b", "parameter", "m", "Contact ellipse semi-axis, lateral", _C.b)
+        d("C11", "parameter", "1", "Kalker's longitudinal creepage coefficient", _C.C11)
+        d("creep_speed_floor", "parameter", "m/s", "Creepage denominator floor (standstill)",
+          _C.creep_speed_floor)
+        d("omega_motor_start", "parameter", "rad/s", "Motor speed at the start; the roller starts without slip",
+          2.0 * math.pi)
+        d("step_size", "parameter", "s", "Largest internal integration step (docs/numerics.md)",
+          DEFAULT_STEP_SIZE)
+
+    def _start(self):
+        self._rig = RigParams(R_wheel=self.R_wheel, R_roller=self.R_roller, gear_ratio=self.gear_ratio,
+                              J_motor=self.J_motor, J_wheel=self.J_wheel, J_roller=self.J_roller,
+                              F_N=self.F_N)
+        self._contact = ContactParams(G=self.G, a=self.a, b=self.b, C11=self.C11,
+                                      creep_speed_floor=self.creep_speed_floor)
+        if not (self.step_size > 0 and math.isfinite(self.step_size)):
+            raise ValueError(f"parameter step_size must be > 0 s, got {self.step_size!r}")
+        self._integrator = RigIntegrator(self._rig, self._contact)
+        self._friction_inputs = None
+        ratio = self._rig.R_wheel / (self._rig.gear_ratio * self._rig.R_roller)
+        self._w = [self.omega_motor_start, self.omega_motor_start * ratio]
+        self._update_outputs()
+
+    def _condition(self) -> PolachCondition:
+        """The Polach condition of the current inputs, rebuilt (and checked) only on change."""
+        inputs = (self.mu0, self.A, self.B, self.k_A, self.k_S)
+        if inputs != self._friction_inputs:
+            self._cond = PolachCondition(*inputs)
+            self._friction_inputs = inputs
+        return self._cond
+
+    def _advance(self, t, h):
+        cond = self._condition()
+        n = max(1, math.ceil(h / self.step_size - 1e-9))
+        dt = h / n
+        w_m, w_r = self._w
+        for k in range(n):
+            w_m, w_r = self._integrator.step(cond, self.T_e, w_m, w_r, dt, t + k * dt)
+        self._w = [w_m, w_r]
+        self._update_outputs()
+
+    def _update_outputs(self):
+        r = outputs(self._rig, self._contact, self._condition(), *self._w)
+        self.omega_motor, self.omega_wheel, self.omega_roller = r.omega_motor, r.omega_wheel, r.omega_roller
+        self.v_wheel, self.v_roller, self.V = r.v_wheel, r.v_roller, r.V
+        self.creepage, self.creep_force, self.mu, self.adhesion = r.creepage, r.creep_force, r.mu, r.adhesion
+
+    def _internal_state(self):
+        return list(self._w)
+
+    def _restore_internal_state(self, values):
+        self._w = list(values)
+        self._friction_inputs = None

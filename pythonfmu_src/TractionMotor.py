@@ -1,0 +1,108 @@
+"""Traction motor FMU: induction machine (eq. 2-4 to 2-7), indirect field-oriented
+current control and an ideal inverter (paper ref. [12]).
+
+Inputs T_e_ref and omega_motor are held over a communication step. The current
+controller samples every ``sample_time`` (its own clock, independent of the
+communication step); between samples the machine is advanced by the exact
+zero-order-hold solution, so ``sample_time`` is also the internal step.
+"""
+import math
+
+from pythonfmu import Boolean, Fmi2Slave, Integer
+
+from fmu_support import FmuShell, SampleClock
+from traction_physics import machine
+from traction_physics.clarke import alpha_beta_to_abc
+from traction_physics.foc import FieldOrientedControl
+from traction_physics.parameters import FocParams, MachineParams
+
+_M, _F = MachineParams(), FocParams()
+
+
+class TractionMotor(FmuShell, Fmi2Slave):
+    description = "Induction traction motor with indirect field-oriented current control (Zhao & Liang rig)"
+    internal_names = ("i_alpha", "i_beta", "psi_alpha", "psi_beta", "u_alpha", "u_beta",
+                      "flux_angle", "flux_estimate", "current_integrator_d", "current_integrator_q",
+                      "sample_index")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        d = self._declare
+        d("T_e_ref", "input", "N.m", "Electromagnetic torque command T_e*", 0.0)
+        d("omega_motor", "input", "rad/s", "Measured shaft speed of the motor", 0.0)
+        for phase in "abc":
+            d(f"i_{phase}", "output", "A", f"Stator current, phase {phase}", 0.0)
+        for phase in "abc":
+            d(f"u_{phase}", "output", "V", f"Stator voltage applied by the inverter, phase {phase}", 0.0)
+        d("i_alpha", "output", "A", "Stator current, alpha axis (amplitude-invariant Clarke)", 0.0)
+        d("i_beta", "output", "A", "Stator current, beta axis", 0.0)
+        d("u_alpha", "output", "V", "Stator voltage, alpha axis, held over the current sample", 0.0)
+        d("u_beta", "output", "V", "Stator voltage, beta axis, held over the current sample", 0.0)
+        d("T_e", "output", "N.m", "Electromagnetic torque (eq. 3-12 with P = 3/2 n_p)", 0.0)
+        d("psi_r", "output", "Wb", "True rotor flux magnitude", 0.0)
+        d("L_m", "parameter", "H", "Magnetising inductance", _M.L_m)
+        d("L_s", "parameter", "H", "Stator inductance", _M.L_s)
+        d("L_r", "parameter", "H", "Rotor inductance", _M.L_r)
+        d("R_s", "parameter", "Ohm", "Stator resistance", _M.R_s)
+        d("R_r", "parameter", "Ohm", "Rotor resistance", _M.R_r)
+        d("pole_pairs", "parameter", "1", "Number of pole pairs n_p", _M.pole_pairs, kind=Integer)
+        d("psi_r_ref", "parameter", "Wb", "Rotor flux command psi_r*", _F.psi_r_ref)
+        d("current_bandwidth", "parameter", "rad/s", "Closed-loop bandwidth of the current regulators",
+          _F.current_bandwidth)
+        d("sample_time", "parameter", "s", "Current-control sample time, also the internal step",
+          _F.sample_time)
+        d("U_max", "parameter", "V", "Inverter voltage limit (peak phase)", _F.U_max)
+        d("I_max", "parameter", "A", "Stator current limit (peak phase)", _F.I_max)
+        d("magnetised", "parameter", "1", "Start with the rotor flux at psi_r* (else from zero flux)",
+          True, kind=Boolean)
+
+    def _start(self):
+        params = MachineParams(L_m=self.L_m, L_s=self.L_s, L_r=self.L_r, R_s=self.R_s,
+                               R_r=self.R_r, pole_pairs=self.pole_pairs)
+        foc_params = FocParams(psi_r_ref=self.psi_r_ref, current_bandwidth=self.current_bandwidth,
+                               sample_time=self.sample_time, U_max=self.U_max, I_max=self.I_max)
+        self._k = machine.MachineCoefficients.of(params)
+        self._foc = FieldOrientedControl(params, foc_params)
+        self._clock = SampleClock(self._start_time, foc_params.sample_time)
+        if self.magnetised:
+            self._x = [foc_params.psi_r_ref / params.L_m, 0.0, foc_params.psi_r_ref, 0.0]
+        else:
+            self._foc.reset_demagnetised()
+            self._x = [0.0, 0.0, 0.0, 0.0]
+        self._u = [0.0, 0.0]
+        self._update_outputs()
+
+    def _advance(self, t, h):
+        t_end = t + h
+        now = t
+        while (instant := self._clock.next_due(t_end)) is not None:
+            if instant > now:
+                self._integrate(instant - now)
+                now = instant
+            self._u = list(self._foc.sample(self._x[0], self._x[1], self.omega_motor, self.T_e_ref))
+            self._clock.advance()
+        if t_end > now:
+            self._integrate(t_end - now)
+        self._update_outputs()
+
+    def _integrate(self, dt):
+        omega_r = self._k.pole_pairs * self.omega_motor
+        self._x = list(machine.step_exact(self._k, *self._x, omega_r, *self._u, dt))
+
+    def _update_outputs(self):
+        i_alpha, i_beta, psi_alpha, psi_beta = self._x
+        self.i_alpha, self.i_beta = i_alpha, i_beta
+        self.u_alpha, self.u_beta = self._u
+        self.i_a, self.i_b, self.i_c = alpha_beta_to_abc(i_alpha, i_beta)
+        self.u_a, self.u_b, self.u_c = alpha_beta_to_abc(*self._u)
+        self.T_e = machine.torque(self._k, i_alpha, i_beta, psi_alpha, psi_beta)
+        self.psi_r = math.hypot(psi_alpha, psi_beta)
+
+    def _internal_state(self):
+        return [*self._x, *self._u, *self._foc.get_state(), self._clock.next_index]
+
+    def _restore_internal_state(self, values):
+        self._x = list(values[0:4])
+        self._u = list(values[4:6])
+        self._foc.set_state(values[6:10])
+        self._clock.next_index = int(values[10])

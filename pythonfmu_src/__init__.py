@@ -1,0 +1,1 @@
+"""The FMU scripts and their shared shell support (installed as ``fmu_sources``)."""

@@ -1,0 +1,233 @@
+"""What every FMU shell of this project shares: declared variables with units, a
+complete modelDescription, the whole internal state, and a guarded doStep.
+
+Used as a mixin, ``class TractionMotor(FmuShell, Fmi2Slave)``: pythonfmu 0.7's
+loader fails every other instantiation when the script's namespace holds an
+``Fmi2Slave`` subclass besides the FMU class itself (docs/fmus.md), so this
+module defines no such subclass.
+
+At build time this module is bundled as ``fmu_support_<hash>`` (docs/fmus.md):
+the suffix of its own module name is the hash of the sources the FMU was built
+from, and it is written into the modelDescription's ``version``.
+"""
+from __future__ import annotations
+
+import math
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Fmi2Causality, Fmi2Variability, Real
+from pythonfmu.enums import Fmi2Status
+
+from traction_physics import __version__ as PHYSICS_VERSION
+
+_BASE_NAME = "fmu_support"
+SOURCE_HASH = __name__[len(_BASE_NAME) + 1:] if __name__.startswith(_BASE_NAME + "_") else "dev"
+
+#: SI base-unit exponents of every unit the FMUs use (FMI 2.0 UnitDefinitions).
+UNITS = {
+    "1": {},
+    "s": {"s": 1},
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "s/m": {"s": 1, "m": -1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad": {"rad": 1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+    "A": {"A": 1},
+    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
+    "Wb": {"kg": 1, "m": 2, "s": -2, "A": -1},
+    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
+    "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
+}
+
+_CAUSALITY = {
+    "input": Fmi2Causality.input,
+    "output": Fmi2Causality.output,
+    "parameter": Fmi2Causality.parameter,
+}
+
+
+class StepFailure(ArithmeticError):
+    """A step could not be completed; the message names the variable and the time."""
+
+
+class FmuShell:
+    """Mixin for an ``Fmi2Slave``: declare variables, describe them fully, guard the step.
+
+    A shell sets ``description`` and ``internal_names`` and implements ``_start()``
+    (build the physics from the parameters, at exit of initialisation),
+    ``_advance(t, h)`` (integrate one communication step), ``_internal_state()`` /
+    ``_restore_internal_state(values)`` (everything not held in a registered
+    variable, as a list of floats named by ``internal_names``).
+    """
+
+    description = ""
+    internal_names: tuple = ()
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._units: dict[str, str] = {}
+        self._inputs: list[str] = []
+        self._outputs: list[str] = []
+        self._failed = False
+        self._failure = ""
+        self._started = False
+        self._start_time = 0.0
+
+    def _declare(self, name: str, causality: str, unit: str, description: str, start,
+                 kind=Real, tunable: bool = False) -> None:
+        """Set the attribute to its start value and register it with its unit."""
+        if unit not in UNITS:
+            raise KeyError(f"unit {unit!r} of {name} has no UnitDefinition")
+        setattr(self, name, start)
+        kwargs = {"causality": _CAUSALITY[causality], "description": description}
+        if causality == "parameter":
+            kwargs["variability"] = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
+        elif kind is Real:
+            kwargs["variability"] = Fmi2Variability.continuous
+        else:
+            kwargs["variability"] = Fmi2Variability.discrete
+        self.register_variable(kind(name, **kwargs))
+        self._units[name] = unit
+        if causality == "output":
+            self._outputs.append(name)
+        elif causality == "input":
+            self._inputs.append(name)
+
+    # ---- modelDescription -------------------------------------------------------
+    def to_xml(self, model_options=dict()):
+        """pythonfmu's modelDescription plus units, ModelStructure and the source hash."""
+        root = super().to_xml(model_options)
+        root.set("version", f"{PHYSICS_VERSION}+src.{SOURCE_HASH}")
+        root.set("description", f"{type(self).description} (built from sources sha256:{SOURCE_HASH})")
+        self._add_unit_definitions(root)
+        variables = root.find("ModelVariables")
+        outputs = []
+        for index, node in enumerate(variables.findall("ScalarVariable"), start=1):
+            name = node.get("name")
+            unit = self._units.get(name)
+            real = node.find("Real")
+            if real is not None:
+                real.set("unit", unit)
+                if real.get("start") is not None:  # pythonfmu's %.16g does not round-trip
+                    real.set("start", repr(float(getattr(self, name))))
+            if node.get("causality") == "output":
+                outputs.append(index)
+        self._rewrite_model_structure(root, outputs)
+        return root
+
+    def _add_unit_definitions(self, root: Element) -> None:
+        used = sorted(set(self._units.values()))
+        node = Element("UnitDefinitions")
+        for unit in used:
+            unit_node = SubElement(node, "Unit", {"name": unit})
+            SubElement(unit_node, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
+        # FMI 2.0 order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
+        position = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(position, node)
+
+    @staticmethod
+    def _rewrite_model_structure(root: Element, outputs: list[int]) -> None:
+        """Outputs depend on no input (no direct feedthrough); all are initial unknowns."""
+        old = root.find("ModelStructure")
+        if old is not None:
+            root.remove(old)
+        structure = SubElement(root, "ModelStructure")
+        if outputs:
+            out_node = SubElement(structure, "Outputs")
+            init_node = SubElement(structure, "InitialUnknowns")
+            for index in outputs:
+                SubElement(out_node, "Unknown", {"index": str(index), "dependencies": ""})
+                SubElement(init_node, "Unknown", {"index": str(index)})
+
+    # ---- lifecycle ---------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._start_time = float(start_time)
+
+    # No exception may leave these methods: pythonfmu 0.7 turns it into fmi2Fatal and
+    # releases the instance's Python objects twice when the host then frees the
+    # instance, which corrupts the interpreter (docs/fmus.md). Failures are logged at
+    # error level and latched instead; the next doStep reports them.
+    def exit_initialization_mode(self):
+        try:
+            self._start()
+            self._started = True
+            self._check_finite(self._start_time, self._outputs)
+        except Exception as exc:  # noqa: BLE001 - see above
+            self._fail(f"initialisation failed: {exc}")
+
+    def do_step(self, current_time, step_size):
+        if self._failed:
+            self.log(f"{self.instance_name}: refusing to step at t={current_time:.9g} s after "
+                     f"an earlier failure: {self._failure}", Fmi2Status.error)
+            return False
+        try:
+            self._check_finite(current_time, self._inputs, "input")
+            self._advance(current_time, step_size)
+            self._check_finite(current_time + step_size, self._outputs)
+            self._check_internal_finite(current_time + step_size)
+        except StepFailure as exc:
+            return self._fail(str(exc))
+        except Exception as exc:  # noqa: BLE001 - see above
+            return self._fail(f"step from t={current_time:.9g} s failed: {type(exc).__name__}: {exc}")
+        return True
+
+    def _fail(self, message: str) -> bool:
+        """Log at error level, refuse further steps, and report the failed step."""
+        self._failed = True
+        self._failure = message
+        self.log(f"{self.instance_name}: {message}", Fmi2Status.error)
+        return False
+
+    def _check_finite(self, time: float, names, role: str = "output") -> None:
+        for name in names:
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise StepFailure(f"{role} {name} is {value!r} at t={time:.9g} s")
+
+    def _check_internal_finite(self, time: float) -> None:
+        for name, value in zip(self.internal_names, self._internal_state()):
+            if not math.isfinite(value):
+                raise StepFailure(f"internal state {name} is {value!r} at t={time:.9g} s")
+
+    # ---- FMU state ---------------------------------------------------------------
+    def _get_fmu_state(self):
+        state = super()._get_fmu_state()
+        state["_internal"] = [float(v) for v in self._internal_state()] if self._started else None
+        state["_failed"] = self._failed
+        return state
+
+    def _set_fmu_state(self, state):
+        state = dict(state)
+        internal = state.pop("_internal", None)
+        failed = state.pop("_failed", False)
+        super()._set_fmu_state(state)
+        self._failed = failed
+        if internal is not None and self._started:
+            self._restore_internal_state(internal)
+
+
+class SampleClock:
+    """The sample instants t0 + k T_s of a discrete controller, k an integer count.
+
+    Instants are computed, never accumulated, so they do not drift; an instant
+    within 1e-6 T_s of a step's end belongs to the next step.
+    """
+
+    def __init__(self, start_time: float, period: float):
+        self.start_time = start_time
+        self.period = period
+        self.next_index = 0
+
+    def next_due(self, t_end: float):
+        """The next sample instant if it falls before t_end, else None."""
+        instant = self.start_time + self.next_index * self.period
+        return instant if instant < t_end - 1e-6 * self.period else None
+
+    def advance(self) -> None:
+        self.next_index += 1

@@ -1,0 +1,124 @@
+"""Building the FMUs: validity, units, start values, source hash, incremental rebuild."""
+import math
+import shutil
+import zipfile
+from xml.etree import ElementTree
+
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+from cosim.fmu_build import FMU_NAMES, FmuSource, build, built_digest, default_source_dir
+from traction_physics.parameters import (ContactParams, FocParams, MachineParams, RigParams,
+                                         SpeedLoopParams)
+from traction_physics.polach import TABLE1
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_fmpy_validation_reports_no_problem(built_fmus, name):
+    assert validate_fmu(str(built_fmus[name])) == []
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_every_variable_has_a_description_and_every_real_a_unit(built_fmus, name):
+    md = read_model_description(built_fmus[name])
+    units = {u.name for u in md.unitDefinitions}
+    for v in md.modelVariables:
+        assert v.description, v.name
+        if v.type == "Real":
+            assert v.unit in units, v.name
+
+
+def test_units_are_si_with_base_unit_exponents(built_fmus):
+    md = read_model_description(built_fmus["TractionMotor"])
+    base = {u.name: u.baseUnit for u in md.unitDefinitions}
+    assert (base["V"].kg, base["V"].m, base["V"].s, base["V"].A) == (1, 2, -3, -1)
+    unit = {v.name: v.unit for v in md.modelVariables}
+    assert unit["T_e"] == "N.m" and unit["psi_r"] == "Wb" and unit["omega_motor"] == "rad/s"
+
+
+def _starts(path):
+    return {v.name: v.start for v in read_model_description(path).modelVariables}
+
+
+def test_parameter_start_values_are_the_documented_parameter_set(built_fmus):
+    motor = _starts(built_fmus["TractionMotor"])
+    m, f = MachineParams(), FocParams()
+    for name in ("L_m", "L_s", "L_r", "R_s", "R_r"):
+        assert float(motor[name]) == getattr(m, name)
+    assert int(motor["pole_pairs"]) == m.pole_pairs
+    for name in ("psi_r_ref", "current_bandwidth", "sample_time", "U_max", "I_max"):
+        assert float(motor[name]) == getattr(f, name)
+    rig = _starts(built_fmus["RollerRig"])
+    r, c, dry = RigParams(), ContactParams(), TABLE1["dry"]
+    for name in ("R_wheel", "R_roller", "gear_ratio", "J_motor", "J_wheel", "J_roller", "F_N"):
+        assert float(rig[name]) == getattr(r, name)
+    for name in ("G", "a", "b", "C11", "creep_speed_floor"):
+        assert float(rig[name]) == getattr(c, name)
+    for name in ("mu0", "A", "B", "k_A", "k_S"):
+        assert float(rig[name]) == getattr(dry, name)
+    ctrl = _starts(built_fmus["ReadhesionController"])
+    s = SpeedLoopParams()
+    for name in ("K_p", "K_i", "T_max", "sample_time"):
+        assert float(ctrl[name]) == getattr(s, name)
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_outputs_have_no_direct_feedthrough_and_are_initial_unknowns(built_fmus, name):
+    md = read_model_description(built_fmus[name])
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    assert [u.variable for u in md.outputs] == outputs
+    assert all(u.dependencies == [] for u in md.outputs)
+    assert {u.variable.name for u in md.initialUnknowns} == {v.name for v in outputs}
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_fmu_records_the_hash_of_its_sources(built_fmus, name):
+    digest = FmuSource(name, default_source_dir()).digest()
+    md = read_model_description(built_fmus[name])
+    assert md.version.endswith(f"+src.{digest}")
+    assert digest in md.description
+    assert built_digest(built_fmus[name]) == digest
+
+
+def test_bundled_modules_carry_the_hash_and_no_unhashed_import_remains(built_fmus):
+    path = built_fmus["RollerRig"]
+    digest = built_digest(path)
+    with zipfile.ZipFile(path) as archive:
+        names = archive.namelist()
+        module = archive.read("resources/slavemodule.txt").decode().strip()
+        script = archive.read(f"resources/{module}.py").decode()
+    assert module == f"RollerRig_{digest}"
+    assert f"resources/traction_physics_{digest}/polach.py" in names
+    assert f"resources/fmu_support_{digest}.py" in names
+    assert "from traction_physics." not in script and "from fmu_support " not in script
+    assert f"from traction_physics_{digest}.mechanics import" in script
+
+
+def test_build_skips_up_to_date_fmus_and_rebuilds_changed_ones(tmp_path):
+    source = tmp_path / "src"
+    shutil.copytree(default_source_dir(), source, ignore=shutil.ignore_patterns("__pycache__"))
+    out = tmp_path / "fmus"
+    first, rebuilt = build("RollerRig", out, source)
+    assert rebuilt
+    mtime = first.stat().st_mtime_ns
+    _, rebuilt = build("RollerRig", out, source)
+    assert not rebuilt and first.stat().st_mtime_ns == mtime
+    # a change in a bundled physics file changes the hash and forces a rebuild
+    polach = source / "traction_physics" / "polach.py"
+    polach.write_text(polach.read_text() + "\n# changed\n")
+    old_digest = built_digest(first)
+    _, rebuilt = build("RollerRig", out, source)
+    assert rebuilt and built_digest(first) != old_digest
+    # the motor does not bundle anything that changed... but it does bundle physics:
+    # a change to another FMU's script leaves this one alone
+    script = source / "TractionMotor.py"
+    script.write_text(script.read_text() + "\n# changed\n")
+    _, rebuilt = build("RollerRig", out, source)
+    assert not rebuilt
+
+
+def test_unknown_fmu_name_is_a_clear_error(tmp_path):
+    from cosim.errors import InputError
+    with pytest.raises(InputError, match="Nonexistent.py does not exist"):
+        build("Nonexistent", tmp_path)
