@@ -122,3 +122,12 @@ def test_unknown_fmu_name_is_a_clear_error(tmp_path):
     from cosim.errors import InputError
     with pytest.raises(InputError, match="Nonexistent.py does not exist"):
         build("Nonexistent", tmp_path)
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_every_variable_is_documented_in_docs_fmus_md(built_fmus, name):
+    from pathlib import Path
+    text = (Path(__file__).parent.parent / "docs" / "fmus.md").read_text()
+    section = text.split(f"### {name}\n", 1)[1].split("\n### ", 1)[0]
+    for v in read_model_description(built_fmus[name]).modelVariables:
+        assert f"| `{v.name}` |" in section, f"{name}.{v.name} missing from docs/fmus.md"
