@@ -125,5 +125,127 @@ def build(names, out, source, force):
         click.echo(f"{path}  {state}  (sources sha256:{built_digest(path)})")
 
 
+def _parse_assignments(values, option: str) -> dict[str, str]:
+    result = {}
+    for text in values:
+        name, eq, value = text.partition("=")
+        if not eq or not name or not value:
+            raise InputError(f"{option} {text!r}: expected NAME=VALUE")
+        result[name.strip()] = value.strip()
+    return result
+
+
+def _overrides(set_values, stop_time, steps, out):
+    from .scenario import Overrides
+
+    step_values = {}
+    for name, value in _parse_assignments(steps, "--step").items():
+        try:
+            step_values[name] = float(value)
+        except ValueError:
+            raise InputError(f"--step {name}={value}: expected a number of seconds") from None
+    return Overrides(set=_parse_assignments(set_values, "--set"), stop_time=stop_time,
+                     steps=step_values, out=out)
+
+
+def _echo_warnings(warnings) -> None:
+    for w in warnings:
+        click.echo(f"cosim: warning: {w}", err=True)
+
+
+@main.command()
+@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Result CSV (default: the scenario's output.csv).")
+@click.option("--set", "set_values", multiple=True, metavar="INSTANCE.VARIABLE=VALUE",
+              help="Set a parameter or hold an input at a value; repeatable.")
+@click.option("--stop-time", type=float, default=None, help="Override stop_time [s].")
+@click.option("--step", "steps", multiple=True, metavar="INSTANCE=SECONDS",
+              help="Override an FMU's communication step; repeatable.")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="Stop the run after this many wall-clock seconds.")
+@click.option("--force", is_flag=True, help="Overwrite an output file that is not a cosim result.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet):
+    """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
+    from .study import is_study, run_study
+
+    overrides = _overrides(set_values, stop_time, steps, out)
+    progress = False if quiet else None
+    if is_study(scenario):
+        result = run_study(scenario, overrides, force=force, progress=progress, timeout=timeout,
+                           echo=click.echo, warn=_echo_warnings)
+        sys.exit(0 if result else 1)
+    from .run import run_scenario
+    from .scenario import load_scenario
+
+    loaded = load_scenario(scenario, overrides)
+    _echo_warnings(loaded.warnings)
+    summary = run_scenario(scenario, force=force, progress=progress, timeout=timeout, scenario=loaded)
+    _print_summary(summary)
+    sys.exit(0 if summary.status.completed else 1)
+
+
+def _print_summary(summary) -> None:
+    from .reference_report import key_figures
+
+    s = summary.status
+    click.echo(f"{summary.scenario.name}: {s.status} at t={s.time_reached:.6g} s; "
+               f"{s.rows} rows in {summary.csv}")
+    click.echo(f"  wall time {s.wall_time:.2f} s, real-time factor {summary.real_time_factor:.2f}")
+    if not s.completed:
+        click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
+        return
+    import pandas as pd
+
+    for line in key_figures(pd.read_csv(summary.csv)):
+        click.echo(f"  {line}")
+    for figure in summary.figures:
+        click.echo(f"  figure {figure}")
+
+
+@main.command()
+@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
+def validate(scenario):
+    """Check a SCENARIO (or study) against the schema and its FMUs, without running it."""
+    from .study import is_study, validate_study
+
+    if is_study(scenario):
+        for warning_list in validate_study(scenario):
+            _echo_warnings(warning_list)
+        click.echo(f"{scenario}: valid study")
+        return
+    from .scenario import load_scenario
+
+    loaded = load_scenario(scenario)
+    _echo_warnings(loaded.warnings)
+    steps = ", ".join(f"{n} {f.step_ns / 1e9:g} s" for n, f in loaded.fmus.items())
+    click.echo(f"{scenario}: valid ({len(loaded.fmus)} FMUs: {steps}; {loaded.algorithm}; "
+               f"{loaded.start_time:g} to {loaded.stop_time:g} s)")
+
+
+@main.command()
+@click.argument("fmu", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--markdown", is_flag=True, help="As a Markdown table (as in docs/fmus.md).")
+def info(fmu, markdown):
+    """List the variables of an FMU: causality, type, unit, start, description."""
+    from .fmu_info import describe, markdown_table
+
+    click.echo(markdown_table(fmu) if markdown else describe(fmu))
+
+
+@main.command()
+@click.argument("csv", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("columns", nargs=-1)
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="PNG to write (default: beside the CSV).")
+def plot(csv, columns, out):
+    """Plot COLUMNS (default: all) of a result CSV against time."""
+    from .plotting import plot_csv
+
+    path = plot_csv(csv, columns, out or csv.with_suffix(".png"))
+    click.echo(f"wrote {path}")
+
+
 if __name__ == "__main__":
     main()

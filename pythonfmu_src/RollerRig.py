@@ -1,14 +1,18 @@
 """Roller rig FMU: wheelset-roller mechanics (eq. 2-1 to 2-3, consistent torque
 balance) and Polach creep force (eq. 2-8 to 2-12).
 
-The input T_e and the friction inputs are held over a communication step,
-which is cut into equal internal steps of at most ``step_size``; each is
-integrated by the L-stable rig integrator (docs/numerics.md), stable for the
-stiff creep mode at any speed.
+The friction inputs are held over a communication step, which is cut into equal
+internal steps of at most ``step_size``; each is integrated by the L-stable rig
+integrator (docs/numerics.md), stable for the stiff creep mode at any speed.
+
+The torque over a step is either T_e held (``torque_profile`` 0, for any host),
+or the quadratic through the motor's T_e_start, T_e_mean and T_e (``torque_profile``
+1): it delivers the motor's impulse exactly and resolves a torque rise inside a
+step (docs/master-algorithm.md).
 """
 import math
 
-from pythonfmu import Fmi2Slave
+from pythonfmu import Fmi2Slave, Integer
 
 from fmu_support import FmuShell
 from traction_physics.mechanics import RigIntegrator, outputs
@@ -29,7 +33,9 @@ class RollerRig(FmuShell, Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         d = self._declare
-        d("T_e", "input", "N.m", "Electromagnetic torque of the traction motor", 0.0)
+        d("T_e", "input", "N.m", "Electromagnetic torque of the traction motor (at the end of its step)", 0.0)
+        d("T_e_mean", "input", "N.m", "Mean motor torque over the step (torque_profile 1)", 0.0)
+        d("T_e_start", "input", "N.m", "Motor torque at the start of the step (torque_profile 1)", 0.0)
         d("mu0", "input", "1", "Friction coefficient mu0 (eq. 2-10)", _DRY.mu0)
         d("k_A", "input", "1", "Polach reduction factor in the adhesion area (eq. 2-8)", _DRY.k_A)
         d("k_S", "input", "1", "Polach reduction factor in the slip area (eq. 2-8)", _DRY.k_S)
@@ -60,6 +66,8 @@ class RollerRig(FmuShell, Fmi2Slave):
           _C.creep_speed_floor)
         d("omega_motor_start", "parameter", "rad/s", "Motor speed at the start; the roller starts without slip",
           2.0 * math.pi)
+        d("torque_profile", "parameter", "1", "Torque over a step: 0 hold T_e; 1 quadratic through "
+          "T_e_start, T_e_mean, T_e", 0, kind=Integer)
         d("step_size", "parameter", "s", "Largest internal integration step (docs/numerics.md)",
           DEFAULT_STEP_SIZE)
 
@@ -71,6 +79,8 @@ class RollerRig(FmuShell, Fmi2Slave):
                                       creep_speed_floor=self.creep_speed_floor)
         if not (self.step_size > 0 and math.isfinite(self.step_size)):
             raise ValueError(f"parameter step_size must be > 0 s, got {self.step_size!r}")
+        if self.torque_profile not in (0, 1):
+            raise ValueError(f"parameter torque_profile must be 0 or 1, got {self.torque_profile!r}")
         self._integrator = RigIntegrator(self._rig, self._contact)
         self._friction_inputs = None
         ratio = self._rig.R_wheel / (self._rig.gear_ratio * self._rig.R_roller)
@@ -89,11 +99,23 @@ class RollerRig(FmuShell, Fmi2Slave):
         cond = self._condition()
         n = max(1, math.ceil(h / self.step_size - 1e-9))
         dt = h / n
+        T0, b1, c = self._torque_polynomial(h)
         w_m, w_r = self._w
+        step = self._integrator.step
         for k in range(n):
-            w_m, w_r = self._integrator.step(cond, self.T_e, w_m, w_r, dt, t + k * dt)
+            s = k * dt  # the polynomial re-expanded about this internal step's start
+            w_m, w_r = step(cond, T0 + s * (b1 + s * c), w_m, w_r, dt, t + s, b1 + 2.0 * c * s, c)
         self._w = [w_m, w_r]
         self._update_outputs()
+
+    def _torque_polynomial(self, h):
+        """(T0, b1, c) of the torque T(s) = T0 + b1 s + c s^2 over the step: T_e held, or the
+        quadratic with T(0) = T_e_start, T(h) = T_e and mean T_e_mean."""
+        if self.torque_profile == 0:
+            return self.T_e, 0.0, 0.0
+        T0, T1, mean = self.T_e_start, self.T_e, self.T_e_mean
+        c = 3.0 * (T0 + T1 - 2.0 * mean) / (h * h)
+        return T0, (T1 - T0) / h - c * h, c
 
     def _update_outputs(self):
         r = outputs(self._rig, self._contact, self._condition(), *self._w)

@@ -39,6 +39,10 @@ class TractionMotor(FmuShell, Fmi2Slave):
         d("u_alpha", "output", "V", "Stator voltage, alpha axis, held over the current sample", 0.0)
         d("u_beta", "output", "V", "Stator voltage, beta axis, held over the current sample", 0.0)
         d("T_e", "output", "N.m", "Electromagnetic torque (eq. 3-12 with P = 3/2 n_p)", 0.0)
+        d("T_e_mean", "output", "N.m", "Mean electromagnetic torque over the last communication step "
+          "(for the rig's quadratic torque profile, docs/master-algorithm.md)", 0.0)
+        d("T_e_start", "output", "N.m", "Electromagnetic torque at the start of the last communication step",
+          0.0)
         d("psi_r", "output", "Wb", "True rotor flux magnitude", 0.0)
         d("L_m", "parameter", "H", "Magnetising inductance", _M.L_m)
         d("L_s", "parameter", "H", "Stator inductance", _M.L_s)
@@ -71,10 +75,13 @@ class TractionMotor(FmuShell, Fmi2Slave):
             self._x = [0.0, 0.0, 0.0, 0.0]
         self._u = [0.0, 0.0]
         self._update_outputs()
+        self.T_e_mean = self.T_e_start = self.T_e
 
     def _advance(self, t, h):
         t_end = t + h
         now = t
+        self._impulse = 0.0
+        self.T_e_start = self.T_e
         while (instant := self._clock.next_due(t_end)) is not None:
             if instant > now:
                 self._integrate(instant - now)
@@ -84,10 +91,15 @@ class TractionMotor(FmuShell, Fmi2Slave):
         if t_end > now:
             self._integrate(t_end - now)
         self._update_outputs()
+        self.T_e_mean = self._impulse / h
 
     def _integrate(self, dt):
-        omega_r = self._k.pole_pairs * self.omega_motor
-        self._x = list(machine.step_exact(self._k, *self._x, omega_r, *self._u, dt))
+        """Exact step of the machine, and the torque impulse over it by Simpson's rule."""
+        k, omega_r = self._k, self._k.pole_pairs * self.omega_motor
+        T_start = machine.torque(k, *self._x)
+        x_mid = machine.step_exact(k, *self._x, omega_r, *self._u, 0.5 * dt)
+        self._x = list(machine.step_exact(k, *x_mid, omega_r, *self._u, 0.5 * dt))
+        self._impulse += dt / 6.0 * (T_start + 4.0 * machine.torque(k, *x_mid) + machine.torque(k, *self._x))
 
     def _update_outputs(self):
         i_alpha, i_beta, psi_alpha, psi_beta = self._x

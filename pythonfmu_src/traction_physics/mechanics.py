@@ -92,22 +92,34 @@ class RigIntegrator:
         self._force_per_torque = rig.gear_ratio / rig.R_wheel
 
     def step(self, cond: PolachCondition, T_e: float, omega_motor: float,
-             omega_roller: float, h: float, time: float = float("nan")) -> tuple[float, float]:
-        """New (omega_motor, omega_roller) after h seconds [rad/s]."""
+             omega_roller: float, h: float, time: float = float("nan"),
+             T_rate: float = 0.0, T_curvature: float = 0.0) -> tuple[float, float]:
+        """New (omega_motor, omega_roller) after h seconds [rad/s].
+
+        The torque over the step is T_e + T_rate s + T_curvature s^2 (s from the step's
+        start; constant by default). Each stage sees the torque at its own time, and
+        the momentum takes the torque's exact integral.
+        """
         v_w = self._wheel_speed_per_omega * omega_motor
         v_r = self.rig.R_roller * omega_roller
         P0 = self._M_w * v_w + self._M_r * v_r
         dv0 = v_r - v_w
-        P_rate = self._force_per_torque * T_e  # dP/dt, exact for T_e held
-        forcing = P_rate / self._M_w  # the part of d(dv)/dt that T_e drives
+        k_T = self._force_per_torque  # dP/dt = (i / R_wheel) T_e
+
+        def impulse(s):
+            return k_T * s * (T_e + s * (0.5 * T_rate + s * T_curvature / 3.0))
+
+        def forcing(s):  # the part of d(dv)/dt that T_e drives
+            return k_T * (T_e + s * (T_rate + s * T_curvature)) / self._M_w
+
         gh = _GAMMA * h
         # stage 1 at t + gamma h
-        dv1 = self._solve_stage(cond, dv0, P0 + gh * P_rate, gh, forcing, time)
+        dv1 = self._solve_stage(cond, dv0, P0 + impulse(gh), gh, forcing(gh), time)
         k1 = (dv1 - dv0) / gh
         # stage 2 at t + h (stiffly accurate: the stage value is the result)
         base = dv0 + (1.0 - _GAMMA) * h * k1
-        dv2 = self._solve_stage(cond, base, P0 + h * P_rate, gh, forcing, time)
-        P1 = P0 + h * P_rate
+        P1 = P0 + impulse(h)
+        dv2 = self._solve_stage(cond, base, P1, gh, forcing(h), time)
         v_w1 = (P1 - self._M_r * dv2) / self._M
         v_r1 = v_w1 + dv2
         return v_w1 / self._wheel_speed_per_omega, v_r1 / self.rig.R_roller

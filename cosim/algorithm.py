@@ -1,0 +1,136 @@
+"""Fixed-step, multi-rate co-simulation algorithms: Gauss-Seidel and Jacobi.
+
+Time is an integer count of base steps (ticks). Node n steps every ``ticks``
+base steps; at tick k it is *due* if k is a multiple of its ticks. Exchange
+rules (docs/master-algorithm.md):
+
+- Hold: an input keeps the value it was given at the start of the receiving
+  node's step for that whole step (zero-order hold); there is no extrapolation.
+- Jacobi: every due node takes its inputs before any node steps, from the
+  outputs as they were at tick k: a producer that is in the middle of a longer
+  step gives the value from the start of that step.
+- Gauss-Seidel: due nodes step one after another in the given order, and each
+  takes the newest outputs, including those just computed at this tick by a
+  node earlier in the order.
+
+A node keeps its outputs at the end of its last step (``current``, valid from
+tick ``tick``) and at its start (``previous``), which is all both rules need.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Protocol, Sequence
+
+
+class Steppable(Protocol):
+    """What the algorithm needs of a simulator."""
+
+    name: str
+
+    def write_inputs(self, values: Sequence[float]) -> None: ...
+
+    def step(self, time: float, step_size: float) -> None: ...
+
+    def read_outputs(self) -> list[float]: ...
+
+
+@dataclass
+class FromOutput:
+    """An input fed by output ``slot`` of another node."""
+
+    node: "Node"
+    slot: int
+
+
+@dataclass
+class FromSignal:
+    """An input fed by a function of time."""
+
+    signal: Callable[[float], float]
+
+
+@dataclass
+class Node:
+    sim: Steppable
+    ticks: int
+    sources: list = field(default_factory=list)  # one FromOutput / FromSignal per input slot
+    override: dict[int, float] = field(default_factory=dict)
+    bias: dict[int, float] = field(default_factory=dict)
+    current: list[float] = field(default_factory=list)
+    previous: list[float] = field(default_factory=list)
+    tick: int = 0
+    last_inputs: list[float] = field(default_factory=list)
+
+    def start(self, outputs: list[float], inputs: list[float]) -> None:
+        self.current = list(outputs)
+        self.previous = list(outputs)
+        self.tick = 0
+        self.last_inputs = list(inputs)
+
+    def output_as_of(self, slot: int, k: int) -> float:
+        """The value of output ``slot`` at tick k (held from the start of a step in progress)."""
+        return self.current[slot] if self.tick <= k else self.previous[slot]
+
+
+class Algorithm:
+    """Advances every node from tick k to k + 1 (of the base step)."""
+
+    newest_outputs = False  # Gauss-Seidel reads outputs computed at this very tick
+
+    def __init__(self, nodes: list[Node], base_ns: int, start_ns: int = 0):
+        self.nodes = nodes
+        self.base_ns = base_ns
+        self.start_ns = start_ns
+
+    def time(self, k: int) -> float:
+        """Tick k in seconds, computed from integer nanoseconds: the grid never drifts."""
+        return (self.start_ns + k * self.base_ns) / 1e9
+
+    def inputs(self, node: Node, k: int, t: float) -> list[float]:
+        values = []
+        newest = self.newest_outputs
+        for slot, source in enumerate(node.sources):
+            if isinstance(source, FromOutput):
+                p = source.node
+                value = p.current[source.slot] if newest or p.tick <= k else p.previous[source.slot]
+            else:
+                value = source.signal(t)
+            if slot in node.override:
+                value = node.override[slot]
+            if slot in node.bias:
+                value += node.bias[slot]
+            values.append(value)
+        return values
+
+    def _advance(self, node: Node, values: list[float], k: int, t: float) -> None:
+        node.sim.write_inputs(values)
+        node.last_inputs = values
+        node.sim.step(t, node.ticks * self.base_ns / 1e9)
+        node.previous = node.current
+        node.current = node.sim.read_outputs()
+        node.tick = k + node.ticks
+
+    def step(self, k: int) -> None:
+        raise NotImplementedError
+
+
+class GaussSeidel(Algorithm):
+    newest_outputs = True
+
+    def step(self, k: int) -> None:
+        t = self.time(k)
+        for node in self.nodes:  # in the stepping order
+            if k % node.ticks == 0:
+                self._advance(node, self.inputs(node, k, t), k, t)
+
+
+class Jacobi(Algorithm):
+    def step(self, k: int) -> None:
+        t = self.time(k)
+        due = [node for node in self.nodes if k % node.ticks == 0]
+        values = [self.inputs(node, k, t) for node in due]
+        for node, inputs in zip(due, values):
+            self._advance(node, inputs, k, t)
+
+
+ALGORITHMS = {"gauss-seidel": GaussSeidel, "jacobi": Jacobi}

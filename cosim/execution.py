@@ -1,0 +1,230 @@
+"""One co-simulation run of a resolved scenario: set up, initialise, step, record, close.
+
+The loop itself is short (``Execution.run``): apply the scenario events due at
+this tick, record a row when the output grid says so, let the algorithm step.
+Recording and progress are observers; events are a manipulator. Every FMU is
+terminated and freed on every path out, errors and interrupts included.
+"""
+from __future__ import annotations
+
+import time as wallclock
+from dataclasses import dataclass
+from typing import Callable, Optional, Protocol
+
+from .algorithm import ALGORITHMS, FromOutput, FromSignal, Node
+from .errors import RunError
+from .scenario import Scenario
+from .signals import Constant
+from .simulator import Simulator
+
+
+class Observer(Protocol):
+    def on_row(self, time: float, values: list[float]) -> None: ...
+
+    def on_progress(self, time: float) -> None: ...
+
+
+class _FmuAdapter:
+    """A Simulator seen by the algorithm: fixed lists of driven inputs and read outputs."""
+
+    def __init__(self, sim: Simulator, input_names: list[str], output_names: list[str]):
+        self.name = sim.name
+        self.sim = sim
+        self.input_names = input_names
+        self.output_names = output_names
+        self._in = sim.batch(input_names, getter=False) if input_names else None
+        self._out = sim.batch(output_names, getter=True) if output_names else None
+
+    def write_inputs(self, values):
+        if self._in is not None:
+            self._in.write(values)
+
+    def step(self, time, step_size):
+        self.sim.step(time, step_size)
+
+    def read_outputs(self):
+        return self._out.read() if self._out is not None else []
+
+
+@dataclass
+class RunStatus:
+    completed: bool
+    status: str  # completed, failed, interrupted, timeout
+    message: str
+    time_reached: float
+    rows: int
+    wall_time: float
+    doStep_seconds: dict
+
+
+class StopRequested(Exception):
+    """Raised by a signal handler to stop a run cleanly (SIGTERM)."""
+
+
+class Execution:
+    def __init__(self, scenario: Scenario, simulators: dict[str, Simulator]):
+        self.scenario = scenario
+        self.simulators = simulators
+        self._build_nodes()
+        self._events = sorted(scenario.events, key=lambda e: e.time)
+        self._next_event = 0
+
+    # ---- wiring -----------------------------------------------------------------
+    def _build_nodes(self) -> None:
+        sc = self.scenario
+        driven: dict[str, dict[str, object]] = {name: {} for name in sc.fmus}
+        for c in sc.connections:
+            driven[c.target[0]][c.target[1]] = c.source
+        for s in sc.inputs:
+            driven[s.target[0]][s.target[1]] = s.signal
+        for e in sc.events:  # an event target without a source holds its start value
+            var = sc.fmus[e.target[0]].variables[e.target[1]]
+            start = var.start if var.start is not None else 0.0
+            driven[e.target[0]].setdefault(e.target[1], Constant(float(start)))
+        needed: dict[str, list[str]] = {name: [] for name in sc.fmus}
+        for c in sc.connections:
+            if c.source[1] not in needed[c.source[0]]:
+                needed[c.source[0]].append(c.source[1])
+        for inst, var in sc.output.columns:
+            if sc.fmus[inst].variables[var].causality == "output" and var not in needed[inst]:
+                needed[inst].append(var)
+        self.adapters = {name: _FmuAdapter(self.simulators[name], list(driven[name]), needed[name])
+                         for name in sc.fmus}
+        self.nodes = {name: Node(self.adapters[name], sc.fmus[name].step_ns // sc.base_ns)
+                      for name in sc.fmus}
+        for name, node in self.nodes.items():
+            for var, source in driven[name].items():
+                if isinstance(source, tuple):
+                    producer = self.nodes[source[0]]
+                    node.sources.append(FromOutput(producer, self.adapters[source[0]].output_names.index(source[1])))
+                else:
+                    node.sources.append(FromSignal(source))
+        order = [self.nodes[n] for n in sc.order]
+        self.algorithm = ALGORITHMS[sc.algorithm](order, sc.base_ns, sc.start_ns)
+
+    # ---- initialisation ---------------------------------------------------------
+    def initialise(self) -> None:
+        """Parameters and start values in initialisation mode, connected inputs propagated in
+        dependency order, then exit; the first step takes the outputs computed at exit."""
+        sc = self.scenario
+        for name in sc.order:
+            sim = self.simulators[name]
+            sim.setup(sc.start_time)
+            sim.set_values(sc.fmus[name].parameters)
+        self._apply_events(0)
+        for name in sc.order:
+            node, adapter = self.nodes[name], self.adapters[name]
+            values = self._initial_inputs(node)
+            if adapter.input_names:
+                adapter.sim.set_values(dict(zip(adapter.input_names, values)))
+        for name in sc.order:
+            self.simulators[name].exit_initialization()
+        for name in sc.order:
+            node = self.nodes[name]
+            node.start(self.adapters[name].read_outputs(), self._initial_inputs(node))
+        self._constants = self._read_constants()
+
+    def _initial_inputs(self, node: Node) -> list[float]:
+        values = []
+        for slot, source in enumerate(node.sources):
+            if isinstance(source, FromOutput):
+                p = source.node.sim
+                value = p.sim.get_values([p.output_names[source.slot]])[0]
+            else:
+                value = source.signal(self.scenario.start_time)
+            value = node.override.get(slot, value) + node.bias.get(slot, 0.0)
+            values.append(value)
+        return values
+
+    def _read_constants(self) -> dict[tuple[str, str], float]:
+        """Recorded variables that are neither driven inputs nor read outputs (parameters)."""
+        constants = {}
+        for inst, var in self.scenario.output.columns:
+            a = self.adapters[inst]
+            if var not in a.output_names and var not in a.input_names:
+                constants[(inst, var)] = float(self.simulators[inst].get_values([var])[0])
+        return constants
+
+    # ---- manipulator: scenario events --------------------------------------------
+    def _apply_events(self, k: int) -> None:
+        t = self.algorithm.time(k)
+        while self._next_event < len(self._events) and self._events[self._next_event].time <= t + 1e-9:
+            e = self._events[self._next_event]
+            node = self.nodes[e.target[0]]
+            slot = self.adapters[e.target[0]].input_names.index(e.target[1])
+            if e.action == "override":
+                node.override[slot] = e.value
+            elif e.action == "bias":
+                node.bias[slot] = e.value
+            else:
+                node.override.pop(slot, None)
+                node.bias.pop(slot, None)
+            self._next_event += 1
+
+    # ---- recording --------------------------------------------------------------
+    def _row_reader(self) -> Callable[[int], list[float]]:
+        getters = []
+        for inst, var in self.scenario.output.columns:
+            node, a = self.nodes[inst], self.adapters[inst]
+            if var in a.output_names:
+                slot = a.output_names.index(var)
+                getters.append(lambda k, n=node, s=slot: n.output_as_of(s, k))
+            elif var in a.input_names:
+                slot = a.input_names.index(var)
+                getters.append(lambda k, n=node, s=slot: n.last_inputs[s])
+            else:
+                value = self._constants[(inst, var)]
+                getters.append(lambda k, v=value: v)
+        return lambda k: [g(k) for g in getters]
+
+    # ---- the loop ---------------------------------------------------------------
+    def run(self, observers: list, timeout: Optional[float] = None,
+            progress_every: int = 1000) -> RunStatus:
+        sc = self.scenario
+        n_ticks = (sc.stop_ns - sc.start_ns) // sc.base_ns
+        out_every = sc.output.interval_ns // sc.base_ns
+        row = self._row_reader()
+        started = wallclock.perf_counter()
+        rows, k = 0, 0
+        status, message = "completed", ""
+        try:
+            for k in range(n_ticks):
+                self._apply_events(k)
+                if k % out_every == 0:
+                    self._emit(observers, k, row(k))
+                    rows += 1
+                self.algorithm.step(k)
+                if k % progress_every == 0:
+                    for o in observers:
+                        o.on_progress(self.algorithm.time(k))
+                    if timeout is not None and wallclock.perf_counter() - started > timeout:
+                        raise RunError(f"wall-clock timeout of {timeout:g} s exceeded at "
+                                       f"t={self.algorithm.time(k):.9g} s")
+            else:
+                k = n_ticks
+                self._emit(observers, k, row(k))
+                rows += 1
+        except RunError as exc:
+            status, message = ("timeout" if "wall-clock timeout" in str(exc) else "failed"), str(exc)
+        except (KeyboardInterrupt, StopRequested) as exc:
+            status, message = "interrupted", f"interrupted ({type(exc).__name__}) at t={self.algorithm.time(k):.9g} s"
+        for o in observers:
+            o.on_progress(self.algorithm.time(k))
+        return RunStatus(completed=status == "completed", status=status, message=message,
+                         time_reached=self.algorithm.time(k), rows=rows,
+                         wall_time=wallclock.perf_counter() - started, doStep_seconds={})
+
+    def _emit(self, observers, k: int, values: list[float]) -> None:
+        t = self.algorithm.time(k)
+        for o in observers:
+            o.on_row(t, values)
+
+    def close(self) -> list[str]:
+        """Terminate and free every FMU; returns the problems met while doing so."""
+        problems = []
+        for name, sim in self.simulators.items():
+            try:
+                sim.close()
+            except Exception as exc:  # keep freeing the others
+                problems.append(f"{name}: closing failed: {exc}")
+        return problems
