@@ -20,7 +20,9 @@ DEFAULT_REFERENCE_OUT = Path("results/paper-reference.csv")
 
 
 def _fail(message: str, code: int) -> None:
-    click.echo(f"cosim: error: {message}", err=True)
+    """Every problem on a line of its own, each line complete."""
+    for line in str(message).splitlines() or [""]:
+        click.echo(f"cosim: error: {line}", err=True)
     sys.exit(code)
 
 

@@ -340,8 +340,14 @@ class _Resolver:
         specs = dict(self.doc.get("inputs", {}))
         for text, value in self.overrides.set.items():
             port = self.port(f"--set {text}", text, loaded)
-            if port is not None and self.variable(port, loaded).causality == "input":
+            if port is None:
+                continue
+            causality = self.variable(port, loaded).causality
+            if causality == "input":
                 specs[text] = _parse_override(value, f"--set {text}", self)
+            elif causality != "parameter":
+                self.problem(f"--set {text}", f"{text} is {_article(causality)}; only parameters "
+                             f"and inputs can be set")
         for text, spec in specs.items():
             where = f"inputs.{text}" if not text.startswith("--") else text
             port = self.port(where, text, loaded)

@@ -54,3 +54,106 @@ def test_build_writes_three_fmus_then_reports_them_up_to_date(tmp_path):
 def test_build_of_an_unknown_fmu_is_bad_input():
     result = cosim("build", "Pantograph")
     assert result.returncode == 2 and "unknown FMU 'Pantograph'" in result.stderr
+
+
+# ---- run, validate, info, plot -------------------------------------------------------
+import json
+import shutil
+from pathlib import Path
+
+from scenario_util import PROJECT, plant_step_document, write_scenario
+
+
+def _scenario(built_fmus, folder, **changes):
+    doc = plant_step_document(built_fmus)
+    doc["output"]["csv"] = str(folder / "out.csv")
+    doc.update(changes)
+    return write_scenario(folder, doc)
+
+
+def test_run_writes_csv_and_metadata_and_prints_a_summary(built_fmus, tmp_path):
+    result = cosim("run", "--quiet", str(_scenario(built_fmus, tmp_path)))
+    assert result.returncode == 0, result.stderr
+    assert "completed at t=0.04 s" in result.stdout and "real-time factor" in result.stdout
+    assert "peak |creepage|" in result.stdout
+    assert pd.read_csv(tmp_path / "out.csv")["time"].iloc[-1] == pytest.approx(0.04)
+    assert json.loads((tmp_path / "out.meta.json").read_text())["completed"] is True
+
+
+def test_run_options_set_stop_time_step_and_out(built_fmus, tmp_path):
+    out = tmp_path / "elsewhere" / "custom.csv"
+    result = cosim("run", "--quiet", str(_scenario(built_fmus, tmp_path)), "--out", str(out),
+                   "--stop-time", "0.02", "--step", "controller=2e-4", "--set", "rig.mu0=0.3",
+                   "--set", "rig.F_N=4000")
+    assert result.returncode == 0, result.stderr
+    frame = pd.read_csv(out)
+    assert frame["time"].iloc[-1] == pytest.approx(0.02)
+    assert (frame["rig.mu0"] == 0.3).all()
+    meta = json.loads(out.with_suffix(".meta.json").read_text())
+    assert meta["fmus"]["controller"]["step"] == 2e-4
+    assert meta["fmus"]["rig"]["parameters"]["F_N"] == 4000.0
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--set", "rig.mu00=0.3"], "rig has no variable 'mu00' (did you mean 'mu0'?)"),
+    (["--set", "rig.mu0"], "--set 'rig.mu0': expected NAME=VALUE"),
+    (["--step", "motr=1e-4"], "--step motr: unknown instance (did you mean 'motor'?)"),
+    (["--stop-time", "-1"], "stop_time: must be after start_time"),
+    (["--set", "rig.creepage=1"], "rig.creepage is an output"),
+])
+def test_bad_run_options_are_bad_input(built_fmus, tmp_path, args, fragment):
+    result = cosim("run", "--quiet", str(_scenario(built_fmus, tmp_path)), *args)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert fragment in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "out.csv").exists()
+
+
+def test_failed_run_exits_1_naming_instance_and_time(built_fmus, tmp_path):
+    events = [{"time": 0.002, "variable": "motor.T_e_ref", "action": "override", "value": float("inf")}]
+    result = cosim("run", "--quiet", str(_scenario(built_fmus, tmp_path, events=events)))
+    assert result.returncode == 1
+    assert "run failed: motor: fmi2DoStep at t=0.002 s returned discard" in result.stderr
+    assert "input T_e_ref is inf" in result.stderr
+
+
+def test_info_lists_variables_with_units(built_fmus):
+    result = cosim("info", str(built_fmus["RollerRig"]))
+    assert result.returncode == 0
+    assert "creep_force" in result.stdout and "N.m" in result.stdout and "co-simulation" in result.stdout
+    bad = cosim("info", "nowhere.fmu")
+    assert bad.returncode == 2 and "nowhere.fmu: file not found" in bad.stderr
+
+
+def test_plot_draws_chosen_columns(built_fmus, tmp_path):
+    assert cosim("run", "--quiet", str(_scenario(built_fmus, tmp_path))).returncode == 0
+    result = cosim("plot", str(tmp_path / "out.csv"), "rig.creepage", "motor.T_e")
+    assert result.returncode == 0 and (tmp_path / "out.png").stat().st_size > 10_000
+    bad = cosim("plot", str(tmp_path / "out.csv"), "rig.creepge")
+    assert bad.returncode == 2 and "no column 'rig.creepge' (did you mean 'rig.creepage'?)" in bad.stderr
+
+
+@pytest.fixture()
+def project_copy(tmp_path):
+    """The shipped scenarios in a scratch project: their FMUs build into its fmus/."""
+    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
+    return tmp_path
+
+
+def test_shipped_scenarios_validate(project_copy):
+    for path in sorted((project_copy / "scenarios").glob("*.yaml")):
+        result = cosim("validate", str(path))
+        assert result.returncode == 0, f"{path.name}: {result.stderr}"
+        assert "warning" not in result.stderr, f"{path.name}: {result.stderr}"
+    assert sorted(p.name for p in (project_copy / "fmus").glob("*.fmu")) == [
+        "ReadhesionController.fmu", "RollerRig.fmu", "TractionMotor.fmu"]
+
+
+def test_paper_study_runs_both_scenarios_and_draws_the_comparison(project_copy):
+    result = cosim("run", "--quiet", str(project_copy / "scenarios" / "paper.yaml"), "--stop-time", "0.6")
+    assert result.returncode == 0, result.stderr
+    results = project_copy / "results"
+    for name in ("paper-without-controller", "paper-with-controller"):
+        assert pd.read_csv(results / f"{name}.csv")["time"].iloc[-1] == pytest.approx(0.6)
+    figures = sorted(p.name for p in (results / "paper").glob("*.png"))
+    assert figures == ["fig10-wheel-speed.png", "fig11-roller-speed.png", "fig12-creepage.png",
+                       "fig13-creep-force.png", "fig14-creepage-force.png"]

@@ -1,0 +1,23 @@
+"""Scenario documents for tests, pointing at the session's built FMUs."""
+import copy
+from pathlib import Path
+
+import yaml
+
+PROJECT = Path(__file__).resolve().parent.parent
+
+
+def plant_step_document(built_fmus, **changes) -> dict:
+    """scenarios/plant-step.yaml with its FMU paths pointed at ``built_fmus``."""
+    doc = yaml.safe_load((PROJECT / "scenarios" / "plant-step.yaml").read_text())
+    for name, spec in doc["fmus"].items():
+        spec["path"] = str(built_fmus[Path(spec["path"]).stem])
+        spec.pop("build", None)
+    doc.update(changes)
+    return copy.deepcopy(doc)
+
+
+def write_scenario(folder: Path, doc: dict, name="scenario.yaml") -> Path:
+    path = Path(folder) / name
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
