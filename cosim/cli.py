@@ -170,8 +170,15 @@ def _echo_warnings(warnings) -> None:
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet):
     """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
+    import signal
+
+    from .execution import StopRequested
     from .study import is_study, run_study
 
+    def _terminate(signum, frame):
+        raise StopRequested(f"signal {signum}")
+
+    signal.signal(signal.SIGTERM, _terminate)  # ends the run as Ctrl-C does: rows kept, FMUs freed
     overrides = _overrides(set_values, stop_time, steps, out)
     progress = False if quiet else None
     if is_study(scenario):

@@ -46,6 +46,16 @@ def default_source_dir() -> Path:
     return Path(fmu_sources.__file__).parent
 
 
+def physics_dir(source_dir: Path) -> Path:
+    """The physics package beside the scripts (a source tree), else the installed one."""
+    beside = Path(source_dir) / PHYSICS_PACKAGE
+    if beside.is_dir():
+        return beside
+    import traction_physics
+
+    return Path(traction_physics.__file__).parent
+
+
 @dataclass(frozen=True)
 class FmuSource:
     """The files one FMU is built from, and their hash."""
@@ -61,7 +71,7 @@ class FmuSource:
         """(relative path, content) of every bundled source file, in a fixed order."""
         if not self.script.is_file():
             raise InputError(f"FMU source {self.script} does not exist (known FMUs: {', '.join(FMU_NAMES)})")
-        physics = self.source_dir / PHYSICS_PACKAGE
+        physics = physics_dir(self.source_dir)
         entries = [(f"{self.name}.py", self.script), (f"{SUPPORT_MODULE}.py",
                                                       self.source_dir / f"{SUPPORT_MODULE}.py")]
         entries += [(f"{PHYSICS_PACKAGE}/{p.name}", p) for p in sorted(physics.glob("*.py"))]
