@@ -21,3 +21,16 @@ def write_scenario(folder: Path, doc: dict, name="scenario.yaml") -> Path:
     path = Path(folder) / name
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
+
+
+def copy_fmu_sources(dest: Path) -> Path:
+    """A complete, editable FMU source tree (scripts, support module, physics) at ``dest``."""
+    import shutil
+
+    from cosim.fmu_build import PHYSICS_PACKAGE, default_source_dir, physics_dir
+
+    source = default_source_dir()
+    shutil.copytree(source, dest, ignore=shutil.ignore_patterns("__pycache__", PHYSICS_PACKAGE))
+    shutil.copytree(physics_dir(source), Path(dest) / PHYSICS_PACKAGE,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    return Path(dest)

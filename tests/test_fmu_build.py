@@ -1,6 +1,5 @@
 """Building the FMUs: validity, units, start values, source hash, incremental rebuild."""
 import math
-import shutil
 import zipfile
 from xml.etree import ElementTree
 
@@ -11,6 +10,7 @@ from fmpy.validation import validate_fmu
 from cosim.fmu_build import FMU_NAMES, FmuSource, build, built_digest, default_source_dir
 from traction_physics.parameters import (ContactParams, FocParams, MachineParams, RigParams,
                                          SpeedLoopParams)
+from scenario_util import copy_fmu_sources
 from traction_physics.polach import TABLE1
 
 
@@ -96,8 +96,7 @@ def test_bundled_modules_carry_the_hash_and_no_unhashed_import_remains(built_fmu
 
 
 def test_build_skips_up_to_date_fmus_and_rebuilds_changed_ones(tmp_path):
-    source = tmp_path / "src"
-    shutil.copytree(default_source_dir(), source, ignore=shutil.ignore_patterns("__pycache__"))
+    source = copy_fmu_sources(tmp_path / "src")
     out = tmp_path / "fmus"
     first, rebuilt = build("RollerRig", out, source)
     assert rebuilt

@@ -4,12 +4,12 @@ pythonfmu imports bundled modules by name into the host's interpreter; without
 hash-suffixed names the second FMU would silently run the first one's physics
 (design notes, section 5; pythonfmu issue #228).
 """
-import shutil
 import subprocess
 import sys
 import textwrap
 
-from cosim.fmu_build import build, built_digest, default_source_dir
+from cosim.fmu_build import build, built_digest
+from scenario_util import copy_fmu_sources
 
 VARIANT_PATCH = '''
 
@@ -43,8 +43,7 @@ def _adhesion_in_one_process(paths, tests_dir):
 
 
 def test_each_build_runs_its_own_bundled_code_in_one_process(tmp_path, request):
-    variant_src = tmp_path / "variant-src"
-    shutil.copytree(default_source_dir(), variant_src, ignore=shutil.ignore_patterns("__pycache__"))
+    variant_src = copy_fmu_sources(tmp_path / "variant-src")
     mechanics = variant_src / "traction_physics" / "mechanics.py"
     mechanics.write_text(mechanics.read_text() + VARIANT_PATCH)
     original, _ = build("RollerRig", tmp_path / "original")
