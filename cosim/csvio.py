@@ -1,4 +1,4 @@
-"""Writing result tables so that a reader never sees a half-written file."""
+"""Reading tables with clear errors, and writing them so a reader never sees a half-written file."""
 from __future__ import annotations
 
 import os
@@ -26,3 +26,19 @@ def write_csv_atomically(frame: pd.DataFrame, path: Path) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+class TableError(ValueError):
+    """A CSV file is missing or unreadable; the message names the file."""
+
+
+def read_table(path: Path) -> pd.DataFrame:
+    """A CSV table with a header row, or TableError naming the file and what is wrong."""
+    try:
+        return pd.read_csv(path)
+    except FileNotFoundError:
+        raise TableError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise TableError(f"{path}: is a folder, not a CSV file") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise TableError(f"{path}: not a readable CSV table ({exc})") from None

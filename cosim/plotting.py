@@ -68,12 +68,12 @@ def draw(frames: dict[str, pd.DataFrame], spec: dict, path: Path) -> Path:
 
 def plot_csv(csv: Path, columns: Sequence[str], out: Path) -> Path:
     """`cosim plot`: the given columns (default all) of a result CSV, one panel each."""
+    from .csvio import TableError, read_table
+
     try:
-        frame = pd.read_csv(csv)
-    except FileNotFoundError:
-        raise InputError(f"{csv}: file not found") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise InputError(f"{csv}: not a readable CSV table ({exc})") from None
+        frame = read_table(csv)
+    except TableError as exc:
+        raise InputError(str(exc)) from None
     if "time" not in frame.columns:
         raise InputError(f"{csv}: no 'time' column; not a cosim result table")
     from .problems import did_you_mean

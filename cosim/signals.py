@@ -88,14 +88,12 @@ class Table:
 def table_from_csv(path: Path, column: str, time_column: str = "time",
                    interpolation: str = "linear") -> Table:
     """A Table read from two columns of a CSV file (header row, comma separated)."""
-    import pandas as pd
+    from .csvio import TableError, read_table
 
     try:
-        frame = pd.read_csv(path)
-    except FileNotFoundError:
-        raise SignalError(f"csv: file {path} not found") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise SignalError(f"csv: {path} is not a readable CSV table ({exc})") from None
+        frame = read_table(path)
+    except TableError as exc:
+        raise SignalError(f"csv: {exc}") from None
     for name in (time_column, column):
         if name not in frame.columns:
             raise SignalError(f"csv: {path} has no column {name!r} (columns: {', '.join(map(str, frame.columns))})")
