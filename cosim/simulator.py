@@ -16,6 +16,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
                        fmi2Integer, fmi2Real, fmi2ValueReference)
 
+from . import pythonfmu_exit
 from .errors import RunError
 
 STATUS_NAMES = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
@@ -76,6 +77,7 @@ class Simulator:
         self._callbacks = callbacks  # the FMU keeps pointers into this struct
         self._instantiated = False
         self._do_step = self._fmu._functions["fmi2DoStep"]
+        pythonfmu_exit.register()
         try:
             self._fmu.instantiate(callbacks=callbacks, loggingOn=True)
         except Exception as exc:
@@ -150,6 +152,7 @@ class Simulator:
             self._fmu.fmi2Terminate(self._fmu.component)
         finally:
             self._fmu.fmi2FreeInstance(self._fmu.component)
+            pythonfmu_exit.release(self._fmu.dll)  # while the handle is valid (pythonfmu_exit)
             self._fmu.freeLibrary()
 
 

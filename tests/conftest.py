@@ -1,6 +1,11 @@
 import pytest
 
+from cosim import pythonfmu_exit
 from cosim.fmu_build import FMU_NAMES, build_all
+
+# FMUs are loaded into this process too (fmpy.simulate_fmu): release pythonfmu's
+# global state before the C exit handlers free it twice (cosim/pythonfmu_exit.py)
+pythonfmu_exit.register()
 
 
 def pytest_addoption(parser):

@@ -4,6 +4,8 @@ from __future__ import annotations
 import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
+
+from cosim import pythonfmu_exit
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
@@ -69,4 +71,6 @@ class LoadedFmu:
         try:
             self.fmu.terminate()
         finally:
-            self.fmu.freeInstance()
+            self.fmu.fmi2FreeInstance(self.fmu.component)
+            pythonfmu_exit.release(self.fmu.dll)  # before the handle closes (cosim/pythonfmu_exit.py)
+            self.fmu.freeLibrary()
