@@ -143,8 +143,12 @@ def build(name: str, out_dir: Path, source_dir: Path | None = None,
             stage.mkdir()
             script = _stage(source, digest, stage)
             project_files = [stage / f"{PHYSICS_PACKAGE}_{digest}", stage / f"{SUPPORT_MODULE}_{digest}.py"]
-            built = FmuBuilder.build_FMU(script, dest=Path(tmp) / f"{name}.fmu",
-                                         project_files=project_files, **_OPTIONS)
+            try:
+                built = FmuBuilder.build_FMU(script, dest=Path(tmp) / f"{name}.fmu",
+                                             project_files=project_files, **_OPTIONS)
+            except Exception as exc:  # the builder runs the FMU's own code: anything can fail
+                raise RunError(f"building {name} from {source.script} failed: "
+                               f"{type(exc).__name__}: {exc}") from exc
             fd, partial = tempfile.mkstemp(prefix=f".{name}.", suffix=".fmu.part", dir=target.parent)
             os.close(fd)
             shutil.copyfile(built, partial)

@@ -33,11 +33,12 @@ class TractionMotor(FmuShell, Fmi2Slave):
         for phase in "abc":
             d(f"i_{phase}", "output", "A", f"Stator current, phase {phase}", 0.0)
         for phase in "abc":
-            d(f"u_{phase}", "output", "V", f"Stator voltage applied by the inverter, phase {phase}", 0.0)
+            d(f"u_{phase}", "output", "V", f"Stator voltage, phase {phase}, mean over the last communication "
+              "step (as a drive's filtered voltage measurement)", 0.0)
         d("i_alpha", "output", "A", "Stator current, alpha axis (amplitude-invariant Clarke)", 0.0)
         d("i_beta", "output", "A", "Stator current, beta axis", 0.0)
-        d("u_alpha", "output", "V", "Stator voltage, alpha axis, held over the current sample", 0.0)
-        d("u_beta", "output", "V", "Stator voltage, beta axis, held over the current sample", 0.0)
+        d("u_alpha", "output", "V", "Stator voltage, alpha axis, mean over the last communication step", 0.0)
+        d("u_beta", "output", "V", "Stator voltage, beta axis, mean over the last communication step", 0.0)
         d("T_e", "output", "N.m", "Electromagnetic torque (eq. 3-12 with P = 3/2 n_p)", 0.0)
         d("T_e_mean", "output", "N.m", "Mean electromagnetic torque over the last communication step "
           "(for the rig's quadratic torque profile, docs/master-algorithm.md)", 0.0)
@@ -76,11 +77,13 @@ class TractionMotor(FmuShell, Fmi2Slave):
         self._u = [0.0, 0.0]
         self._update_outputs()
         self.T_e_mean = self.T_e_start = self.T_e
+        self.u_alpha = self.u_beta = self.u_a = self.u_b = self.u_c = 0.0
 
     def _advance(self, t, h):
         t_end = t + h
         now = t
         self._impulse = 0.0
+        self._volt_seconds = [0.0, 0.0]
         self.T_e_start = self.T_e
         while (instant := self._clock.next_due(t_end)) is not None:
             if instant > now:
@@ -92,6 +95,8 @@ class TractionMotor(FmuShell, Fmi2Slave):
             self._integrate(t_end - now)
         self._update_outputs()
         self.T_e_mean = self._impulse / h
+        self.u_alpha, self.u_beta = (v / h for v in self._volt_seconds)
+        self.u_a, self.u_b, self.u_c = alpha_beta_to_abc(self.u_alpha, self.u_beta)
 
     def _integrate(self, dt):
         """Exact step of the machine, and the torque impulse over it by Simpson's rule."""
@@ -100,13 +105,13 @@ class TractionMotor(FmuShell, Fmi2Slave):
         x_mid = machine.step_exact(k, *self._x, omega_r, *self._u, 0.5 * dt)
         self._x = list(machine.step_exact(k, *x_mid, omega_r, *self._u, 0.5 * dt))
         self._impulse += dt / 6.0 * (T_start + 4.0 * machine.torque(k, *x_mid) + machine.torque(k, *self._x))
+        self._volt_seconds[0] += dt * self._u[0]
+        self._volt_seconds[1] += dt * self._u[1]
 
     def _update_outputs(self):
         i_alpha, i_beta, psi_alpha, psi_beta = self._x
         self.i_alpha, self.i_beta = i_alpha, i_beta
-        self.u_alpha, self.u_beta = self._u
         self.i_a, self.i_b, self.i_c = alpha_beta_to_abc(i_alpha, i_beta)
-        self.u_a, self.u_b, self.u_c = alpha_beta_to_abc(*self._u)
         self.T_e = machine.torque(self._k, i_alpha, i_beta, psi_alpha, psi_beta)
         self.psi_r = math.hypot(psi_alpha, psi_beta)
 

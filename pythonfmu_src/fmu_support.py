@@ -27,6 +27,7 @@ SOURCE_HASH = __name__[len(_BASE_NAME) + 1:] if __name__.startswith(_BASE_NAME +
 UNITS = {
     "1": {},
     "s": {"s": 1},
+    "1/s": {"s": -1},
     "m": {"m": 1},
     "m/s": {"m": 1, "s": -1},
     "s/m": {"s": 1, "m": -1},
@@ -34,6 +35,7 @@ UNITS = {
     "rad": {"rad": 1},
     "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m/s": {"kg": 1, "m": 2, "s": -3},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "kg.m2": {"kg": 1, "m": 2},
@@ -196,20 +198,32 @@ class FmuShell:
                 raise StepFailure(f"internal state {name} is {value!r} at t={time:.9g} s")
 
     # ---- FMU state ---------------------------------------------------------------
+    def _extra_state(self):
+        """Internal state that is not a list of floats (JSON-able), or None."""
+        return None
+
+    def _restore_extra_state(self, value) -> None:
+        pass
+
     def _get_fmu_state(self):
-        state = super()._get_fmu_state()
+        # plain Python values only: the state is serialised as JSON, which knows no numpy scalar
+        state = {name: value.item() if hasattr(value, "item") else value
+                 for name, value in super()._get_fmu_state().items()}
         state["_internal"] = [float(v) for v in self._internal_state()] if self._started else None
+        state["_extra"] = self._extra_state() if self._started else None
         state["_failed"] = self._failed
         return state
 
     def _set_fmu_state(self, state):
         state = dict(state)
         internal = state.pop("_internal", None)
+        extra = state.pop("_extra", None)
         failed = state.pop("_failed", False)
         super()._set_fmu_state(state)
         self._failed = failed
         if internal is not None and self._started:
             self._restore_internal_state(internal)
+            self._restore_extra_state(extra)
 
 
 class SampleClock:

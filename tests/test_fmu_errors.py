@@ -15,7 +15,7 @@ def _first_error(fmu):
     ("TractionMotor", {"T_e_ref": float("inf")}, "input T_e_ref is inf at t=0.0003 s"),
     ("TractionMotor", {"omega_motor": 1e300}, "is nan at t=0.0004 s"),
     ("ReadhesionController", {"omega_ref": 1e308, "omega_motor": -1e308},
-     "internal state speed_integrator is nan at t=0.0004 s"),
+     "step from t=0.0003 s failed: ParameterError: PolachCondition.mu0 must be finite"),
 ])
 def test_non_finite_state_gives_an_error_status_and_a_log_message(built_fmus, name, inputs, fragment):
     fmu = LoadedFmu(built_fmus[name], instance_name="dut")

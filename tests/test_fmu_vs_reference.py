@@ -81,7 +81,7 @@ def test_controller_fmu_speed_loop_matches_the_reference_speed_loop_under_a_step
     omega_motor = 2 * math.pi + 0.8 * math.pi * np.clip((times - 0.005) / 0.01, 0.0, 1.0)
     table = staircase_input(times, omega_ref=omega_ref, omega_motor=omega_motor)
     fmu = simulate_fmu(built_fmus["ReadhesionController"], stop_time=0.02, output_interval=H,
-                       input=table, output=["T_e_ref"])
+                       input=table, output=["T_e_ref"], start_values={"readhesion_enabled": False})
     speed = SpeedController(SpeedLoopParams())
     expected = [speed.sample(r, w) for r, w in zip(omega_ref, omega_motor)]
     # the FMU's output at t_k+1 is its sample at t_k (one communication step of delay)

@@ -147,3 +147,43 @@ def optimum_creepage(cond: PolachCondition, contact: ContactParams, F_N: float,
     result = minimize_scalar(lambda x: -force(x), bounds=bracket, method="bounded",
                              options={"xatol": 1e-10})
     return math.exp(result.x), -result.fun
+
+
+def interpolate_conditions(mu0: float, table: dict) -> PolachCondition:
+    """The Polach condition for a friction coefficient mu0, interpolated linearly in mu0
+    between the conditions of a table (Table 1) and held beyond its ends."""
+    ordered = sorted(table.values(), key=lambda c: c.mu0)
+    if mu0 <= ordered[0].mu0:
+        return PolachCondition(mu0, ordered[0].A, ordered[0].B, ordered[0].k_A, ordered[0].k_S)
+    for lo, hi in zip(ordered, ordered[1:]):
+        if mu0 <= hi.mu0:
+            w = (mu0 - lo.mu0) / (hi.mu0 - lo.mu0)
+            mix = lambda a, b: a + w * (b - a)  # noqa: E731
+            return PolachCondition(mu0, mix(lo.A, hi.A), mix(lo.B, hi.B), mix(lo.k_A, hi.k_A),
+                                   mix(lo.k_S, hi.k_S))
+    last = ordered[-1]
+    return PolachCondition(mu0, last.A, last.B, last.k_A, last.k_S)
+
+
+def force_partials(cond: PolachCondition, contact: ContactParams, F_N: float,
+                   dv: float, V: float) -> tuple[float, float, float, float]:
+    """Creep force F on the roller and its partials dF/d(dv), dF/dV and dF/d(mu0).
+
+    As creep_force_and_slopes, plus the sensitivity to mu0 at fixed A, B (the
+    estimator's friction state).
+    """
+    force, slope_dv, slope_V = creep_force_and_slopes(cond, contact, F_N, dv, V)
+    V_eff = max(abs(V), contact.creep_speed_floor)
+    gamma = dv / V_eff
+    shape_factor = (1.0 - cond.A) * math.exp(-cond.B * abs(dv)) + cond.A  # mu / mu0
+    mu = cond.mu0 * shape_factor
+    eps = contact.stiffness * gamma / (F_N * mu)
+    dforce_dmu = -2.0 * F_N / math.pi * (_shape(cond, eps) - eps * _shape_slope(cond, eps))
+    return force, slope_dv, slope_V, dforce_dmu * shape_factor
+
+
+def optimum_force(cond: PolachCondition, contact: ContactParams, F_N: float, mu: float,
+                  gamma_opt: float) -> float:
+    """F_opt of eq. 4-2: the creep force at gamma_opt for the traction coefficient mu [N]."""
+    eps = contact.stiffness * gamma_opt / (F_N * mu)  # eq. 2-9 at gamma_opt
+    return 2.0 * F_N * mu / math.pi * _shape(cond, eps)

@@ -23,11 +23,16 @@ class SpeedController:
     def set_state(self, state) -> None:
         (self.integ,) = (float(x) for x in state)
 
-    def sample(self, omega_ref: float, omega_motor: float) -> float:
-        """One sample: speed command and measured motor speed [rad/s] -> T_e* [N.m]."""
+    def sample(self, omega_ref: float, omega_motor: float, limit: float | None = None) -> float:
+        """One sample: speed command and measured motor speed [rad/s] -> T_e* [N.m].
+
+        ``limit`` [N.m], if given, replaces T_max for this sample (the re-adhesion
+        controller's command saturator); the anti-windup works against it.
+        """
         p = self.params
+        T_max = p.T_max if limit is None else limit
         error = omega_ref - omega_motor
         unlimited = p.K_p * error + self.integ
-        limited = max(-p.T_max, min(p.T_max, unlimited))
+        limited = max(-T_max, min(T_max, unlimited))
         self.integ += p.K_i * p.sample_time * (error + (limited - unlimited) / p.K_p)
         return limited
