@@ -21,6 +21,9 @@ STUDY_SCHEMA = {
         "name": {"type": "string"}, "description": {"type": "string"},
         "runs": {"type": "object", "minProperties": 1, "additionalProperties": {"type": "string"}},
         "figures": {"type": "array", "items": {"type": "object"}},
+        "report": {"type": "object", "additionalProperties": False, "required": ["kind", "folder"],
+                   "properties": {"kind": {"enum": ["paper"]}, "folder": {"type": "string"},
+                                  "without": {"type": "string"}, "with": {"type": "string"}}},
     },
 }
 
@@ -96,5 +99,16 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
     if not ok:
         return False
     for spec in document.get("figures", []):
-        echo(f"  figure {draw(frames, spec, path.parent / spec['file'])}")
+        echo(f"  figure {draw(frames, spec, (path.parent / spec['file']).resolve())}")
+    report = document.get("report")
+    if report:
+        from . import paper_report
+
+        missing = [k for k in ("without", "with") if report.get(k) not in frames]
+        if missing:
+            raise InputError(f"{path}: report.{missing[0]}: must name one of the runs "
+                             f"({', '.join(frames)})")
+        written = paper_report.write(frames[report["without"]], frames[report["with"]],
+                                     (path.parent / report["folder"]).resolve())
+        echo(f"  report {written}")
     return True

@@ -30,3 +30,8 @@ figures:
     scale: {rig.creepage: 100}
     xlabel: creepage [%]
     ylabel: creep force per wheel [N]
+report:
+  kind: paper
+  folder: ../results/paper
+  without: without controller
+  with: with controller

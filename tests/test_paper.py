@@ -1,0 +1,157 @@
+"""The paper scenario, end to end: estimation (section 3) and re-adhesion control (section 4).
+
+Runs scenarios/paper.yaml once (both scenarios, figures and report) in a scratch
+copy of the project. Targets the project does not meet yet are strict xfails that
+state the measured value: they fail the suite if the behaviour changes either way.
+"""
+import math
+import shutil
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from cosim import metrics
+from scenario_util import PROJECT
+
+LOW = 0.06
+CAPACITY_LOW = 112.0  # N.m at the motor that mu0 = 0.06 carries without slip (docs/parameters.md)
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory):
+    root = tmp_path_factory.mktemp("paper")
+    shutil.copytree(PROJECT / "scenarios", root / "scenarios")
+    result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet",
+                             str(root / "scenarios" / "paper.yaml")], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    results = root / "results"
+    return {"without": pd.read_csv(results / "paper-without-controller.csv"),
+            "with": pd.read_csv(results / "paper-with-controller.csv"), "folder": results / "paper"}
+
+
+def low_phase(frame):
+    return next(p for p in metrics.friction_phases(frame) if p[2] == LOW)
+
+
+def low_steps(frame):
+    return [s for s in metrics.command_steps(frame) if metrics.phase_of(frame, s)[2] == LOW]
+
+
+# ---- estimation, on the run without re-adhesion control (the paper's section 3) ----------
+
+def test_torque_estimate_rms_error_is_below_5_percent_of_peak_outside_step_transients(paper):
+    e = metrics.estimation_errors(paper["without"])
+    assert e.torque_rms < 0.05 * e.torque_peak  # measured 0.0004 % of 742 N.m
+
+
+def test_creepage_and_creep_force_estimates_track_the_truth(paper):
+    e = metrics.estimation_errors(paper["without"])
+    # bounds: 1e-4 creepage is a twentieth of the smallest optimum creepage (2.4 %);
+    # 3 N is 1 % of the smallest saturated force (mu0 F_N = 300 N). Measured 1e-8 and 0.02 N.
+    assert e.creepage_rms < 1e-4
+    assert e.creep_force_rms < 3.0
+
+
+def test_traction_coefficient_within_15_percent_at_the_end_of_large_creep_in_wet_and_low(paper):
+    ends = [row for row in metrics.mu_at_episode_ends(paper["without"]) if row[1] in (0.3, LOW)]
+    assert len(ends) >= 4  # two episodes in each phase
+    for t_end, mu0, mu, estimated in ends:
+        assert abs(estimated - mu) <= 0.15 * mu, (t_end, mu, estimated)  # measured within 2.7 %
+
+
+# ---- re-adhesion control (section 4) -------------------------------------------------------
+
+def test_without_control_low_adhesion_creepage_reaches_30_percent(paper):
+    assert dict(metrics.peak_creepage(paper["without"]))[LOW] >= 0.30  # measured 40.1 %
+
+
+def test_the_drive_asks_for_more_torque_than_low_adhesion_carries(paper):
+    for frame in (paper["without"], paper["with"]):
+        part = metrics.in_phase(frame, low_phase(frame))
+        assert part["controller.T_e_ref"].abs().max() > 3 * CAPACITY_LOW
+
+
+def test_control_cuts_the_low_phase_peak_creepage_by_at_least_four(paper):
+    peaks = [dict(metrics.peak_creepage(paper[k]))[LOW] for k in ("without", "with")]
+    assert peaks[1] < peaks[0] / 4  # measured 40.1 % -> 7.75 %
+
+
+@pytest.mark.xfail(strict=True, reason="measured 7.75 %: the limit falls only once the estimator has "
+                                       "learnt mu0 = 0.06 from the slip itself (docs/paper-results.md)")
+def test_with_control_low_phase_peak_creepage_is_at_most_6_percent(paper):
+    assert dict(metrics.peak_creepage(paper["with"]))[LOW] <= 0.06
+
+
+def test_the_roller_cannot_follow_faster_than_the_creep_force_allows(paper):
+    bound = metrics.fastest_roller_t90(math.pi, LOW)
+    for key in ("without", "with"):
+        for s in low_steps(paper[key]):
+            assert metrics.roller_step_response(paper[key], s).t90 >= bound * 0.999
+    # the drive without control already comes within 3 % of that bound
+    for s in low_steps(paper["without"]):
+        assert metrics.roller_step_response(paper["without"], s).t90 <= 1.03 * bound
+
+
+@pytest.mark.xfail(strict=True, reason="the uncontrolled drive is already at the physical bound "
+                                       "(3.6 ms against 3.51 ms); with control 3.7 / 3.8 ms")
+def test_with_control_the_roller_reaches_each_low_phase_command_sooner(paper):
+    for s in low_steps(paper["with"]):
+        assert (metrics.roller_step_response(paper["with"], s).t90
+                < metrics.roller_step_response(paper["without"], s).t90)
+
+
+@pytest.mark.xfail(strict=True, reason="at the rig's 0.26 m/s the creep curve is flat past its "
+                                       "optimum: measured 0.0575 without, 0.0574 / 0.0554 with")
+def test_with_control_the_mean_used_adhesion_during_low_phase_accelerations_is_higher(paper):
+    for s in low_steps(paper["with"]):
+        assert (metrics.roller_step_response(paper["with"], s).mean_adhesion
+                > metrics.roller_step_response(paper["without"], s).mean_adhesion)
+
+
+def test_report_and_figures_are_written(paper):
+    folder = paper["folder"]
+    report = (folder / "report.md").read_text()
+    assert "peak creepage without control" in report and "t90" in report
+    for name in ("fig02-creep-curves.png", "fig04-estimate-T_e_est.png", "fig07-estimate-mu_est.png",
+                 "fig12-zoom-creepage.png", "fig14-low-phase-plane.png", "fig10-wheel-speed.png"):
+        assert (folder / name).stat().st_size > 10_000, name
+        assert name in report or name.startswith("fig10-wheel")
+
+
+# ---- robustness: the control result under noise and model mismatch (long runs) ----------
+
+NOISE = ["controller.noise_current=0.1", "controller.quantum_current=0.05", "controller.noise_voltage=1.0",
+         "controller.noise_speed=0.01", "controller.quantum_speed=0.001"]
+MISMATCH_UP = ["controller.model_F_N=5500", "controller.model_J_motor=0.0165",
+               "controller.model_J_wheel=0.9845", "controller.model_J_roller=0.9845"]
+
+
+def run_with_control(tmp_path, settings):
+    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
+    out = tmp_path / "run.csv"
+    args = [sys.executable, "-m", "cosim.cli", "run", "--quiet", "--out", str(out),
+            str(tmp_path / "scenarios" / "paper-with-controller.yaml")]
+    for s in settings:
+        args += ["--set", s]
+    assert subprocess.run(args, capture_output=True).returncode == 0
+    return pd.read_csv(out)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="with measurement noise the estimator loses mu0 in the wet phase "
+                                       "(docs/estimator.md)")
+def test_control_result_holds_with_measurement_noise(tmp_path):
+    frame = run_with_control(tmp_path, NOISE)
+    assert dict(metrics.peak_creepage(frame))[LOW] <= 0.06
+    assert abs(frame["controller.mu0_est"].iloc[-1] - LOW) <= 0.15 * LOW
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="a 10 % error in the assumed inertias moves the force estimate by "
+                                       "hundreds of N during hard accelerations (docs/estimator.md)")
+def test_control_result_holds_with_normal_force_and_inertia_10_percent_off(tmp_path):
+    frame = run_with_control(tmp_path, MISMATCH_UP)
+    assert dict(metrics.peak_creepage(frame))[LOW] <= 0.06
+    assert abs(frame["controller.mu0_est"].iloc[-1] - LOW) <= 0.15 * LOW
