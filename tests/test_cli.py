@@ -154,6 +154,7 @@ def test_paper_study_runs_both_scenarios_and_draws_the_comparison(project_copy):
     results = project_copy / "results"
     for name in ("paper-without-controller", "paper-with-controller"):
         assert pd.read_csv(results / f"{name}.csv")["time"].iloc[-1] == pytest.approx(0.6)
-    figures = sorted(p.name for p in (results / "paper").glob("*.png"))
-    assert figures == ["fig10-wheel-speed.png", "fig11-roller-speed.png", "fig12-creepage.png",
-                       "fig13-creep-force.png", "fig14-creepage-force.png"]
+    figures = {p.name for p in (results / "paper").glob("*.png")}
+    assert {"fig10-wheel-speed.png", "fig11-roller-speed.png", "fig12-creepage.png",
+            "fig13-creep-force.png", "fig14-creepage-force.png"} <= figures
+    assert (results / "paper" / "report.md").exists()
