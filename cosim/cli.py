@@ -256,5 +256,69 @@ def plot(csv, columns, out):
     click.echo(f"wrote {path}")
 
 
+@main.command()
+@click.argument("reference", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("test", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--time-tolerance", type=float, default=0.0, show_default=True,
+              help="Half-width of the tube in time [s]: jumps may shift by this much.")
+@click.option("--rel-tolerance", type=float, default=1e-3, show_default=True,
+              help="Half-height of the tube relative to the reference signal's range "
+                   "(the larger of this and the absolute tolerance applies).")
+@click.option("--abs-tolerance", type=float, default=1e-9, show_default=True,
+              help="Half-height of the tube in the signal's unit (the larger applies).")
+@click.option("--signals", "patterns", multiple=True, metavar="PATTERN",
+              help="Compare only columns matching these wildcards (repeatable; default all).")
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Draw each failing signal with its tube into this folder.")
+def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patterns, plot_dir):
+    """Compare TEST against REFERENCE signal by signal; exit 0 if every signal passes, 1 if not."""
+    from .compare import Tolerances, compare_files
+
+    tol = Tolerances(time=time_tolerance, relative=rel_tolerance, absolute=abs_tolerance)
+    results = compare_files(reference, test, tol, patterns or ("*",), plot_dir)
+    failed = [r for r in results if not r.passed]
+    for r in results:
+        if r.passed:
+            click.echo(f"PASS  {r.name}  (largest difference {r.max_difference:.3g})")
+        elif r.reason:
+            click.echo(f"FAIL  {r.name}  {r.reason}")
+        else:
+            click.echo(f"FAIL  {r.name}  outside the tube by up to {r.max_excess:.3g} at t={r.at_time:.6g} s "
+                       f"(largest difference {r.max_difference:.3g})")
+    click.echo(f"{len(results) - len(failed)} of {len(results)} signals pass")
+    sys.exit(1 if failed else 0)
+
+
+@main.command()
+@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--format", "kind", type=click.Choice(["osp"]), default="osp", show_default=True)
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Folder for OspSystemStructure.xml and scenario.yaml.")
+def export(scenario, kind, out):
+    """Export SCENARIO for libcosim (OspSystemStructure.xml plus a libcosim scenario file)."""
+    from .export import export_osp
+    from .scenario import load_scenario
+
+    loaded = load_scenario(scenario)
+    if loaded.algorithm != "jacobi":
+        click.echo("cosim: note: libcosim's fixedStep algorithm is Jacobi; this scenario runs "
+                   f"{loaded.algorithm} here, so expect step-sized differences", err=True)
+    for path in export_osp(loaded, out):
+        click.echo(f"wrote {path}")
+
+
+@main.command(name="libcosim-csv")
+@click.argument("log_dir", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True)
+def libcosim_csv(log_dir, out):
+    """Merge libcosim's per-simulator CSV logs into one result table (time, instance.variable)."""
+    from .compare import read_libcosim_logs
+    from .csvio import write_csv_atomically
+
+    frame = read_libcosim_logs(log_dir)
+    write_csv_atomically(frame, out)
+    click.echo(f"wrote {out} ({len(frame)} rows, {len(frame.columns) - 1} signals)")
+
+
 if __name__ == "__main__":
     main()

@@ -27,3 +27,20 @@ def built_fmus(tmp_path_factory):
     """The three FMUs built from the working tree into a session folder: name -> path."""
     out = tmp_path_factory.mktemp("fmus")
     return {path.stem: path for path, _ in build_all(out)}
+
+
+@pytest.fixture(scope="session")
+def paper_study(tmp_path_factory):
+    """scenarios/paper.yaml run once, in a scratch copy of the project: its results folder."""
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    project = Path(__file__).resolve().parent.parent
+    root = tmp_path_factory.mktemp("paper")
+    shutil.copytree(project / "scenarios", root / "scenarios")
+    result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet",
+                             str(root / "scenarios" / "paper.yaml")], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    return root / "results"

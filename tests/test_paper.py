@@ -20,13 +20,8 @@ CAPACITY_LOW = 112.0  # N.m at the motor that mu0 = 0.06 carries without slip (d
 
 
 @pytest.fixture(scope="module")
-def paper(tmp_path_factory):
-    root = tmp_path_factory.mktemp("paper")
-    shutil.copytree(PROJECT / "scenarios", root / "scenarios")
-    result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet",
-                             str(root / "scenarios" / "paper.yaml")], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
-    results = root / "results"
+def paper(paper_study):
+    results = paper_study
     return {"without": pd.read_csv(results / "paper-without-controller.csv"),
             "with": pd.read_csv(results / "paper-with-controller.csv"), "folder": results / "paper"}
 

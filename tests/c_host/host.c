@@ -1,0 +1,98 @@
+/* A host that is not a Python process: load an FMI 2.0 co-simulation FMU through its
+ * C API, set constant inputs, step it and print an output after every step.
+ *
+ * usage: host LIBRARY RESOURCE_URI GUID STEPS STEP_SIZE OUTPUT_VR [INPUT_VR=VALUE ...]
+ *
+ * A pythonfmu FMU needs the host to provide libpython (LD_PRELOAD) and a Python path
+ * with the FMU's packages (PYTHONPATH); see docs/third-party.md. Before exiting, the
+ * host releases pythonfmu's global state through its exported finalizePythonInterpreter
+ * (pythonfmu 0.7 otherwise frees it twice at exit).
+ */
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    (void)env;
+    (void)category;
+    fprintf(stderr, "[%s status %d] %s\n", instance ? instance : "", (int)status, message ? message : "");
+}
+
+#define LOAD(type, name)                                                              \
+    type* name = (type*)dlsym(library, #name);                                        \
+    if (!name) {                                                                      \
+        fprintf(stderr, "missing %s\n", #name);                                       \
+        return 2;                                                                     \
+    }
+
+int main(int argc, char** argv)
+{
+    if (argc < 7) {
+        fprintf(stderr, "usage: host LIBRARY RESOURCE_URI GUID STEPS STEP_SIZE OUTPUT_VR [VR=VALUE ...]\n");
+        return 2;
+    }
+    void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!library) {
+        fprintf(stderr, "dlopen failed: %s\n", dlerror());
+        return 2;
+    }
+    LOAD(fmi2InstantiateTYPE, fmi2Instantiate)
+    LOAD(fmi2SetupExperimentTYPE, fmi2SetupExperiment)
+    LOAD(fmi2EnterInitializationModeTYPE, fmi2EnterInitializationMode)
+    LOAD(fmi2ExitInitializationModeTYPE, fmi2ExitInitializationMode)
+    LOAD(fmi2SetRealTYPE, fmi2SetReal)
+    LOAD(fmi2GetRealTYPE, fmi2GetReal)
+    LOAD(fmi2DoStepTYPE, fmi2DoStep)
+    LOAD(fmi2TerminateTYPE, fmi2Terminate)
+    LOAD(fmi2FreeInstanceTYPE, fmi2FreeInstance)
+
+    int steps = atoi(argv[4]);
+    double h = atof(argv[5]);
+    fmi2ValueReference output = (fmi2ValueReference)atoi(argv[6]);
+    int n_inputs = argc - 7;
+    fmi2ValueReference* vrs = calloc((size_t)n_inputs + 1, sizeof *vrs);
+    fmi2Real* values = calloc((size_t)n_inputs + 1, sizeof *values);
+    for (int k = 0; k < n_inputs; ++k) {
+        char* eq = strchr(argv[7 + k], '=');
+        if (!eq) {
+            fprintf(stderr, "input %s is not VR=VALUE\n", argv[7 + k]);
+            return 2;
+        }
+        *eq = '\0';
+        vrs[k] = (fmi2ValueReference)atoi(argv[7 + k]);
+        values[k] = atof(eq + 1);
+    }
+
+    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &callbacks,
+                                      fmi2False, fmi2True);
+    if (!c) {
+        fprintf(stderr, "fmi2Instantiate failed\n");
+        return 1;
+    }
+    int failed = fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) != fmi2OK
+              || fmi2EnterInitializationMode(c) != fmi2OK
+              || fmi2SetReal(c, vrs, (size_t)n_inputs, values) != fmi2OK
+              || fmi2ExitInitializationMode(c) != fmi2OK;
+    for (int k = 0; !failed && k < steps; ++k) {
+        fmi2Real out = 0.0;
+        failed = fmi2SetReal(c, vrs, (size_t)n_inputs, values) != fmi2OK
+              || fmi2DoStep(c, k * h, h, fmi2True) != fmi2OK
+              || fmi2GetReal(c, &output, 1, &out) != fmi2OK;
+        if (!failed)
+            printf("%.17g\n", out);
+    }
+    fmi2Terminate(c);
+    fmi2FreeInstance(c);
+    void (*release)(void) = (void (*)(void))dlsym(library, "finalizePythonInterpreter");
+    if (release)
+        release();
+    free(vrs);
+    free(values);
+    return failed ? 1 : 0;
+}

@@ -1,0 +1,90 @@
+"""cosim compare: tube comparison with value and time tolerances."""
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from cosim.cli import main
+
+
+def write(path, time, **columns):
+    pd.DataFrame({"time": time, **columns}).to_csv(path, index=False)
+    return path
+
+
+@pytest.fixture
+def reference(tmp_path):
+    t = np.linspace(0.0, 1.0, 1001)
+    return write(tmp_path / "ref.csv", t, step=np.where(t < 0.5, 0.0, 1.0), wave=np.sin(2 * np.pi * t))
+
+
+def compare(ref, test, *options):
+    result = CliRunner().invoke(main, ["compare", str(ref), str(test), *options])
+    return result.exit_code, result.stdout + result.stderr
+
+
+def test_identical_files_pass(reference):
+    code, out = compare(reference, reference)
+    assert code == 0 and "2 of 2 signals pass" in out
+
+
+def test_noise_inside_the_tolerance_passes(reference, tmp_path):
+    ref = pd.read_csv(reference)
+    rng = np.random.default_rng(1)
+    # bounded noise, at most half the tube's half-height of max(1e-3, 1e-3 x range)
+    noisy = write(tmp_path / "noisy.csv", ref["time"], step=ref["step"] + rng.uniform(-5e-4, 5e-4, len(ref)),
+                  wave=ref["wave"] + rng.uniform(-5e-4, 5e-4, len(ref)))
+    code, out = compare(reference, noisy, "--rel-tolerance", "1e-3", "--abs-tolerance", "1e-3")
+    assert code == 0, out
+
+
+def test_a_bias_outside_the_tolerance_fails_naming_signal_and_excess(reference, tmp_path):
+    ref = pd.read_csv(reference)
+    biased = write(tmp_path / "biased.csv", ref["time"], step=ref["step"], wave=ref["wave"] + 0.05)
+    code, out = compare(reference, biased, "--rel-tolerance", "1e-3")
+    assert code == 1
+    assert "PASS  step" in out and "FAIL  wave  outside the tube by up to 0.048" in out
+
+
+def test_a_missing_signal_fails(reference, tmp_path):
+    ref = pd.read_csv(reference)
+    partial = write(tmp_path / "partial.csv", ref["time"], step=ref["step"])
+    code, out = compare(reference, partial)
+    assert code == 1 and "FAIL  wave  missing in the test file" in out
+
+
+def test_a_different_time_grid_is_fine(reference, tmp_path):
+    t = np.linspace(0.0, 1.0, 737)
+    other = write(tmp_path / "grid.csv", t, step=np.where(t < 0.5, 0.0, 1.0), wave=np.sin(2 * np.pi * t))
+    code, out = compare(reference, other, "--time-tolerance", "2e-3")
+    assert code == 0, out
+
+
+@pytest.mark.parametrize("shift, expected", [(0.004, 0), (0.02, 1)])
+def test_a_step_shifted_within_the_time_tolerance_passes_and_beyond_it_fails(reference, tmp_path,
+                                                                             shift, expected):
+    ref = pd.read_csv(reference)
+    t = ref["time"]
+    shifted = write(tmp_path / "shifted.csv", t, step=np.where(t < 0.5 + shift, 0.0, 1.0), wave=ref["wave"])
+    code, out = compare(reference, shifted, "--time-tolerance", "0.005")
+    assert code == expected, out
+    if expected:
+        assert "FAIL  step" in out and "at t=0.50" in out
+
+
+def test_failing_signals_are_drawn(reference, tmp_path):
+    ref = pd.read_csv(reference)
+    biased = write(tmp_path / "biased.csv", ref["time"], step=ref["step"], wave=ref["wave"] * 1.1)
+    code, _ = compare(reference, biased, "--plot", str(tmp_path / "plots"))
+    assert code == 1
+    assert [p.name for p in (tmp_path / "plots").iterdir()] == ["wave.png"]
+
+
+def test_bad_input_is_exit_code_2(reference, tmp_path):
+    code, out = compare(reference, tmp_path / "nowhere.csv")
+    assert code == 2 and "nowhere.csv: file not found" in out
+    (tmp_path / "nottime.csv").write_text("a,b\n1,2\n3,4\n")
+    code, out = compare(reference, tmp_path / "nottime.csv")
+    assert code == 2 and "no 'time' column" in out
+    code, out = compare(reference, reference, "--rel-tolerance", "-1")
+    assert code == 2 and "relative tolerance must be a number >= 0" in out
