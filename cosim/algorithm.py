@@ -18,8 +18,20 @@ tick ``tick``) and at its start (``previous``), which is all both rules need.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable, Protocol, Sequence
+
+
+class NonFiniteOutput(ArithmeticError):
+    """An FMU gave a NaN or infinite output; the message names instance, variable, time."""
+
+    def __init__(self, sim, values, time):
+        names = getattr(sim, "output_names", [str(k) for k in range(len(values))])
+        bad = next(n for n, v in zip(names, values) if not math.isfinite(v))
+        value = values[names.index(bad)]
+        super().__init__(f"{sim.name}: output {bad} is {value!r} at t={time:.9g} s (after a step "
+                         f"that reported ok)")
 
 
 class Steppable(Protocol):
@@ -109,6 +121,9 @@ class Algorithm:
         node.previous = node.current
         node.current = node.sim.read_outputs()
         node.tick = k + node.ticks
+        if not math.isfinite(sum(node.current)):  # one check for all: NaN and inf propagate
+            if not all(math.isfinite(v) for v in node.current):  # (huge finite values can sum to inf)
+                raise NonFiniteOutput(node.sim, node.current, self.time(node.tick))
 
     def step(self, k: int) -> None:
         raise NotImplementedError

@@ -1,10 +1,12 @@
 """The ``cosim`` command line.
 
 Exit codes: 0 success, 1 the run failed, 2 bad input. Every error is one line
-on stderr that names what to fix; no traceback reaches the user.
+on stderr that names what to fix; no traceback reaches the user (COSIM_DEBUG=1
+shows the traceback of an internal error).
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -56,6 +58,13 @@ class _Group(click.Group):
             _fail(f"run failed: {exc}", 1)
         except KeyboardInterrupt:
             _fail("interrupted", 1)
+        except (click.exceptions.ClickException, click.exceptions.Exit, click.Abort):
+            raise  # usage errors: main() turns them into one line
+        except Exception as exc:  # a bug of ours: still one line, the traceback on request
+            if os.environ.get("COSIM_DEBUG"):
+                raise
+            _fail(f"internal error: {type(exc).__name__}: {exc} (set COSIM_DEBUG=1 for the traceback, "
+                  f"and please report it)", 1)
 
 
 @click.group(cls=_Group)
@@ -170,15 +179,8 @@ def _echo_warnings(warnings) -> None:
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet):
     """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
-    import signal
-
-    from .execution import StopRequested
     from .study import is_study, run_study
 
-    def _terminate(signum, frame):
-        raise StopRequested(f"signal {signum}")
-
-    signal.signal(signal.SIGTERM, _terminate)  # ends the run as Ctrl-C does: rows kept, FMUs freed
     overrides = _overrides(set_values, stop_time, steps, out)
     progress = False if quiet else None
     if is_study(scenario):
@@ -196,7 +198,7 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet):
 
 
 def _print_summary(summary) -> None:
-    from .reference_report import key_figures
+    from .reference_report import key_figures_of_file
 
     s = summary.status
     click.echo(f"{summary.scenario.name}: {s.status} at t={s.time_reached:.6g} s; "
@@ -205,9 +207,7 @@ def _print_summary(summary) -> None:
     if not s.completed:
         click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
         return
-    import pandas as pd
-
-    for line in key_figures(pd.read_csv(summary.csv)):
+    for line in key_figures_of_file(summary.csv):
         click.echo(f"  {line}")
     for figure in summary.figures:
         click.echo(f"  figure {figure}")

@@ -11,7 +11,7 @@ import time as wallclock
 from dataclasses import dataclass
 from typing import Callable, Optional, Protocol
 
-from .algorithm import ALGORITHMS, FromOutput, FromSignal, Node
+from .algorithm import ALGORITHMS, FromOutput, FromSignal, Node, NonFiniteOutput
 from .errors import RunError
 from .scenario import Scenario
 from .signals import Constant
@@ -58,7 +58,11 @@ class RunStatus:
 
 
 class StopRequested(Exception):
-    """Raised by a signal handler to stop a run cleanly (SIGTERM)."""
+    """The run was asked to stop (SIGINT or SIGTERM, see ``interrupts``); raised between steps."""
+
+
+class WallClockTimeout(RunError):
+    """The run took longer than the wall-clock time it was given."""
 
 
 class Execution:
@@ -179,7 +183,10 @@ class Execution:
 
     # ---- the loop ---------------------------------------------------------------
     def run(self, observers: list, timeout: Optional[float] = None,
-            progress_every: int = 1000) -> RunStatus:
+            progress_every: int = 1000, stop=None) -> RunStatus:
+        """Step to the stop time, emitting rows on the output grid; end early on an FMU error,
+        a non-finite output, the wall-clock ``timeout`` or a signal recorded in ``stop.received``
+        (an ``interrupts.StopSignals``). Every row up to the end is emitted either way."""
         sc = self.scenario
         n_ticks = (sc.stop_ns - sc.start_ns) // sc.base_ns
         out_every = sc.output.interval_ns // sc.base_ns
@@ -187,27 +194,33 @@ class Execution:
         started = wallclock.perf_counter()
         rows, k = 0, 0
         status, message = "completed", ""
+        deadline = None if timeout is None else started + timeout
         try:
             for k in range(n_ticks):
                 self._apply_events(k)
                 if k % out_every == 0:
                     self._emit(observers, k, row(k))
                     rows += 1
+                if stop is not None and stop.received:
+                    raise StopRequested(stop.received)
+                if deadline is not None and wallclock.perf_counter() > deadline:
+                    raise WallClockTimeout(f"wall-clock timeout of {timeout:g} s exceeded at "
+                                           f"t={self.algorithm.time(k):.9g} s")
                 self.algorithm.step(k)
                 if k % progress_every == 0:
                     for o in observers:
                         o.on_progress(self.algorithm.time(k))
-                    if timeout is not None and wallclock.perf_counter() - started > timeout:
-                        raise RunError(f"wall-clock timeout of {timeout:g} s exceeded at "
-                                       f"t={self.algorithm.time(k):.9g} s")
             else:
                 k = n_ticks
                 self._emit(observers, k, row(k))
                 rows += 1
-        except RunError as exc:
-            status, message = ("timeout" if "wall-clock timeout" in str(exc) else "failed"), str(exc)
+        except WallClockTimeout as exc:
+            status, message = "timeout", str(exc)
+        except (RunError, NonFiniteOutput) as exc:
+            status, message = "failed", str(exc)
         except (KeyboardInterrupt, StopRequested) as exc:
-            status, message = "interrupted", f"interrupted ({type(exc).__name__}) at t={self.algorithm.time(k):.9g} s"
+            reason = str(exc) if isinstance(exc, StopRequested) else "KeyboardInterrupt"
+            status, message = "interrupted", f"interrupted ({reason}) at t={self.algorithm.time(k):.9g} s"
         for o in observers:
             o.on_progress(self.algorithm.time(k))
         return RunStatus(completed=status == "completed", status=status, message=message,

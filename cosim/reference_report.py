@@ -6,6 +6,18 @@ from pathlib import Path
 import pandas as pd
 
 
+#: The columns ``key_figures`` reads.
+KEY_COLUMNS = ("time", "rig.mu0", "rig.creepage", "rig.creep_force", "motor.T_e")
+
+
+def key_figures_of_file(csv: Path) -> list[str]:
+    """``key_figures`` of a result CSV, reading only its key columns; [] if it lacks one."""
+    header = pd.read_csv(csv, nrows=0).columns
+    if not set(KEY_COLUMNS) <= set(header):
+        return []
+    return key_figures(pd.read_csv(csv, usecols=list(KEY_COLUMNS)))
+
+
 def friction_phases(frame: pd.DataFrame) -> list[tuple[float, float, float]]:
     """(t_start, t_end, mu0) for each run of constant rig.mu0."""
     mu0 = frame["rig.mu0"].to_numpy()

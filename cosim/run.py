@@ -21,6 +21,7 @@ from . import __version__
 from .errors import RunError
 from .execution import Execution, RunStatus, StopRequested
 from .fmu_build import built_digest
+from .interrupts import StopSignals
 from .plotting import draw
 from .results import (CsvRecorder, ProgressBar, check_output_target, metadata_path, package_versions,
                       write_json_atomically)
@@ -91,32 +92,34 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
     execution: Optional[Execution] = None
     started = wallclock.perf_counter()
     status = RunStatus(False, "failed", "", scenario.start_time, 0, 0.0, {})
-    try:
-        write_json_atomically(_metadata(scenario, "running"), meta_file)
-        recorder.open()
-        simulators = _instantiate(scenario, workdir)
-        execution = Execution(scenario, simulators)
-        execution.initialise()
-        status = execution.run([recorder, bar], timeout=timeout)
-    except RunError as exc:
-        status = RunStatus(False, "failed", str(exc), scenario.start_time, recorder.rows,
-                           wallclock.perf_counter() - started, {})
-    except (KeyboardInterrupt, StopRequested) as exc:
-        status = RunStatus(False, "interrupted", f"interrupted ({type(exc).__name__}) during set-up",
-                           scenario.start_time, recorder.rows, wallclock.perf_counter() - started, {})
-    finally:
-        bar.close()
-        recorder.finish()
-        close_problems = execution.close() if execution else [
-            p for p in (_close(s) for s in simulators.values()) if p]
-        shutil.rmtree(workdir, ignore_errors=True)
-        fmu_logs = {name: [m for m in sim.messages if m[0] >= 1] for name, sim in simulators.items()}
-        write_json_atomically(_metadata(scenario, status.status, {
-            "message": status.message, "time_reached": status.time_reached, "rows": recorder.rows,
-            "wall_time": wallclock.perf_counter() - started, "run_wall_time": status.wall_time,
-            "close_problems": close_problems,
-            "fmu_log": {n: [{"status": s, "message": m} for s, m in msgs] for n, msgs in fmu_logs.items()},
-        }), meta_file)
+    # signals only flag a stop (interrupts.py) until the metadata below is written
+    with StopSignals() as signals:
+        try:
+            write_json_atomically(_metadata(scenario, "running"), meta_file)
+            recorder.open()
+            simulators = _instantiate(scenario, workdir)
+            execution = Execution(scenario, simulators)
+            execution.initialise()
+            status = execution.run([recorder, bar], timeout=timeout, stop=signals)
+        except RunError as exc:
+            status = RunStatus(False, "failed", str(exc), scenario.start_time, recorder.rows,
+                               wallclock.perf_counter() - started, {})
+        except (KeyboardInterrupt, StopRequested) as exc:
+            status = RunStatus(False, "interrupted", f"interrupted ({type(exc).__name__}) during set-up",
+                               scenario.start_time, recorder.rows, wallclock.perf_counter() - started, {})
+        finally:
+            bar.close()
+            recorder.finish()
+            close_problems = execution.close() if execution else [
+                p for p in (_close(s) for s in simulators.values()) if p]
+            shutil.rmtree(workdir, ignore_errors=True)
+            fmu_logs = {name: [m for m in sim.messages if m[0] >= 1] for name, sim in simulators.items()}
+            write_json_atomically(_metadata(scenario, status.status, {
+                "message": status.message, "time_reached": status.time_reached, "rows": recorder.rows,
+                "wall_time": wallclock.perf_counter() - started, "run_wall_time": status.wall_time,
+                "close_problems": close_problems,
+                "fmu_log": {n: [{"status": s, "message": m} for s, m in msgs] for n, msgs in fmu_logs.items()},
+            }), meta_file)
     summary = RunSummary(scenario, csv, meta_file, status)
     if status.completed and scenario.output.figures:
         frame = pd.read_csv(csv)

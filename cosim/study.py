@@ -96,6 +96,8 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
         ok = ok and summary.status.completed
         if summary.status.completed:
             frames[label] = pd.read_csv(summary.csv)
+        elif summary.status.status == "interrupted":
+            break  # the user asked to stop: start no further run
     if not ok:
         return False
     for spec in document.get("figures", []):

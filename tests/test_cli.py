@@ -158,3 +158,25 @@ def test_paper_study_runs_both_scenarios_and_draws_the_comparison(project_copy):
     assert {"fig10-wheel-speed.png", "fig11-roller-speed.png", "fig12-creepage.png",
             "fig13-creep-force.png", "fig14-creepage-force.png"} <= figures
     assert (results / "paper" / "report.md").exists()
+
+
+@pytest.mark.parametrize("debug", [False, True], ids=["default", "COSIM_DEBUG"])
+def test_an_internal_error_is_one_line_exit_1_or_a_traceback_on_request(built_fmus, monkeypatch, capsys, debug):
+    from cosim import cli, fmu_info
+
+    def broken(fmu):
+        raise ValueError("a bug of ours")
+
+    monkeypatch.setattr(fmu_info, "describe", broken)
+    if debug:
+        monkeypatch.setenv("COSIM_DEBUG", "1")
+        with pytest.raises(ValueError, match="a bug of ours"):
+            cli.main(["info", str(built_fmus["RollerRig"])])
+        return
+    monkeypatch.delenv("COSIM_DEBUG", raising=False)
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["info", str(built_fmus["RollerRig"])])
+    assert exit_info.value.code == 1
+    assert capsys.readouterr().err.splitlines() == [
+        "cosim: error: internal error: ValueError: a bug of ours (set COSIM_DEBUG=1 for the traceback, "
+        "and please report it)"]

@@ -1,0 +1,144 @@
+"""Faulty FMUs, a wall-clock timeout and signals: the run stops cleanly and keeps its rows.
+
+The faulty FMUs (tests/faulty_fmus, built here with pythonfmu) are a torque source
+``source`` driving the roller rig at 50 N.m; three fail at ``fault_time`` = 5 ms
+and one is slow. Every case goes through ``cosim run`` as a user would, and checks
+the error line (instance, time, status), the CSV (every row up to the fault, on
+the output grid) and the metadata (marked incomplete, with how far it got).
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from faulty_fmus.build import build as build_faulty
+
+STEP = 1e-4
+SCENARIO = """\
+name: faulty-{fmu}
+stop_time: {stop_time}
+fmus:
+  source: {{path: {fmu}.fmu, step: {step}, parameters: {parameters}}}
+  rig: {{path: RollerRig.fmu, step: {step}}}
+connections:
+  - {{from: source.y, to: rig.T_e}}
+output:
+  csv: out.csv
+  interval: {step}
+  variables: [source.y, rig.omega_motor]
+"""
+
+
+@pytest.fixture(scope="module")
+def fmu_folder(tmp_path_factory, built_fmus):
+    folder = tmp_path_factory.mktemp("faulty")
+    build_faulty(folder)
+    shutil.copy(built_fmus["RollerRig"], folder)
+    return folder
+
+
+def scenario(folder: Path, tmp_path: Path, fmu: str, stop_time=0.02, **parameters) -> Path:
+    for fmu_file in folder.glob("*.fmu"):
+        (tmp_path / fmu_file.name).symlink_to(fmu_file)
+    text = SCENARIO.format(fmu=fmu, stop_time=stop_time, step=STEP, parameters=json.dumps(parameters))
+    path = tmp_path / f"{fmu}.yaml"
+    path.write_text(text)
+    return path
+
+
+def cosim_run(path: Path, *options, timeout=120):
+    return subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet", *options, str(path)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def the_error_line(stderr: str) -> str:
+    assert "Traceback" not in stderr
+    errors = [line for line in stderr.splitlines() if line.startswith("cosim: error:")]
+    assert len(errors) == 1, stderr
+    return errors[0]
+
+
+def assert_incomplete_result(folder: Path, status: str, last_time: float) -> dict:
+    """The CSV holds every output-grid row from 0 to ``last_time``; the metadata says so."""
+    frame = pd.read_csv(folder / "out.csv")
+    meta = json.loads((folder / "out.meta.json").read_text())
+    assert meta["status"] == status and meta["completed"] is False
+    assert frame["time"].iloc[-1] == pytest.approx(last_time, abs=1e-12)
+    assert np.allclose(frame["time"], STEP * np.arange(len(frame)), atol=1e-12)
+    assert meta["rows"] == len(frame) and meta["time_reached"] == pytest.approx(last_time)
+    assert np.isfinite(frame.to_numpy()).all()
+    assert not (folder / "out.csv.part").exists()
+    return meta
+
+
+def test_an_error_status_at_a_known_time_stops_the_run_naming_instance_time_and_status(fmu_folder, tmp_path):
+    result = cosim_run(scenario(fmu_folder, tmp_path, "ErrorAtTime"))
+    assert result.returncode == 1
+    line = the_error_line(result.stderr)
+    assert "source: fmi2DoStep at t=0.005 s returned discard" in line
+    assert "deliberate refusal of the step at t=0.005 s" in line  # the FMU's own log message
+    meta = assert_incomplete_result(tmp_path, "failed", 0.005)  # the state before the refused step
+    assert any("deliberate refusal" in m["message"] for m in meta["fmu_log"]["source"])
+
+
+def test_a_nan_output_stops_the_run_before_the_nan_reaches_the_csv(fmu_folder, tmp_path):
+    result = cosim_run(scenario(fmu_folder, tmp_path, "NanOutput"))
+    assert result.returncode == 1
+    assert "source: output y is nan at t=0.005 s" in the_error_line(result.stderr)
+    assert_incomplete_result(tmp_path, "failed", 0.0049)  # the last state with finite outputs
+
+
+def test_an_exception_in_the_fmus_python_is_a_fatal_status_and_the_master_exits_cleanly(fmu_folder, tmp_path):
+    result = cosim_run(scenario(fmu_folder, tmp_path, "RaisesInStep"))
+    assert result.returncode == 1  # not a crash (negative) and not bad input (2)
+    line = the_error_line(result.stderr)
+    assert "source: fmi2DoStep at t=0.005 s returned fatal" in line
+    assert "RuntimeError('deliberate failure at t=0.005 s')" in line
+    assert_incomplete_result(tmp_path, "failed", 0.005)
+
+
+def test_a_slow_fmu_is_stopped_by_the_wall_clock_timeout(fmu_folder, tmp_path):
+    # 10 ms a step: the 0.02 s run would take 2 s of wall-clock time; it is given 0.5 s
+    started = time.perf_counter()
+    result = cosim_run(scenario(fmu_folder, tmp_path, "SlowStep", delay=0.01), "--timeout", "0.5")
+    assert result.returncode == 1
+    assert "run timeout: wall-clock timeout of 0.5 s exceeded at t=" in the_error_line(result.stderr)
+    meta = json.loads((tmp_path / "out.meta.json").read_text())
+    assert 0.001 < meta["time_reached"] < 0.02
+    assert_incomplete_result(tmp_path, "timeout", meta["time_reached"])
+    assert meta["run_wall_time"] < 1.0 and time.perf_counter() - started < 30
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_during_the_run_stops_it_at_a_step_and_keeps_every_row(fmu_folder, tmp_path, signum):
+    # 1 ms a step over 10 s simulated: the run would take 100 s unless stopped
+    path = scenario(fmu_folder, tmp_path, "SlowStep", stop_time=10.0, delay=0.001)
+    process = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", str(path)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    meta_file = tmp_path / "out.meta.json"
+    try:
+        deadline = time.monotonic() + 60
+        while not (meta_file.exists() and '"running"' in meta_file.read_text()):
+            assert time.monotonic() < deadline and process.poll() is None, "the run did not start"
+            time.sleep(0.05)
+        time.sleep(1.0)  # several hundred steps into the run
+        process.send_signal(signum)
+        _, stderr = process.communicate(timeout=30)
+    finally:
+        process.kill()  # only matters when the run ignored the signal
+    assert process.returncode == 1
+    name = signal.Signals(signum).name
+    assert f"run interrupted: interrupted ({name}) at t=" in the_error_line(stderr)
+    meta = json.loads(meta_file.read_text())
+    assert 0.01 < meta["time_reached"] < 10.0
+    assert_incomplete_result(tmp_path, "interrupted", meta["time_reached"])
+    assert meta["close_problems"] == []  # every FMU terminated and freed
