@@ -56,9 +56,9 @@ def _read(path: Path) -> pd.DataFrame:
         raise InputError(f"{path}: no 'time' column; not a result table")
     if len(frame) < 2:
         raise InputError(f"{path}: needs at least two rows, has {len(frame)}")
-    time = pd.to_numeric(frame["time"], errors="coerce")
-    if time.isna().any() or (np.diff(time.to_numpy()) < 0).any():
-        raise InputError(f"{path}: the time column must be numbers that do not decrease")
+    time = pd.to_numeric(frame["time"], errors="coerce").to_numpy(float)
+    if not np.isfinite(time).all() or (np.diff(time) < 0).any():
+        raise InputError(f"{path}: the time column must be finite numbers that do not decrease")
     return frame
 
 

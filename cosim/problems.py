@@ -11,8 +11,13 @@ class ScenarioError(InputError):
     """One or more problems with a scenario file; each is one line naming file and key."""
 
     def __init__(self, problems: list[str]):
-        self.problems = list(problems)
+        self.problems = [one_line(p) for p in problems]
         super().__init__("\n".join(self.problems))
+
+
+def one_line(text: str) -> str:
+    """``text`` with line breaks and other control characters escaped (a key may hold them)."""
+    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in text)
 
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:
@@ -44,10 +49,12 @@ def schema_problem(error) -> str:
     kind = error.validator
     if kind == "additionalProperties":
         allowed = sorted(error.schema.get("properties", {}))
-        unexpected = sorted(set(error.instance) - set(allowed))
-        hint = did_you_mean(unexpected[0], allowed) if allowed else ""
+        unexpected = sorted((k for k in error.instance if k not in allowed), key=str)
+        key = unexpected[0]
+        hint = did_you_mean(key, allowed) if allowed and isinstance(key, str) else ""
         known = f"; known keys: {', '.join(allowed)}" if allowed else ""
-        return f"{where}: unknown key '{unexpected[0]}'{hint}{known}"
+        shown = f"'{key}'" if isinstance(key, str) else f"{key!r} (keys are names)"
+        return f"{where}: unknown key {shown}{hint}{known}"
     if kind == "required":
         missing = error.message.split("'")[1]
         return f"{where}: missing required key '{missing}'"

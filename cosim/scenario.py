@@ -127,10 +127,35 @@ def read_document(path: Path) -> dict:
         where = f":{mark.line + 1}:{mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise InputError(f"{path}{where}: YAML syntax error: {problem}") from None
+    except Exception as exc:  # a tagged scalar PyYAML cannot construct (!!timestamp x, 2001-13-45)
+        raise InputError(f"{path}: YAML value error: {exc}") from None
     if not isinstance(document, dict):
         raise InputError(f"{path}: expected a mapping of scenario keys at the top level, "
                          f"got {type(document).__name__}")
+    _check_aliases(document, path)
     return document
+
+
+#: More values than a scenario needs (long tables belong in a csv signal): only alias
+#: expansion ("billion laughs") gets there.
+MAX_DOCUMENT_NODES = 1_000_000
+
+
+def _check_aliases(document, path: Path) -> None:
+    """Refuse a YAML alias that contains itself, or aliases that expand without bound."""
+    count, stack = 0, [(document, ())]
+    while stack:
+        node, ancestors = stack.pop()
+        count += 1
+        if count > MAX_DOCUMENT_NODES:
+            raise InputError(f"{path}: the document expands to more than {MAX_DOCUMENT_NODES:,} "
+                             f"values (nested YAML aliases?)")
+        children = node.values() if isinstance(node, dict) else node if isinstance(node, list) else ()
+        for child in children:
+            if isinstance(child, (dict, list)):
+                if id(child) in ancestors or child is node:
+                    raise InputError(f"{path}: a YAML alias refers to a value that contains it")
+                stack.append((child, ancestors + (id(node),)))
 
 
 def _schema() -> dict:
@@ -227,12 +252,17 @@ class _Resolver:
             self.problem(where, f"{given} is not an FMU (no modelDescription.xml)")
             return None
         try:
+            version = fmi_version(path)
+        except Exception as exc:  # ElementTree.ParseError, or a damaged archive member
+            self.problem(where, f"{given}: unreadable modelDescription.xml ({exc})")
+            return None
+        if version != "2.0":
+            self.problem(where, f"{given} is an FMI {version} FMU; only FMI 2.0 is supported")
+            return None
+        try:
             md = read_model_description(str(path), validate=False)
         except Exception as exc:  # fmpy raises plain exceptions for malformed XML
             self.problem(where, f"{given}: unreadable modelDescription.xml ({exc})")
-            return None
-        if md.fmiVersion != "2.0":
-            self.problem(where, f"{given} is an FMI {md.fmiVersion} FMU; only FMI 2.0 is supported")
             return None
         if md.coSimulation is None:
             self.problem(where, f"{given} is a model-exchange-only FMU; a co-simulation FMU is needed")
@@ -460,7 +490,7 @@ class _Resolver:
         for n in unknown:
             self.problem("order", f"unknown instance {n!r}{did_you_mean(n, names)}")
         missing = [n for n in names if n not in given]
-        if missing:
+        if missing and not unknown:  # a misspelt name is one mistake, not two
             self.problem("order", f"must list every instance; missing {', '.join(missing)}")
         return list(given)
 
@@ -526,6 +556,17 @@ def _parse_override(text, where: str, resolver: _Resolver):
     except ValueError:
         resolver.problems.append(f"{where}: expected a number or true/false, got {text!r}")
         return 0.0
+
+
+def fmi_version(fmu: Path) -> str:
+    """The fmiVersion attribute of an FMU's modelDescription.xml, read before fmpy parses it
+    (fmpy's FMI 2.0 reader fails on FMI 3.0 variables before it reports the version)."""
+    from xml.etree import ElementTree
+
+    with zipfile.ZipFile(fmu) as archive, archive.open("modelDescription.xml") as xml:
+        for _, element in ElementTree.iterparse(xml, events=("start",)):
+            return element.get("fmiVersion", "(unstated)")
+    return "(unstated)"
 
 
 def derive_order(names: list[str], connections: list[Connection]) -> list[str]:

@@ -88,3 +88,7 @@ def test_bad_input_is_exit_code_2(reference, tmp_path):
     assert code == 2 and "no 'time' column" in out
     code, out = compare(reference, reference, "--rel-tolerance", "-1")
     assert code == 2 and "relative tolerance must be a number >= 0" in out
+    for bad_time in ("0\ninf", "0\nnan", "1\n0", "0\nsoon"):
+        (tmp_path / "badtime.csv").write_text(f"time,a\n{bad_time.replace(chr(10), ',1' + chr(10))},1\n")
+        code, out = compare(reference, tmp_path / "badtime.csv")
+        assert code == 2 and "the time column must be finite numbers that do not decrease" in out, bad_time

@@ -1,0 +1,3 @@
+# expect: expected a mapping of scenario keys
+- just
+- a list
