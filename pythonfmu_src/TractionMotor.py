@@ -75,6 +75,7 @@ class TractionMotor(FmuShell, Fmi2Slave):
             self._foc.reset_demagnetised()
             self._x = [0.0, 0.0, 0.0, 0.0]
         self._u = [0.0, 0.0]
+        self._propagator_key = None
         self._update_outputs()
         self.T_e_mean = self.T_e_start = self.T_e
         self.u_alpha = self.u_beta = self.u_a = self.u_b = self.u_c = 0.0
@@ -100,13 +101,22 @@ class TractionMotor(FmuShell, Fmi2Slave):
 
     def _integrate(self, dt):
         """Exact step of the machine, and the torque impulse over it by Simpson's rule."""
-        k, omega_r = self._k, self._k.pole_pairs * self.omega_motor
+        k = self._k
+        half = self._propagator(k.pole_pairs * self.omega_motor, 0.5 * dt)
         T_start = machine.torque(k, *self._x)
-        x_mid = machine.step_exact(k, *self._x, omega_r, *self._u, 0.5 * dt)
-        self._x = list(machine.step_exact(k, *x_mid, omega_r, *self._u, 0.5 * dt))
+        x_mid = machine.propagate(k, half, *self._x, *self._u)
+        self._x = list(machine.propagate(k, half, *x_mid, *self._u))
         self._impulse += dt / 6.0 * (T_start + 4.0 * machine.torque(k, *x_mid) + machine.torque(k, *self._x))
         self._volt_seconds[0] += dt * self._u[0]
         self._volt_seconds[1] += dt * self._u[1]
+
+    def _propagator(self, omega_r, h):
+        """machine.zoh_propagator, computed again only when omega_r or h changes (the speed
+        is held over a communication step, so every half sample in it shares one)."""
+        if self._propagator_key != (omega_r, h):
+            self._propagator_key = (omega_r, h)
+            self._propagator_value = machine.zoh_propagator(self._k, omega_r, h)
+        return self._propagator_value
 
     def _update_outputs(self):
         i_alpha, i_beta, psi_alpha, psi_beta = self._x

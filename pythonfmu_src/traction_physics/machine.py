@@ -79,17 +79,17 @@ def step_exact(k: MachineCoefficients, i_alpha: float, i_beta: float,
     form from the eigenvalues of M (Sylvester's formula). No truncation error:
     the only approximation is holding omega_r over the step.
     """
-    i0 = complex(i_alpha, i_beta)
-    psi0 = complex(psi_alpha, psi_beta)
-    u = complex(u_alpha, u_beta)
+    return propagate(k, zoh_propagator(k, omega_r, h), i_alpha, i_beta, psi_alpha, psi_beta,
+                     u_alpha, u_beta)
+
+
+def zoh_propagator(k: MachineCoefficients, omega_r: float, h: float) -> tuple:
+    """What ``step_exact`` needs of M for one (omega_r, h), computed once for many steps:
+    (m21, m22, det M, and e^{Mh} = ((a11, a12), (a21, a22)), all complex)."""
     rot = complex(k.inv_tau_r, -omega_r)  # 1/t_r - j omega_r
     m11, m12 = -k.a, k.c * rot
     m21, m22 = k.g, -rot
-    # Steady state: M x_ss = -(b u, 0)
     det = m11 * m22 - m12 * m21
-    i_ss = -k.b * u * m22 / det
-    psi_ss = k.b * u * m21 / det
-    e_i, e_psi = i0 - i_ss, psi0 - psi_ss
     # Eigenvalues of M
     half_tr = 0.5 * (m11 + m22)
     root = cmath.sqrt(half_tr * half_tr - det)
@@ -99,8 +99,21 @@ def step_exact(k: MachineCoefficients, i_alpha: float, i_beta: float,
     diff = lam1 - lam2
     f1 = (exp1 - exp2) / diff
     f0 = (lam1 * exp2 - lam2 * exp1) / diff
-    i1 = i_ss + (f0 + f1 * m11) * e_i + f1 * m12 * e_psi
-    psi1 = psi_ss + f1 * m21 * e_i + (f0 + f1 * m22) * e_psi
+    return m21, m22, det, f0 + f1 * m11, f1 * m12, f1 * m21, f0 + f1 * m22
+
+
+def propagate(k: MachineCoefficients, propagator: tuple, i_alpha: float, i_beta: float,
+              psi_alpha: float, psi_beta: float, u_alpha: float,
+              u_beta: float) -> tuple[float, float, float, float]:
+    """x(h) = x_ss + e^{Mh} (x(0) - x_ss) with a ``zoh_propagator`` of M."""
+    m21, m22, det, a11, a12, a21, a22 = propagator
+    u = complex(u_alpha, u_beta)
+    # Steady state: M x_ss = -(b u, 0)
+    i_ss = -k.b * u * m22 / det
+    psi_ss = k.b * u * m21 / det
+    e_i, e_psi = complex(i_alpha, i_beta) - i_ss, complex(psi_alpha, psi_beta) - psi_ss
+    i1 = i_ss + a11 * e_i + a12 * e_psi
+    psi1 = psi_ss + a21 * e_i + a22 * e_psi
     return i1.real, i1.imag, psi1.real, psi1.imag
 
 
