@@ -152,17 +152,54 @@ def optimum_creepage(cond: PolachCondition, contact: ContactParams, F_N: float,
 def interpolate_conditions(mu0: float, table: dict) -> PolachCondition:
     """The Polach condition for a friction coefficient mu0, interpolated linearly in mu0
     between the conditions of a table (Table 1) and held beyond its ends."""
-    ordered = sorted(table.values(), key=lambda c: c.mu0)
-    if mu0 <= ordered[0].mu0:
-        return PolachCondition(mu0, ordered[0].A, ordered[0].B, ordered[0].k_A, ordered[0].k_S)
-    for lo, hi in zip(ordered, ordered[1:]):
-        if mu0 <= hi.mu0:
-            w = (mu0 - lo.mu0) / (hi.mu0 - lo.mu0)
-            mix = lambda a, b: a + w * (b - a)  # noqa: E731
-            return PolachCondition(mu0, mix(lo.A, hi.A), mix(lo.B, hi.B), mix(lo.k_A, hi.k_A),
-                                   mix(lo.k_S, hi.k_S))
-    last = ordered[-1]
-    return PolachCondition(mu0, last.A, last.B, last.k_A, last.k_S)
+    return FrictionInterpolation(table)(mu0)
+
+
+class FrictionInterpolation:
+    """``interpolate_conditions`` for one table, for callers that ask every sample.
+
+    The table is sorted once, and the last answer is kept (the estimator asks for
+    the same mu0 several times a sample). An interpolated condition is built
+    without PolachCondition's checks: A, B, k_A and k_S are convex combinations of
+    (or equal to) a checked condition's, which keeps every bound, so only mu0 needs
+    checking (positive and finite).
+    """
+
+    def __init__(self, table: dict):
+        self._ordered = sorted(table.values(), key=lambda c: c.mu0)
+        self._last_mu0, self._last = None, None
+
+    def __call__(self, mu0: float) -> PolachCondition:
+        if mu0 != self._last_mu0:
+            self._last = self._interpolate(mu0)
+            self._last_mu0 = mu0
+        return self._last
+
+    def _interpolate(self, mu0: float) -> PolachCondition:
+        ordered = self._ordered
+        if not (mu0 > 0.0 and math.isfinite(mu0)):
+            first = ordered[0]
+            return PolachCondition(mu0, first.A, first.B, first.k_A, first.k_S)  # raises, naming mu0
+        if mu0 <= ordered[0].mu0:
+            return _held(mu0, ordered[0])
+        for lo, hi in zip(ordered, ordered[1:]):
+            if mu0 <= hi.mu0:
+                w = (mu0 - lo.mu0) / (hi.mu0 - lo.mu0)
+                return _trusted_condition(mu0, lo.A + w * (hi.A - lo.A), lo.B + w * (hi.B - lo.B),
+                                          lo.k_A + w * (hi.k_A - lo.k_A), lo.k_S + w * (hi.k_S - lo.k_S))
+        return _held(mu0, ordered[-1])
+
+
+def _held(mu0: float, end: PolachCondition) -> PolachCondition:
+    """The condition at a table's end, with another mu0 (held beyond the end)."""
+    return _trusted_condition(mu0, end.A, end.B, end.k_A, end.k_S)
+
+
+def _trusted_condition(mu0: float, A: float, B: float, k_A: float, k_S: float) -> PolachCondition:
+    """A PolachCondition whose values are known to pass its checks (see FrictionInterpolation)."""
+    cond = object.__new__(PolachCondition)
+    cond.__dict__.update(mu0=mu0, A=A, B=B, k_A=k_A, k_S=k_S)
+    return cond
 
 
 def force_partials(cond: PolachCondition, contact: ContactParams, F_N: float,

@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass
 
 from .parameters import ContactParams, ParameterError, RigParams
-from .polach import TABLE1, interpolate_conditions, optimum_creepage, optimum_force
+from .polach import TABLE1, FrictionInterpolation, optimum_creepage, optimum_force
 
 
 @dataclass(frozen=True)
@@ -58,6 +58,7 @@ class TorqueLimit:
     def __init__(self, rig: RigParams, contact: ContactParams, params: ReadhesionParams,
                  table: dict = TABLE1):
         self.rig, self.contact, self.table = rig, contact, table
+        self._friction = FrictionInterpolation(table)
         points = sorted((c.mu0, optimum_creepage(c, contact, rig.F_N, params.reference_speed)[0])
                         for c in table.values())
         self.mu0_points = [p[0] for p in points]
@@ -77,20 +78,20 @@ class TorqueLimit:
         return ys[-1]
 
     def limit(self, mu: float, mu0: float, creepage: float = 0.0,
-              creep_force: float = 0.0) -> tuple[float, float]:
-        """(T_limit [N.m], F_opt [N]) for the estimated traction and friction coefficients.
+              creep_force: float = 0.0) -> tuple[float, float, float]:
+        """(T_limit [N.m], F_opt [N], gamma_opt [1]) for the estimated traction and friction
+        coefficients.
 
         Beyond the optimum creepage the limit is also held at the torque the estimated
         creep force carries (eq. 4-1 with |F| for F_opt): a wheel that slips further
         than gamma_opt gets no more torque than the rail is giving, whatever mu0 the
         estimator has learnt so far.
         """
-        cond = interpolate_conditions(mu0, self.table)
         gamma_opt = self.gamma_opt(mu0)
-        F_opt = optimum_force(cond, self.contact, self.rig.F_N, mu, gamma_opt)  # eq. 4-2
+        F_opt = optimum_force(self._friction(mu0), self.contact, self.rig.F_N, mu, gamma_opt)  # eq. 4-2
         if abs(creepage) > gamma_opt:
             F_opt = min(F_opt, abs(creep_force))
-        return self._torque_per_force * F_opt, F_opt  # eq. 4-1
+        return self._torque_per_force * F_opt, F_opt, gamma_opt  # eq. 4-1
 
 
 class TorqueTrim:
