@@ -39,7 +39,7 @@ class ReadhesionController(FmuShell, Fmi2Slave):
     description = "Speed loop with EKF-based re-adhesion control for a traction motor (Zhao & Liang)"
     internal_names = ("speed_integrator", "torque_integrator", "torque_last", "sample_index",
                       "started") + tuple(
-        f"ekf_{k}" for k in range(73))
+        f"ekf_{k}" for k in range(ExtendedKalmanFilter.STATE_SIZE))
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -197,8 +197,8 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         speed = self._speed
         if not self.readhesion_enabled:
             return speed.sample(self.omega_ref, omega)
-        T_limit, _ = self._limit.limit(est.mu, est.mu0, est.creepage, est.creep_force)  # eq. 4-1, 4-2
-        self.creepage_opt = self._limit.gamma_opt(est.mu0)
+        T_limit, _, self.creepage_opt = self._limit.limit(est.mu, est.mu0, est.creepage,
+                                                          est.creep_force)  # eq. 4-1, 4-2
         self.T_e_limit = min(T_limit, self.T_max)
         unlimited = speed.params.K_p * (self.omega_ref - omega) + speed.integ
         command = speed.sample(self.omega_ref, omega, limit=self.T_e_limit)  # command saturator
@@ -209,6 +209,9 @@ class ReadhesionController(FmuShell, Fmi2Slave):
     def _internal_state(self):
         return [self._speed.integ, self._trim.integ, self._trim.last, self._clock.next_index,
                 float(self._started_filter), *self._ekf.get_state()]
+
+    def _internal_state_finite(self):
+        return math.isfinite(self._speed.integ + self._trim.integ + self._trim.last) and self._ekf.is_finite()
 
     def _restore_internal_state(self, values):
         self._speed.integ, self._trim.integ, self._trim.last = values[0], values[1], values[2]

@@ -27,9 +27,10 @@ zero-order-hold solution (``machine.step_exact``); the speeds by eq. 2-1 and 2-3
 with the trapezoidal means of torque and force over the sample; the force follows
 the torque in the ratio of the inertias while the contact adheres (and holds as it
 saturates), plus a random walk; mu0 a random walk. Correction (eq. 3-7 to 3-9): the
-three measurements (linear), then the pseudo-measurement (linearised), each with
-the Joseph form of the covariance update, which keeps P symmetric and positive
-definite in floating point.
+three measurements (linear, one 3x3 batch), then the pseudo-measurement
+(linearised, a scalar), each with the optimal gain and P -= K (P H^T)^T; P is made
+exactly symmetric again every SYMMETRISE_EVERY samples (the Joseph form costs a
+dense 8x8 triple product per update and gave the same estimate to 1e-9 here).
 
 The filter's own parameters (machine, rig, contact, friction family) are given
 separately from the plant's, so a mismatch is explicit.
@@ -39,18 +40,21 @@ from __future__ import annotations
 import cmath
 import math
 from dataclasses import dataclass, field
+from itertools import chain
 
 import numpy as np
 
 from . import machine
 from .parameters import ContactParams, MachineParams, ParameterError, PolachCondition, RigParams
-from .polach import TABLE1, force_partials, interpolate_conditions, traction_coefficient
+from .polach import TABLE1, FrictionInterpolation, force_partials, traction_coefficient
 
 STATE = ("i_alpha", "i_beta", "psi_alpha", "psi_beta", "omega_motor", "omega_roller",
          "creep_force", "mu0")
 N = len(STATE)
 MEASURED = (0, 1, 4)  # i_alpha, i_beta, omega_motor
 F_STATE, MU0_STATE = 6, 7
+_MU0_ROW = (0.0,) * MU0_STATE + (1.0,)  # mu0 is a random walk: its row of the Jacobian
+SYMMETRISE_EVERY = 64  # samples between making P exactly symmetric again
 
 
 @dataclass(frozen=True)
@@ -121,7 +125,7 @@ class Estimates:
 
 @dataclass
 class ExtendedKalmanFilter:
-    """x_prior / P_prior after ``predict``, x / P after ``update`` (filterpy's naming)."""
+    """x / P: the prior after ``predict``, the posterior after ``update``."""
 
     machine_params: MachineParams
     rig: RigParams
@@ -133,6 +137,7 @@ class ExtendedKalmanFilter:
         self._k = machine.MachineCoefficients.of(self.machine_params)
         self._Q = np.diag(self.tuning.q)
         self._R = np.diag(self.tuning.r)
+        self._r = tuple(float(v) for v in self.tuning.r)
         r = self.rig
         self._kF = r.gear_ratio / r.R_wheel  # omega_motor per wheel surface speed
         self._motor_per_force = 2.0 * r.R_wheel / (r.gear_ratio * r.J_eqv)  # eq. 2-1
@@ -140,9 +145,12 @@ class ExtendedKalmanFilter:
         # force per torque while the contact adheres: the roller's share of the inertia
         self._force_per_torque_stuck = r.J_roller * r.R_wheel / (
             2.0 * r.R_roller**2 * r.gear_ratio * r.J_total)
+        self._friction = FrictionInterpolation(self.friction_table)
+        self._force_column = None
         self.x = np.zeros(N)
         self.P = np.diag(self.tuning.p0)
         self.episode_peak = 0.0  # largest |creepage| of the current slip episode
+        self._samples = 0
 
     def start(self, i_alpha: float, i_beta: float, psi_alpha: float, psi_beta: float,
               omega_motor: float) -> None:
@@ -155,16 +163,16 @@ class ExtendedKalmanFilter:
 
     def condition(self, mu0: float) -> PolachCondition:
         """The filter's friction model: Table 1 interpolated in mu0."""
-        return interpolate_conditions(mu0, self.friction_table)
+        return self._friction(mu0)
 
     # ---- prediction, eq. 3-5 and 3-6 ------------------------------------------------
     def predict(self, u_alpha: float, u_beta: float, h: float) -> None:
         x_new, F = self.transition(self.x, u_alpha, u_beta, h)
         self.x = x_new
         self.P = F @ self.P @ F.T + self._Q  # eq. 3-6
-        self._force_column = F[:, F_STATE].copy()  # how the prior force moved this prediction
+        # how the prior force moved this prediction: column F_STATE of F
+        self._force_column = (0.0, 0.0, 0.0, 0.0, float(F[4, F_STATE]), float(F[5, F_STATE]), 1.0, 0.0)
         self._cap_mu0_variance()
-        self.x_prior, self.P_prior = self.x.copy(), self.P.copy()
 
     def transition(self, x, u_alpha: float, u_beta: float, h: float):
         """The model's state after h (eq. 3-5) and its Jacobian with respect to x.
@@ -172,33 +180,35 @@ class ExtendedKalmanFilter:
         The speeds take the torque's trapezoidal mean over the sample, from the
         machine states at both ends: the current loop moves the torque within one
         sample, and the start value alone reads a torque rise as a creep force.
+        Computed in plain floats (small, structured matrices), then made one array.
         """
-        electrical, phi_e, d_e_domega = self._electrical_step(x, u_alpha, u_beta, h)
-        T0, dT0 = self._torque(x)
+        xs = x.tolist()
+        electrical, phi, d_e = self._electrical_step(xs, u_alpha, u_beta, h)
+        T0, dT0 = self._torque(xs)
         T1, dT1 = self._torque(electrical)
-        a_m, a_r = self._motor_per_force, self._roller_per_force
-        J = self.rig.J_eqv
+        a_m, a_r, J = self._motor_per_force, self._roller_per_force, self.rig.J_eqv
         # the force follows the torque while the contact adheres and holds while it slips
-        share = self._force_per_torque_stuck * self._adhesion_share(x)
-        force = x[F_STATE] + share * (T1 - T0)
-        F_mean = 0.5 * (x[F_STATE] + force)
-        omega_motor = x[4] + h * (0.5 * (T0 + T1) / J - a_m * F_mean)  # eq. 2-1
-        omega_roller = x[5] + h * a_r * F_mean  # eq. 2-3
-        F = np.eye(N)
-        F[0:4, 0:4] = phi_e
-        F[0:4, 4] = d_e_domega
-        dT1_dx = dT1 @ phi_e
-        dT1_domega = dT1 @ d_e_domega
-        F[F_STATE, 0:4] = share * (dT1_dx - dT0)
-        F[F_STATE, 4] = share * dT1_domega
-        dFmean = 0.5 * F[F_STATE, :].copy()
-        dFmean[F_STATE] = 1.0
-        F[4, :] = -h * a_m * dFmean
-        F[4, 0:4] += 0.5 * h / J * (dT0 + dT1_dx)
-        F[4, 4] += 1.0 + 0.5 * h / J * dT1_domega
-        F[5, :] = h * a_r * dFmean
-        F[5, 5] += 1.0
-        return np.array([*electrical, omega_motor, omega_roller, force, x[MU0_STATE]]), F
+        share = self._force_per_torque_stuck * self._adhesion_share(xs)
+        force = xs[F_STATE] + share * (T1 - T0)
+        F_mean = 0.5 * (xs[F_STATE] + force)
+        omega_motor = xs[4] + h * (0.5 * (T0 + T1) / J - a_m * F_mean)  # eq. 2-1
+        omega_roller = xs[5] + h * a_r * F_mean  # eq. 2-3
+        # d T1 / d(x_electrical) through the machine step (dT1 phi), and d T1 / d omega_motor
+        t0, t1, t2, t3 = dT1
+        dT1_dx = [t0 * a + t1 * b + t2 * c + t3 * d for a, b, c, d in zip(*phi)]
+        dT1_domega = t0 * d_e[0] + t1 * d_e[1] + t2 * d_e[2] + t3 * d_e[3]
+        # rows of the Jacobian: the force, then the speeds through F_mean = F + share (T1 - T0) / 2
+        force_row = [share * (a - b) for a, b in zip(dT1_dx, dT0)]
+        force_row += (share * dT1_domega, 0.0, 1.0, 0.0)
+        hm, hr, hJ = -h * a_m, h * a_r, 0.5 * h / J
+        motor_row = [0.5 * hm * f + hJ * (a + b) for f, a, b in zip(force_row, dT0, dT1_dx)]
+        motor_row += (0.5 * hm * force_row[4] + 1.0 + hJ * dT1_domega, 0.0, hm, 0.0)
+        roller_row = [0.5 * hr * f for f in force_row[:5]]
+        roller_row += (1.0, hr, 0.0)
+        entries = chain(*(row + (d, 0.0, 0.0, 0.0) for row, d in zip(phi, d_e)),
+                        motor_row, roller_row, force_row, _MU0_ROW)
+        F = np.fromiter(entries, float, N * N).reshape(N, N)
+        return np.array((*electrical, omega_motor, omega_roller, force, xs[MU0_STATE])), F
 
     def _adhesion_share(self, x) -> float:
         """How much of a torque change the contact passes to the roller: all of it while the
@@ -224,70 +234,80 @@ class ExtendedKalmanFilter:
             self.P[:, MU0_STATE] *= scale
 
     def _electrical_step(self, x, u_alpha, u_beta, h):
-        """Exact ZOH step of eq. 2-4 to 2-7 (as machine.step_exact) and its Jacobian."""
+        """Exact ZOH step of eq. 2-4 to 2-7 (machine.step_exact), its Jacobian e^{Mh} in the
+        real (i_alpha, i_beta, psi_alpha, psi_beta) coordinates, and d/d(omega_motor)."""
         k = self._k
         omega_r = k.pole_pairs * x[4]
-        rot = complex(k.inv_tau_r, -omega_r)
-        m11, m12, m21, m22 = -k.a, k.c * rot, k.g, -rot
-        det = m11 * m22 - m12 * m21
-        half_tr = 0.5 * (m11 + m22)
-        root = cmath.sqrt(half_tr * half_tr - det)
-        lam1, lam2 = half_tr + root, half_tr - root
-        e1, e2 = cmath.exp(lam1 * h), cmath.exp(lam2 * h)
-        f1 = (e1 - e2) / (lam1 - lam2)
-        f0 = (lam1 * e2 - lam2 * e1) / (lam1 - lam2)
-        a = ((f0 + f1 * m11, f1 * m12), (f1 * m21, f0 + f1 * m22))  # e^{Mh}, complex 2x2
-        phi = np.empty((4, 4))
-        for r in range(2):
-            for c in range(2):
-                z = a[r][c]  # complex multiplication as a real 2x2 block
-                phi[2 * r:2 * r + 2, 2 * c:2 * c + 2] = ((z.real, -z.imag), (z.imag, z.real))
-        new = machine.step_exact(k, x[0], x[1], x[2], x[3], omega_r, u_alpha, u_beta, h)
+        propagator = machine.zoh_propagator(k, omega_r, h)
+        a = propagator[3:]  # e^{Mh}: a11, a12, a21, a22, complex
+        phi = []
+        for r in range(2):  # complex multiplication as a real 2x2 block
+            z1, z2 = a[2 * r], a[2 * r + 1]
+            phi.append((z1.real, -z1.imag, z2.real, -z2.imag))
+            phi.append((z1.imag, z1.real, z2.imag, z2.real))
+        new = machine.propagate(k, propagator, x[0], x[1], x[2], x[3], u_alpha, u_beta)
         # d/d(omega_motor) by a forward difference of the exact step
         delta = 1e-6 * max(1.0, abs(omega_r))
         shifted = machine.step_exact(k, x[0], x[1], x[2], x[3], omega_r + delta, u_alpha, u_beta, h)
-        d_domega = np.array([(b - a) / delta for a, b in zip(new, shifted)]) * k.pole_pairs
+        d_domega = [(b - a) / delta * k.pole_pairs for a, b in zip(new, shifted)]
         return new, phi, d_domega
 
     def _torque(self, x):
         """T_e of eq. 3-12 and its gradient in (i_alpha, i_beta, psi_alpha, psi_beta)."""
         kT = self._k.k_T
         T = kT * (x[2] * x[1] - x[3] * x[0])
-        return T, kT * np.array([-x[3], x[2], x[1], -x[0]])
+        return T, (-kT * x[3], kT * x[2], kT * x[1], -kT * x[0])
 
     # ---- correction, eq. 3-7 to 3-9 -------------------------------------------------
     def update(self, i_alpha: float, i_beta: float, omega_motor: float) -> None:
-        """The measurements, then the creep-law pseudo-measurement."""
+        """The measurements, then the creep-law pseudo-measurement (eq. 3-7 to 3-9).
+
+        Both with the optimal gain: K = P H^T S^-1, x += K residual, P -= K (P H^T)^T.
+        """
         self._adapt_force_variance(omega_motor)
-        H = np.zeros((3, N))
-        H[[0, 1, 2], list(MEASURED)] = 1.0
-        residual = np.array([i_alpha, i_beta, omega_motor]) - self.x[list(MEASURED)]
-        self._correct(H, residual, self._R)
-        h_row, value = self._creep_law(self.x)
-        self._correct(h_row[None, :], np.array([-value]), np.array([[self.tuning.r_creep_law]]))
+        self._correct_measured(i_alpha, i_beta, omega_motor)
+        h_row, value = self._creep_law(self.x.tolist())
+        PHt = self.P @ h_row
+        K = PHt * (1.0 / (float(h_row @ PHt) + self.tuning.r_creep_law))  # eq. 3-7, S a scalar
+        self.x -= K * value  # eq. 3-8, the residual is 0 - value
+        self.P -= np.multiply.outer(K, PHt)  # eq. 3-9
+        self._samples += 1
+        if self._samples % SYMMETRISE_EVERY == 0:  # P - K (P H^T)^T is symmetric up to rounding
+            self.P += self.P.T
+            self.P *= 0.5
         lo, hi = self.tuning.mu0_range
-        self.x[MU0_STATE] = min(max(self.x[MU0_STATE], lo), hi)
+        mu0 = self.x[MU0_STATE]
+        if not lo <= mu0 <= hi:
+            self.x[MU0_STATE] = min(max(mu0, lo), hi)
+
+    def _correct_measured(self, i_alpha: float, i_beta: float, omega_motor: float) -> None:
+        """z = (i_alpha, i_beta, omega_motor): H picks states 0, 1 and 4, so (P H^T)^T is three
+        rows of P and S = H P H^T + R is 3x3, inverted in closed form."""
+        rows = self.P[MEASURED, :]  # (P H^T)^T, P symmetric
+        (a, b, c), (_, d, e), (_, _, f) = (row[0:2] + row[4:5] for row in rows.tolist())
+        r0, r1, r2 = self._r
+        a, d, f = a + r0, d + r1, f + r2  # S
+        # S^-1 by cofactors (S symmetric positive definite)
+        c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
+        c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
+        inv_det = 1.0 / (a * c00 + b * c01 + c * c02)
+        S_inv = np.array(((c00, c01, c02), (c01, c11, c12), (c02, c12, c22))) * inv_det
+        K = rows.T @ S_inv  # eq. 3-7
+        x = self.x
+        x += K @ np.array((i_alpha - x[0], i_beta - x[1], omega_motor - x[4]))  # eq. 3-8
+        self.P -= K @ rows  # eq. 3-9
 
     def _adapt_force_variance(self, omega_motor: float) -> None:
         """Raise the force's process noise of the last prediction when the speed innovation
         is too large for the filter's own covariance (normalised innovation squared)."""
-        column = getattr(self, "_force_column", None)
+        column = self._force_column
         if column is None:
             return
         residual = omega_motor - self.x[4]
-        S = self.P[4, 4] + self._R[2, 2]
+        S = self.P[4, 4] + self._r[2]
         if residual * residual > self.tuning.innovation_gate * S:
             extra = (residual * residual - S) / (column[4] * column[4])
             self.P += extra * np.outer(column, column)
-
-    def _correct(self, H, residual, R) -> None:
-        P = self.P
-        PHt = P @ H.T
-        S = H @ PHt + R
-        K = np.linalg.solve(S, PHt.T).T  # eq. 3-7, P H^T S^-1 without an explicit inverse
-        self.x = self.x + K @ residual  # eq. 3-8
-        I_KH = np.eye(N) - K @ H
-        self.P = I_KH @ P @ I_KH.T + K @ R @ K.T  # eq. 3-9, Joseph form
 
     def _creep_law(self, x):
         """g(x) = F - F_Polach(dv, V, mu0) and its gradient (the pseudo-measurement 0 = g).
@@ -298,23 +318,21 @@ class ExtendedKalmanFilter:
         rig, kF = self.rig, self._kF
         cond, dv, V = self._contact_point(x)
         polach, F_dv, F_V, F_mu0 = force_partials(cond, self.contact, rig.F_N, dv, V)
-        row = np.zeros(N)
-        row[4] = -(-F_dv + 0.5 * F_V) / kF
-        row[5] = -(F_dv + 0.5 * F_V) * rig.R_roller
-        row[F_STATE] = 1.0
-        if self._saturated(x, cond, dv, V):
-            row[MU0_STATE] = -F_mu0
+        d_mu0 = -F_mu0 if self._saturated(cond, dv, V) else 0.0
+        row = np.array((0.0, 0.0, 0.0, 0.0, -(-F_dv + 0.5 * F_V) / kF, -(F_dv + 0.5 * F_V) * rig.R_roller,
+                        1.0, d_mu0))
         return row, x[F_STATE] - polach
 
-    def _saturated(self, x, cond, dv, V) -> bool:
+    def _saturated(self, cond, dv, V) -> bool:
         """Is the contact saturated with confidence: epsilon (eq. 2-9) at the creepage's
         lower bound |gamma| - gate_sigmas sigma_gamma at least saturation_gate, and the
         creepage not yet fallen below half its peak of this slip episode?"""
         V_eff = max(abs(V), self.contact.creep_speed_floor)
-        gradient = np.zeros(N)  # d gamma / d x, gamma = (v_r - v_w) / V
-        gradient[4] = -1.0 / (self._kF * V_eff)
-        gradient[5] = self.rig.R_roller / V_eff
-        sigma = math.sqrt(max(float(gradient @ self.P @ gradient), 0.0))
+        # d gamma / dx, gamma = (v_r - v_w) / V: nonzero in omega_motor and omega_roller only
+        g_m, g_r = -1.0 / (self._kF * V_eff), self.rig.R_roller / V_eff
+        P = self.P
+        variance = g_m * g_m * P[4, 4] + 2.0 * g_m * g_r * P[4, 5] + g_r * g_r * P[5, 5]
+        sigma = math.sqrt(max(float(variance), 0.0))
         gamma = abs(dv) / V_eff
         stiffness = self.contact.stiffness / (self.rig.F_N * traction_coefficient(cond, dv))
         if stiffness * gamma < 1.0:  # back on the steep part of the curve: the episode is over
@@ -327,7 +345,7 @@ class ExtendedKalmanFilter:
 
     # ---- what it knows ------------------------------------------------------------
     def estimates(self, i_alpha: float, i_beta: float) -> Estimates:
-        x = self.x
+        x = self.x.tolist()
         rig = self.rig
         T_e = self._k.k_T * (x[2] * i_beta - x[3] * i_alpha)  # eq. 3-12, measured currents
         v_w = rig.R_wheel * x[4] / rig.gear_ratio
@@ -335,14 +353,22 @@ class ExtendedKalmanFilter:
         V = 0.5 * (v_w + v_r)  # eq. 2-11
         floor = self.contact.creep_speed_floor
         return Estimates(T_e=T_e, creepage=(v_r - v_w) / max(abs(V), floor),
-                         creep_force=float(x[F_STATE]),
+                         creep_force=x[F_STATE],
                          mu=traction_coefficient(self.condition(x[MU0_STATE]), v_r - v_w),
-                         mu0=float(x[MU0_STATE]), omega_roller=float(x[5]))
+                         mu0=x[MU0_STATE], omega_roller=x[5])
+
+    def is_finite(self) -> bool:
+        """Whether the estimate, its covariance and the episode peak are all finite."""
+        return math.isfinite(float(self.x.sum()) + float(self.P.sum()) + self.episode_peak)
+
+    #: get_state: x, P (row by row), the episode peak and the sample count
+    STATE_SIZE = N + N * N + 2
 
     def get_state(self) -> list[float]:
-        return [*map(float, self.x), *map(float, self.P.ravel()), self.episode_peak]
+        return [*self.x.tolist(), *self.P.ravel().tolist(), self.episode_peak, float(self._samples)]
 
     def set_state(self, values) -> None:
         self.x = np.array(values[:N], dtype=float)
         self.P = np.array(values[N:N + N * N], dtype=float).reshape(N, N)
         self.episode_peak = float(values[N + N * N])
+        self._samples = int(values[N + N * N + 1])
