@@ -13,6 +13,7 @@ from, and it is written into the modelDescription's ``version``.
 from __future__ import annotations
 
 import math
+from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Causality, Fmi2Variability, Real
@@ -80,6 +81,8 @@ class FmuShell:
         self._failure = ""
         self._started = False
         self._start_time = 0.0
+        self._real_getters: dict = {}
+        self._real_setters: dict = {}
 
     def _declare(self, name: str, causality: str, unit: str, description: str, start,
                  kind=Real, tunable: bool = False) -> None:
@@ -100,6 +103,34 @@ class FmuShell:
             self._outputs.append(name)
         elif causality == "input":
             self._inputs.append(name)
+
+    # ---- get and set: pythonfmu's, with the names looked up once per list of vrs --
+    # pythonfmu calls a lambda per variable and checks its type on every call; a host
+    # exchanges the same lists of value references every step, so they are resolved
+    # once into one attrgetter (the variables are plain attributes: _declare).
+    def get_real(self, vrs):
+        key = tuple(vrs)
+        if not key:
+            return []
+        getter = self._real_getters.get(key)
+        if getter is None:
+            getter = self._real_getters[key] = attrgetter(*self._real_names(key))
+        values = getter(self)
+        return [float(values)] if len(key) == 1 else list(map(float, values))
+
+    def set_real(self, vrs, values):
+        key = tuple(vrs)
+        names = self._real_setters.get(key)
+        if names is None:
+            names = self._real_setters[key] = self._real_names(key)
+        for name, value in zip(names, values):
+            setattr(self, name, value)
+
+    def _real_names(self, vrs) -> tuple:
+        for vr in vrs:
+            if not isinstance(self.vars[vr], Real):
+                raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+        return tuple(self.vars[vr].local_name for vr in vrs)
 
     # ---- modelDescription -------------------------------------------------------
     def to_xml(self, model_options=dict()):
@@ -187,15 +218,24 @@ class FmuShell:
         return False
 
     def _check_finite(self, time: float, names, role: str = "output") -> None:
-        for name in names:
-            value = getattr(self, name)
+        values = [getattr(self, name) for name in names]
+        if math.isfinite(sum(values)):  # one test for all: NaN and inf propagate through a sum
+            return
+        for name, value in zip(names, values):  # (or the finite values overflowed the sum)
             if not math.isfinite(value):
                 raise StepFailure(f"{role} {name} is {value!r} at t={time:.9g} s")
 
     def _check_internal_finite(self, time: float) -> None:
+        if self._internal_state_finite():
+            return
         for name, value in zip(self.internal_names, self._internal_state()):
             if not math.isfinite(value):
                 raise StepFailure(f"internal state {name} is {value!r} at t={time:.9g} s")
+
+    def _internal_state_finite(self) -> bool:
+        """Whether every value of ``_internal_state()`` is finite; a shell with a large
+        state overrides it with a cheaper test."""
+        return math.isfinite(sum(self._internal_state()))
 
     # ---- FMU state ---------------------------------------------------------------
     def _extra_state(self):
