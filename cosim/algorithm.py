@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Protocol, Sequence
+from time import perf_counter
+from typing import Callable, Optional, Protocol, Sequence
 
 
 class NonFiniteOutput(ArithmeticError):
@@ -72,12 +73,24 @@ class Node:
     previous: list[float] = field(default_factory=list)
     tick: int = 0
     last_inputs: list[float] = field(default_factory=list)
+    step_seconds: float = 0.0  # wall-clock time inside the simulator's step
+    exchange_seconds: float = 0.0  # and inside its input writes and output reads
+    _plan: Optional[list] = None
+
+    def plan(self) -> list:
+        """(producer node, output slot, signal source) per input slot, None where not used:
+        the sources resolved once for the loop."""
+        if self._plan is None:
+            self._plan = [(s.node, s.slot, None) if isinstance(s, FromOutput) else (None, 0, s)
+                          for s in self.sources]
+        return self._plan
 
     def start(self, outputs: list[float], inputs: list[float]) -> None:
         self.current = list(outputs)
         self.previous = list(outputs)
         self.tick = 0
         self.last_inputs = list(inputs)
+        self._plan = None  # the sources are complete now
 
     def output_as_of(self, slot: int, k: int) -> float:
         """The value of output ``slot`` at tick k (held from the start of a step in progress)."""
@@ -99,27 +112,29 @@ class Algorithm:
         return (self.start_ns + k * self.base_ns) / 1e9
 
     def inputs(self, node: Node, k: int, t: float) -> list[float]:
-        values = []
         newest = self.newest_outputs
-        for slot, source in enumerate(node.sources):
-            if isinstance(source, FromOutput):
-                p = source.node
-                value = p.current[source.slot] if newest or p.tick <= k else p.previous[source.slot]
-            else:
-                value = source.signal(t)
-            if slot in node.override:
-                value = node.override[slot]
-            if slot in node.bias:
-                value += node.bias[slot]
-            values.append(value)
+        values = [source.signal(t) if producer is None
+                  else producer.current[slot] if newest or producer.tick <= k else producer.previous[slot]
+                  for producer, slot, source in node.plan()]
+        for slot, value in node.override.items():
+            values[slot] = value
+        for slot, value in node.bias.items():
+            values[slot] += value
         return values
 
     def _advance(self, node: Node, values: list[float], k: int, t: float) -> None:
+        clock = perf_counter
+        started = clock()
         node.sim.write_inputs(values)
-        node.last_inputs = values
+        stepping = clock()
         node.sim.step(t, node.ticks * self.base_ns / 1e9)
+        stepped = clock()
         node.previous = node.current
         node.current = node.sim.read_outputs()
+        done = clock()
+        node.step_seconds += stepped - stepping
+        node.exchange_seconds += (stepping - started) + (done - stepped)
+        node.last_inputs = values
         node.tick = k + node.ticks
         if not math.isfinite(sum(node.current)):  # one check for all: NaN and inf propagate
             if not all(math.isfinite(v) for v in node.current):  # (huge finite values can sum to inf)

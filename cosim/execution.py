@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time as wallclock
 from dataclasses import dataclass
+from operator import itemgetter
 from typing import Callable, Optional, Protocol
 
 from .algorithm import ALGORITHMS, FromOutput, FromSignal, Node, NonFiniteOutput
@@ -166,20 +167,36 @@ class Execution:
             self._next_event += 1
 
     # ---- recording --------------------------------------------------------------
-    def _row_reader(self) -> Callable[[int], list[float]]:
-        getters = []
-        for inst, var in self.scenario.output.columns:
-            node, a = self.nodes[inst], self.adapters[inst]
-            if var in a.output_names:
-                slot = a.output_names.index(var)
-                getters.append(lambda k, n=node, s=slot: n.output_as_of(s, k))
-            elif var in a.input_names:
-                slot = a.input_names.index(var)
-                getters.append(lambda k, n=node, s=slot: n.last_inputs[s])
-            else:
-                value = self._constants[(inst, var)]
-                getters.append(lambda k, v=value: v)
-        return lambda k: [g(k) for g in getters]
+    def _row_reader(self) -> Callable[[int], tuple]:
+        """A function of tick k giving the recorded columns: per node one itemgetter on its
+        outputs (as of k) and one on its last inputs, then one to put the columns in order."""
+        columns = self.scenario.output.columns
+        pieces, gathered = [], []  # gathered: the columns in the order the pieces give them
+        for inst, node in self.nodes.items():
+            a = self.adapters[inst]
+            for from_inputs, names in ((False, a.output_names), (True, a.input_names)):
+                picked = [(i, v) for i, v in columns if i == inst and v in names]
+                if picked:
+                    get = itemgetter(*[names.index(v) for _, v in picked])
+                    pieces.append((from_inputs, node, get, len(picked) == 1))
+                    gathered += picked
+        constant = [c for c in columns if c not in gathered]
+        constant_values = [self._constants[c] for c in constant]
+        gathered += constant
+        order = itemgetter(*[gathered.index(c) for c in columns])
+
+        def row(k: int) -> tuple:
+            values = []
+            for from_inputs, node, get, single in pieces:
+                source = node.last_inputs if from_inputs else (
+                    node.current if node.tick <= k else node.previous)
+                if single:
+                    values.append(get(source))
+                else:
+                    values.extend(get(source))
+            values.extend(constant_values)
+            return order(values) if len(columns) > 1 else tuple(values)
+        return row
 
     # ---- the loop ---------------------------------------------------------------
     def run(self, observers: list, timeout: Optional[float] = None,

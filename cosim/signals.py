@@ -33,6 +33,9 @@ def _check_increasing(times: Sequence[float], what: str, strictly: bool = True) 
 class Constant:
     value: float
 
+    def __post_init__(self):
+        object.__setattr__(self, "value", float(self.value))  # a float, as the CSV needs
+
     def __call__(self, t: float) -> float:
         return self.value
 
@@ -47,6 +50,8 @@ class Ramp:
     to_value: float
 
     def __post_init__(self):
+        for name in ("start", "duration", "from_value", "to_value"):  # floats, as the CSV needs
+            object.__setattr__(self, name, float(getattr(self, name)))
         if not self.duration > 0:
             raise SignalError(f"ramp: duration must be > 0 s, got {self.duration!r}")
 
@@ -67,6 +72,8 @@ class Table:
     interpolation: str = "linear"
 
     def __post_init__(self):
+        object.__setattr__(self, "times", tuple(map(float, self.times)))
+        object.__setattr__(self, "values", tuple(map(float, self.values)))  # floats, as the CSV needs
         if len(self.times) != len(self.values) or not self.times:
             raise SignalError(f"table: needs as many times as values (at least one), got "
                               f"{len(self.times)} and {len(self.values)}")
