@@ -14,17 +14,18 @@ finished result.
 """
 from __future__ import annotations
 
+import array
 import json
 import os
 import platform
+import subprocess
 import sys
 import tempfile
-from dataclasses import dataclass, field
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Optional
 
-from .errors import InputError
+from .errors import InputError, RunError
 
 CHUNK_ROWS = 2000
 
@@ -63,15 +64,22 @@ def check_output_target(csv: Path, force: bool) -> None:
                              f"beside it); use --force to overwrite it")
 
 
-@dataclass
 class CsvRecorder:
-    """An observer that streams rows to ``<csv>.part`` and renames it when finished."""
+    """An observer that streams rows to ``<csv>.part`` and renames it when finished.
 
-    csv: Path
-    columns: list[str]
-    _buffer: list[str] = field(default_factory=list)
-    _stream: Optional[object] = None
-    rows: int = 0
+    Rows are collected as doubles and sent in chunks to a ``csv_sink`` process that
+    formats and writes them (the master's core stays on the simulation); with
+    ``inline=True``, or where no Python can be started, they are formatted here.
+    """
+
+    def __init__(self, csv: Path, columns: list[str], inline: bool = False):
+        self.csv = Path(csv)
+        self.columns = list(columns)
+        self.inline = inline
+        self.rows = 0
+        self._values = array.array("d")
+        self._sink: Optional[subprocess.Popen] = None
+        self._stream = None
 
     @property
     def part(self) -> Path:
@@ -79,31 +87,64 @@ class CsvRecorder:
 
     def open(self) -> None:
         self.csv.parent.mkdir(parents=True, exist_ok=True)
+        header = ",".join(["time", *self.columns]) + "\n"
+        if not self.inline:
+            try:
+                self._sink = subprocess.Popen(
+                    [sys.executable, "-m", "cosim.csv_sink", str(self.part), str(len(self.columns) + 1)],
+                    stdin=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+                self._sink.stdin.write(header.encode("utf-8"))
+                return
+            except OSError:  # no interpreter to start (an embedded Python): format here
+                self._sink = None
         self._stream = open(self.part, "w", newline="\n", encoding="utf-8")
-        self._stream.write(",".join(["time", *self.columns]) + "\n")
+        self._stream.write(header)
 
     def on_row(self, time: float, values) -> None:
-        self._buffer.append(",".join(map(repr, (time, *(float(v) for v in values)))))
+        self._values.append(time)
+        self._values.extend(values)  # floats (VariableBatch, signals)
         self.rows += 1
-        if len(self._buffer) >= CHUNK_ROWS:
+        if len(self._values) >= CHUNK_ROWS * (len(self.columns) + 1):
             self._flush()
 
     def on_progress(self, time: float) -> None:
         pass
 
     def _flush(self) -> None:
-        if self._buffer:
-            self._stream.write("\n".join(self._buffer) + "\n")
-            self._stream.flush()
-            self._buffer.clear()
+        if not self._values:
+            return
+        if self._sink is not None:
+            try:
+                self._sink.stdin.write(self._values)
+            except BrokenPipeError:
+                pass  # the sink has ended; finish() reports why
+        else:
+            n = len(self.columns) + 1
+            row_format = ",".join(["%r"] * n)
+            v = self._values
+            self._stream.write("".join(row_format % tuple(v[i:i + n]) + "\n" for i in range(0, len(v), n)))
+        self._values = array.array("d")
 
     def finish(self) -> None:
-        """Flush every row so far, close, and move the part file into place."""
-        if self._stream is None:
+        """Write every row so far, close, and move the part file into place.
+
+        Raises RunError, leaving the part file, if the sink could not write them all."""
+        if self._sink is None and self._stream is None:
             return
         self._flush()
-        self._stream.close()
-        self._stream = None
+        if self._sink is not None:
+            sink, self._sink = self._sink, None
+            try:
+                sink.stdin.close()
+            except BrokenPipeError:
+                pass
+            error = sink.stderr.read().decode("utf-8", errors="replace").strip()
+            if sink.wait() != 0:
+                last = error.splitlines()[-1] if error else f"exit code {sink.returncode}"
+                raise RunError(f"{self.part}: writing the CSV failed: {last}")
+        else:
+            self._stream.close()
+            self._stream = None
         os.replace(self.part, self.csv)
 
 

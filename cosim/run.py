@@ -7,6 +7,7 @@ ended.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import shutil
 import tempfile
@@ -109,7 +110,11 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
                                scenario.start_time, recorder.rows, wallclock.perf_counter() - started, {})
         finally:
             bar.close()
-            recorder.finish()
+            try:
+                recorder.finish()
+            except RunError as exc:  # the rows could not all be written: the result is incomplete
+                status = dataclasses.replace(status, completed=False, status="failed",
+                                             message="; ".join(m for m in (status.message, str(exc)) if m))
             close_problems = execution.close() if execution else [
                 p for p in (_close(s) for s in simulators.values()) if p]
             shutil.rmtree(workdir, ignore_errors=True)
