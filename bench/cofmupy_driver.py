@@ -34,10 +34,9 @@ import importlib.util
 import json
 import shutil
 import sys
-import time
 from pathlib import Path
 
-from engines import package_versions, result
+from engines import Stopwatch, package_versions, result
 
 PYTHONFMU_EXIT = Path(__file__).resolve().parents[1] / "cosim" / "pythonfmu_exit.py"
 
@@ -126,18 +125,18 @@ def run(config: Path, step: float, steps: int, order: list[str], csv_path: Path 
     """Set up, time ``steps`` steps of ``step`` seconds, optionally write the CSV; the record."""
     _pythonfmu_exit().register()
     _typed_access()
-    started = time.perf_counter()
+    stopwatch = Stopwatch()
     coordinator = _start(config, order)
     initial = _outputs(coordinator.master)
     _feed_initial_outputs(coordinator.master, initial)
-    set_up = time.perf_counter()
+    set_up, _ = stopwatch.lap()
     for _ in range(steps):
         coordinator.do_step(step)
-    finished = time.perf_counter()
+    loop, loop_cpu = stopwatch.lap()
     if csv_path is not None:
         _write_csv(csv_path, step, initial, coordinator.get_results())
     _close(coordinator.master)
-    return result("cofmupy", finished - set_up, set_up - started, round(steps * step, 9), csv_path,
+    return result("cofmupy", loop, loop_cpu, set_up, round(steps * step, 9), csv_path,
                   package_versions("cofmupy", "fmpy", "numpy", "scipy"),
                   algorithm=coordinator.master.cosim_method, step=step, steps=steps, timed_steps=steps,
                   sequence_order=coordinator.master.sequence_order)

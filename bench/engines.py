@@ -10,6 +10,7 @@ import argparse
 import json
 import platform
 import sys
+import time
 from importlib import metadata
 from pathlib import Path
 from typing import Callable, Optional
@@ -19,13 +20,28 @@ class EngineError(RuntimeError):
     """An engine could not be set up or run; the message says why in one line."""
 
 
-def result(engine: str, wall_time: float, setup_time: float, simulated: float,
+def result(engine: str, wall_time: float, cpu_time: float, setup_time: float, simulated: float,
            csv: Optional[Path], versions: dict, **details) -> dict:
-    """One run's record: ``wall_time`` is the simulation loop alone, ``setup_time`` the
-    loading, instantiation and initialisation before it; the rest is in ``details``."""
-    return {"engine": engine, "wall_time": wall_time, "setup_time": setup_time, "simulated": simulated,
-            "real_time_factor": simulated / wall_time, "csv": str(csv) if csv else None,
-            "versions": versions, **details}
+    """One run's record: ``wall_time`` is the simulation loop alone, ``cpu_time`` the CPU
+    seconds the process spent in it (all threads; steadier than wall time on a shared
+    machine), ``setup_time`` the loading, instantiation and initialisation before it;
+    the rest is in ``details``."""
+    return {"engine": engine, "wall_time": wall_time, "cpu_time": cpu_time, "setup_time": setup_time,
+            "simulated": simulated, "real_time_factor": simulated / wall_time,
+            "csv": str(csv) if csv else None, "versions": versions, **details}
+
+
+class Stopwatch:
+    """Wall and process CPU seconds since the last ``lap`` (or since creation)."""
+
+    def __init__(self):
+        self._wall, self._cpu = time.perf_counter(), time.process_time()
+
+    def lap(self) -> tuple[float, float]:
+        wall, cpu = time.perf_counter(), time.process_time()
+        elapsed = (wall - self._wall, cpu - self._cpu)
+        self._wall, self._cpu = wall, cpu
+        return elapsed
 
 
 def package_versions(*names: str) -> dict:

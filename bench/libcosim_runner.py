@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import ctypes
 import shutil
-import time
 from pathlib import Path
 from typing import Optional
 
@@ -25,7 +24,7 @@ from cosim.compare import read_libcosim_logs
 from cosim.csvio import write_csv_atomically
 from cosim.export import export_osp
 from cosim.scenario import NS, Overrides, load_scenario
-from engines import EngineError, command_line, package_versions, result
+from engines import EngineError, Stopwatch, command_line, package_versions, result
 from scenario_copy import retarget
 
 
@@ -57,10 +56,10 @@ def _libcosim_version() -> str:
     return f"{version.major}.{version.minor}.{version.patch}"
 
 
-def _simulate(libcosimpy: tuple, osp: Path, stop_ns: int, log_dir: Optional[Path]) -> tuple[float, float]:
-    """Set up and run the exported system; (set-up seconds, loop seconds)."""
+def _simulate(libcosimpy: tuple, osp: Path, stop_ns: int, log_dir: Optional[Path]) -> tuple[float, float, float]:
+    """Set up and run the exported system; (set-up seconds, loop wall seconds, loop CPU seconds)."""
     CosimExecution, CosimManipulator, CosimObserver = libcosimpy
-    started = time.perf_counter()
+    stopwatch = Stopwatch()
     execution = CosimExecution.from_osp_config_file(str(osp))
     if log_dir is not None:
         execution.add_observer(CosimObserver.create_to_dir(str(log_dir)))
@@ -70,14 +69,14 @@ def _simulate(libcosimpy: tuple, osp: Path, stop_ns: int, log_dir: Optional[Path
         raise EngineError(f"libcosim refused the scenario file {osp / 'scenario.yaml'}")
     if not execution.step(1):  # libcosim initialises the FMUs here
         raise EngineError("libcosim failed to initialise the system or to take its first step")
-    set_up = time.perf_counter()
+    set_up, _ = stopwatch.lap()
     completed = execution.simulate_until(stop_ns)  # libcosim counts integer nanoseconds
-    finished = time.perf_counter()
+    loop, loop_cpu = stopwatch.lap()
     reached = execution.status().current_time
     del execution  # frees the FMUs and closes the logs
     if not completed or reached != stop_ns:
         raise EngineError(f"libcosim stopped at t={reached / NS:.9g} s of {stop_ns / NS:.9g} s")
-    return set_up - started, finished - set_up
+    return set_up, loop, loop_cpu
 
 
 def run(scenario_path: Path, stop_time: float, fmu_dir: Optional[Path], work_dir: Path,
@@ -93,12 +92,12 @@ def run(scenario_path: Path, stop_time: float, fmu_dir: Optional[Path], work_dir
         shutil.rmtree(log_dir, ignore_errors=True)  # libcosim adds files; the merge reads them all
     pythonfmu_exit.register()  # libcosim loads the pythonfmu libraries into this process
     steps = (scenario.stop_ns - scenario.start_ns) // scenario.base_ns
-    set_up, loop = _simulate(libcosimpy, osp, scenario.stop_ns, log_dir)
+    set_up, loop, loop_cpu = _simulate(libcosimpy, osp, scenario.stop_ns, log_dir)
     csv = None
     if log:
         csv = work_dir / "libcosim.csv"
         write_csv_atomically(read_libcosim_logs(log_dir), csv)
-    return result("libcosim", loop, set_up, scenario.stop_time - scenario.start_time, csv,
+    return result("libcosim", loop, loop_cpu, set_up, scenario.stop_time - scenario.start_time, csv,
                   {**package_versions("libcosimpy", "readhesion-cosim", "numpy", "scipy"),
                    "libcosim": _libcosim_version()},
                   algorithm="jacobi (libcosim fixedStep)", step=scenario.base_ns / NS,
