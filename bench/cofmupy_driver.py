@@ -53,23 +53,17 @@ def _typed_access() -> None:
     """CoFmuPy's Fmu2Handler with each variable read and set through its own type's FMI call."""
     from cofmupy.wrappers import Fmu2Handler
 
-    def accessor(handler, kind: str, name: str):
-        variable = handler.var_name2attr[name]
-        return getattr(handler.fmu, f"{kind}{variable.type}"), [variable.valueReference]
-
     def set_variable(self, name, value):
-        setter, reference = accessor(self, "set", name)
-        setter(reference, value)
+        variable = self.var_name2attr[name]
+        getattr(self.fmu, f"set{variable.type}")([variable.valueReference], value)
 
-    def step(self, current_time, step_size, input_dict):
+    def step(self, current_time, step_size, input_dict):  # CoFmuPy's, but for the typed getter
         for name, value in input_dict.items():  # as CoFmuPy: every input as Real
             self.fmu.setReal([self.var_name2attr[name].valueReference], value)
         self.fmu.doStep(currentCommunicationPoint=current_time, communicationStepSize=step_size)
-        outputs = {}
-        for name in self.get_output_names():
-            getter, reference = accessor(self, "get", name)
-            outputs[name] = getter(reference)
-        return outputs
+        variables = self.var_name2attr
+        return {name: getattr(self.fmu, f"get{variables[name].type}")([variables[name].valueReference])
+                for name in self.get_output_names()}
 
     Fmu2Handler._set_variable = set_variable
     Fmu2Handler.step = step
