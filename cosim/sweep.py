@@ -1,0 +1,369 @@
+"""Sweep files: one scenario run over a grid and random samples of values, as cases.
+
+A sweep file names a scenario and what to vary (``docs/sweeps.md``): a ``grid``
+(every combination of listed values) and ``random`` samples (N draws from
+stated distributions with numpy's ``default_rng(seed)``); with both, every grid
+combination is run with every sample. A varied name is either
+``instance.variable`` (a parameter, or an input held at a constant, as
+``cosim run --set`` does) or a path to a number in the scenario document, such
+as ``inputs.controller.omega_ref.steps[1][1]``, for a schedule value.
+
+Loading checks the file (JSON schema ``sweep.schema.json``, the scenario, then
+every name against the scenario and its FMUs) and raises ``ScenarioError`` with
+one line per problem naming the sweep file and key; nothing is written before.
+Each case then gets a folder ``<output>/cases/<id>/`` with its own scenario
+document (``scenario.yaml``: the scenario with the case's values written in,
+standalone) and its plan (``case.json``: id, values and the hash of its
+inputs). A case whose document the scenario loader rejects is an invalid value
+of that case, not of the sweep: it fails alone (``prepare_cases``).
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import re
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Optional
+
+import yaml
+
+from traction_physics.parameters import ParameterError
+
+from .errors import InputError
+from .problems import ScenarioError, did_you_mean, key_path, schema_problem
+from .scenario import Scenario, _article, _schema as scenario_schema, load_scenario, read_document
+from .sweep_metrics import FIGURES, is_figure
+
+CASE_DOCUMENT = "scenario.yaml"
+CASE_PLAN = "case.json"
+CASE_CSV = "result.csv"
+DEFAULT_FIGURE = "summary.png"
+
+
+@dataclass(frozen=True)
+class Varied:
+    """One varied name, and where its value goes in a case's scenario document."""
+
+    name: str
+    keys: tuple  # the path in the scenario document; mappings on the way are created
+    unit: str  # of the FMU variable, for axis labels; "" for a document path
+
+
+@dataclass(frozen=True)
+class Case:
+    index: int
+    id: str
+    values: dict[str, Any]
+    folder: Path
+    document: dict
+    input_hash: str
+
+    @property
+    def scenario_file(self) -> Path:
+        return self.folder / CASE_DOCUMENT
+
+    @property
+    def csv(self) -> Path:
+        return self.folder / CASE_CSV
+
+    @property
+    def plan(self) -> dict:
+        return {"case": self.id, "index": self.index, "values": self.values, "input_hash": self.input_hash}
+
+
+@dataclass(frozen=True)
+class Sweep:
+    path: Path
+    name: str
+    scenario: Scenario
+    varied: dict[str, Varied]
+    grid_names: tuple[str, ...]
+    cases: list[Case]
+    folder: Path
+    figure: dict  # x, y, group (or None), file (a Path), title
+
+
+# ---- the file --------------------------------------------------------------------
+
+def _schema() -> dict:
+    return json.loads(resources.files("cosim").joinpath("sweep.schema.json").read_text())
+
+
+def _schema_line(error) -> str:
+    """``schema_problem``, in the words of a sweep file where a scenario's differ."""
+    where = key_path(error.absolute_path)
+    if error.validator == "anyOf":
+        return f"{where}: needs a grid, random samples, or both"
+    if error.validator == "minItems" and not error.instance:
+        return f"{where}: must not be empty"
+    if error.validator in ("minItems", "maxItems"):
+        meaning = "[mean, standard deviation]" if error.absolute_path[-1] == "normal" else "[low, high]"
+        return f"{where}: expected {meaning}, got {error.instance!r}"
+    if error.validator in ("minProperties", "maxProperties") and "uniform" in error.schema.get("properties", {}):
+        return (f"{where}: a distribution has exactly one of {', '.join(error.schema['properties'])}; "
+                f"got {', '.join(map(str, error.instance)) or 'none'}")
+    return schema_problem(error)
+
+
+def _schema_problems(document: dict, path: Path) -> list[str]:
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(_schema())
+    errors = sorted(validator.iter_errors(document), key=lambda e: (list(map(str, e.absolute_path)),
+                                                                     e.validator))
+    if any(e.validator == "additionalProperties" and not e.absolute_path for e in errors):
+        errors = [e for e in errors if e.validator != "anyOf"]  # a misspelt grid is one mistake
+    return [f"{path}: {_schema_line(e)}" for e in errors]
+
+
+def _distribution_problems(distributions: dict) -> list[tuple[str, str]]:
+    """(key, problem) of distributions the schema lets through: an empty or reversed range."""
+    problems = []
+    for name, spec in distributions.items():
+        (kind, args), = spec.items()
+        where = f"random.variables.{name}.{kind}"
+        if kind == "uniform" and not args[0] < args[1]:
+            problems.append((where, f"low must be below high, got {args!r}"))
+        elif kind == "integers" and not args[0] <= args[1]:
+            problems.append((where, f"low must not be above high, got {args!r}"))
+        elif kind == "normal" and not args[1] >= 0:
+            problems.append((where, f"the standard deviation must be >= 0, got {args[1]!r}"))
+    return problems
+
+
+# ---- names -----------------------------------------------------------------------
+
+def _resolve(name: str, scenario: Scenario) -> Varied | str:
+    """What ``name`` varies in ``scenario``, or the problem with it."""
+    first = re.split(r"[.\[]", name, maxsplit=1)[0]
+    if first in scenario_schema()["properties"]:
+        return _document_value(name, scenario.document)
+    instance, dot, variable = name.partition(".")
+    if not dot or not variable:
+        return (f"{name!r} must be instance.variable or a path in the scenario document "
+                f"(starting with one of {', '.join(scenario_schema()['properties'])})")
+    if instance not in scenario.fmus:
+        return f"unknown instance {instance!r}{did_you_mean(instance, scenario.fmus)}"
+    variables = scenario.fmus[instance].variables
+    if variable not in variables:
+        return f"{instance} has no variable {variable!r}{did_you_mean(variable, variables)}"
+    var = variables[variable]
+    if var.causality == "parameter":
+        return Varied(name, ("fmus", instance, "parameters", variable), var.unit)
+    if var.causality == "input":
+        return Varied(name, ("inputs", name), var.unit)
+    return f"{name} is {_article(var.causality)}: only parameters and inputs can be varied"
+
+
+def _document_value(name: str, document: dict) -> Varied | str:
+    """A path such as ``inputs.controller.omega_ref.steps[1][1]`` to an existing number or
+    true/false; a mapping key may hold dots (``controller.omega_ref``): the longest key that
+    matches is taken."""
+    node, rest, keys = document, name, []
+    while rest:
+        index = re.match(r"\[(\d+)\]", rest)
+        if index:
+            if not isinstance(node, list) or int(index.group(1)) >= len(node):
+                size = f"a list of {len(node)}" if isinstance(node, list) else "not a list"
+                return f"{key_path(keys)} is {size}: there is no {index.group(0)}"
+            key, rest = int(index.group(1)), rest[index.end():]
+        else:
+            rest = rest[1:] if keys and rest.startswith(".") else rest
+            if not isinstance(node, dict):
+                return f"{key_path(keys)} is not a mapping: there is no key {rest!r}"
+            matches = [k for k in node if isinstance(k, str) and re.match(re.escape(k) + r"(?=$|[.\[])", rest)]
+            if not matches:
+                where = f"{key_path(keys)} in the scenario" if keys else "the scenario"
+                return (f"{where} has no key that {rest!r} starts with"
+                        f"{did_you_mean(rest.split('[')[0], [str(k) for k in node])}")
+            key = max(matches, key=len)
+            rest = rest[len(key):]
+        keys.append(key)
+        node = node[key]
+    if keys[0] == "output":
+        return "the sweep sets the output of its cases; output cannot be varied"
+    if not isinstance(node, (bool, int, float)):
+        return f"{name} is {type(node).__name__}, not a number or true/false: name one value"
+    return Varied(name, tuple(keys), "")
+
+
+def _varied(document: dict, scenario: Scenario, path: Path) -> tuple[dict[str, Varied], list[str]]:
+    grid = document.get("grid", {})
+    random = document.get("random", {}).get("variables", {})
+    varied, problems = {}, []
+    for section, names in (("grid", grid), ("random.variables", random)):
+        for name in names:
+            if section != "grid" and name in grid:
+                problems.append(f"{path}: {section}.{name}: also in the grid; vary a value in one place")
+                continue
+            resolved = _resolve(name, scenario)
+            same = [v.name for v in varied.values() if not isinstance(resolved, str) and v.keys == resolved.keys]
+            if same:
+                resolved = f"sets the same value as {same[0]}"
+            if isinstance(resolved, str):
+                problems.append(f"{path}: {section}.{name}: {resolved}")
+            else:
+                varied[name] = resolved
+    problems += [f"{path}: {where}: {what}" for where, what in _distribution_problems(random)]
+    return varied, problems
+
+
+# ---- the figure ------------------------------------------------------------------
+
+def _figure(document: dict, names: list[str], grid_names: list[str], folder: Path,
+            path: Path) -> tuple[dict, list[str]]:
+    spec = document.get("figure", {})
+    default_group = next((n for n in grid_names if n != spec.get("x", names[0])), None)
+    figure = {"x": spec.get("x", names[0]), "y": spec.get("y", "peak_creepage"),
+              "group": spec.get("group", default_group),
+              "file": (folder / spec.get("file", DEFAULT_FIGURE)).resolve(), "title": spec.get("title")}
+    problems = []
+    for key in ("x", "group"):
+        if figure[key] is not None and figure[key] not in names:
+            problems.append(f"{path}: figure.{key}: {figure[key]!r} is not a varied value"
+                            f"{did_you_mean(figure[key], names)}")
+    if figure["group"] is not None and figure["group"] == figure["x"]:
+        problems.append(f"{path}: figure.group: must differ from figure.x")
+    if not is_figure(figure["y"]):
+        problems.append(f"{path}: figure.y: unknown key figure {figure['y']!r}{did_you_mean(figure['y'], FIGURES)}; "
+                        f"known: {', '.join(FIGURES)}, peak_creepage_phase<k>")
+    return figure, problems
+
+
+# ---- the cases -------------------------------------------------------------------
+
+def _samples(random: dict) -> list[dict]:
+    """The random samples, one dict per sample; each variable drawn in file order from one generator."""
+    import numpy as np
+
+    if not random:
+        return [{}]
+    rng = np.random.default_rng(random["seed"])
+    n = int(random["samples"])
+    columns = {}
+    for name, spec in random["variables"].items():
+        (kind, args), = spec.items()
+        if kind == "uniform":
+            columns[name] = [float(v) for v in rng.uniform(args[0], args[1], n)]
+        elif kind == "normal":
+            columns[name] = [float(v) for v in rng.normal(args[0], args[1], n)]
+        elif kind == "integers":
+            columns[name] = [int(v) for v in rng.integers(args[0], args[1], n, endpoint=True)]
+        else:
+            columns[name] = [args[int(k)] for k in rng.integers(0, len(args), n)]
+    return [{name: values[k] for name, values in columns.items()} for k in range(n)]
+
+
+def case_values(document: dict) -> list[dict]:
+    """Every case's values: each grid combination (in file order) with each random sample."""
+    grid = document.get("grid", {})
+    combinations = [dict(zip(grid, values)) for values in itertools.product(*grid.values())]
+    samples = _samples(document.get("random", {}))
+    return [{**combination, **sample} for combination in combinations for sample in samples]
+
+
+def _canonical(data) -> bytes:
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), default=str).encode()
+
+
+def case_id(index: int, values: dict) -> str:
+    """Stable across reruns: the case's place and a short hash of its values."""
+    return f"{index:04d}-{hashlib.sha256(_canonical(values)).hexdigest()[:8]}"
+
+
+def base_document(scenario: Scenario) -> dict:
+    """The scenario's document made standalone for a case folder: FMU and CSV-signal paths
+    absolute, no ``build`` (the sweep built the FMUs once; a case only reads them), the result
+    ``result.csv`` beside the document."""
+    document = copy.deepcopy(scenario.document)
+    for name, spec in document["fmus"].items():
+        spec["path"] = str(scenario.fmus[name].path)
+        spec.pop("build", None)
+    for signal in document.get("inputs", {}).values():
+        if isinstance(signal, dict) and "csv" in signal:
+            signal["csv"]["file"] = str((scenario.path.parent / signal["csv"]["file"]).resolve())
+    document.setdefault("output", {})["csv"] = CASE_CSV
+    return document
+
+
+def _with_values(document: dict, values: dict, varied: dict[str, Varied]) -> dict:
+    document = copy.deepcopy(document)
+    for name, value in values.items():
+        node = document
+        *parents, last = varied[name].keys
+        for key in parents:
+            node = node.setdefault(key, {}) if isinstance(node, dict) else node[key]
+        node[last] = value
+    return document
+
+
+def _cases(document: dict, sweep_doc: dict, varied: dict[str, Varied], scenario: Scenario,
+           folder: Path) -> list[Case]:
+    from .run import _sha256
+
+    fmu_hashes = {name: _sha256(fmu.path) for name, fmu in scenario.fmus.items()}
+    cases = []
+    for index, values in enumerate(case_values(sweep_doc)):
+        case_document = _with_values(document, values, varied)
+        digest = hashlib.sha256(_canonical({"document": case_document, "fmus": fmu_hashes,
+                                            "values": values})).hexdigest()
+        identifier = case_id(index, values)
+        cases.append(Case(index, identifier, values, folder / "cases" / identifier, case_document, digest))
+    return cases
+
+
+def load_sweep(path: Path, out: Optional[Path] = None) -> Sweep:
+    """Read and check a sweep file and its scenario; every case planned, nothing written."""
+    from .study import is_study
+
+    path = Path(path)
+    document = read_document(path)
+    problems = _schema_problems(document, path)
+    if problems:
+        raise ScenarioError(problems)
+    scenario_path = path.parent / document["scenario"]
+    if not scenario_path.is_file():
+        raise InputError(f"{path}: scenario: file {document['scenario']} not found (looked for "
+                         f"{scenario_path.resolve()})")
+    if is_study(scenario_path):
+        raise InputError(f"{path}: scenario: {document['scenario']} is a study; a sweep varies one scenario")
+    scenario = load_scenario(scenario_path)
+    varied, problems = _varied(document, scenario, path)
+    folder = Path(out).resolve() if out is not None else (
+        path.parent / document.get("output", {}).get("folder", f"../results/{path.stem}")).resolve()
+    grid_names = tuple(document.get("grid", {}))
+    figure, figure_problems = _figure(document, [*document.get("grid", {}),
+                                                 *document.get("random", {}).get("variables", {})],
+                                      list(grid_names), folder, path)
+    if problems + figure_problems:
+        raise ScenarioError(problems + figure_problems)
+    cases = _cases(base_document(scenario), document, varied, scenario, folder)
+    return Sweep(path, document.get("name", path.stem), scenario, varied, grid_names, cases, folder, figure)
+
+
+# ---- case folders ----------------------------------------------------------------
+
+def _write_if_changed(path: Path, text: str) -> None:
+    """Rewrite only a changed file, so an unchanged case keeps its folder as it was."""
+    if not path.is_file() or path.read_text(encoding="utf-8") != text:
+        path.write_text(text, encoding="utf-8")
+
+
+def prepare_cases(sweep: Sweep) -> dict[str, str]:
+    """Write every case's folder and load its scenario; returns case id -> why it is invalid."""
+    invalid = {}
+    for case in sweep.cases:
+        case.folder.mkdir(parents=True, exist_ok=True)
+        _write_if_changed(case.scenario_file, yaml.safe_dump(case.document, sort_keys=False))
+        _write_if_changed(case.folder / CASE_PLAN, json.dumps(case.plan, indent=2) + "\n")
+        try:
+            load_scenario(case.scenario_file, build=False)
+        except ScenarioError as exc:
+            invalid[case.id] = "; ".join(p.removeprefix(f"{case.scenario_file}: ") for p in exc.problems)
+        except (InputError, ParameterError) as exc:
+            invalid[case.id] = str(exc)
+    return invalid
