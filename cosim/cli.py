@@ -214,6 +214,66 @@ def _print_summary(summary) -> None:
 
 
 @main.command()
+@click.argument("sweep_file", metavar="SWEEP", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Cases run at once, each in a process of its own (default: the number of CPUs; "
+                   "with --scheduler, the cluster's worker threads).")
+@click.option("--dask", "use_dask", is_flag=True,
+              help="Run the cases on Dask: a local cluster of --workers processes, or --scheduler's.")
+@click.option("--scheduler", metavar="ADDRESS", default=None,
+              help="A running Dask scheduler, e.g. tcp://host:8786 (implies --dask); the workers "
+                   "must share the output folder and the FMUs' filesystem.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Output folder (default: the sweep's output.folder).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="Stop a case's run after this many wall-clock seconds.")
+@click.option("--rerun", is_flag=True, help="Run every case, also those complete and unchanged.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, quiet):
+    """Run the scenario of a SWEEP file over a grid or random samples of values, a case per process.
+
+    Each case writes its own folder (OUT/cases/<id>/: scenario, CSV, metadata); cases complete
+    for unchanged inputs are skipped; OUT/summary.csv has a row per case (values, status, key
+    figures), printed too, and a figure draws a key figure against the values (docs/sweeps.md).
+    Exit code 0 if every case completed, 1 if not, 2 for a bad sweep file.
+    """
+    from .sweep import load_sweep
+    from .sweep_runner import DaskWorkers, LocalWorkers, plan_sweep, run_pending
+
+    loaded = load_sweep(sweep_file, out)
+    _echo_warnings(loaded.scenario.warnings)
+    plan = plan_sweep(loaded, rerun)
+    click.echo(f"{loaded.name}: {len(loaded.cases)} cases of {loaded.scenario.path}; "
+               f"{len(plan.skipped)} complete and unchanged (skipped), "
+               f"{len(plan.outcomes) - len(plan.skipped)} invalid, {len(plan.pending)} to run")
+    if plan.pending:
+        count = workers or os.cpu_count() or 1
+        backend = (DaskWorkers(scheduler, workers if scheduler else count) if use_dask or scheduler
+                   else LocalWorkers(count))
+        with backend:
+            click.echo(f"running on {backend.description}")
+            run_pending(plan, loaded, backend, timeout, progress=False if quiet else None)
+    sys.exit(0 if _write_sweep_summary(loaded, plan) else 1)
+
+
+def _write_sweep_summary(loaded, plan) -> bool:
+    """Print and write the summary table, draw the figure; True if every case completed."""
+    from .sweep_summary import draw_figure, format_table, summary_table, write_summary
+
+    table = summary_table(loaded, plan.outcomes)
+    click.echo(format_table(table))
+    click.echo(f"wrote {write_summary(table, loaded.folder)}")
+    figure = draw_figure(loaded, table)
+    click.echo(f"figure {figure}" if figure else f"no figure: no case has {loaded.figure['y']}")
+    unfinished = table[table["status"] != "completed"]
+    for _, row in unfinished.iterrows():
+        click.echo(f"cosim: error: case {row['case']}: {row['status']}: {row['message']}", err=True)
+    if plan.stopped:
+        click.echo("cosim: error: sweep interrupted; run it again to finish it", err=True)
+    return unfinished.empty
+
+
+@main.command()
 @click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
 def validate(scenario):
     """Check a SCENARIO (or study) against the schema and its FMUs, without running it."""

@@ -1,0 +1,90 @@
+"""The summary of a sweep: a table with a row per case and a figure of a key figure against the values.
+
+``summary.csv`` in the sweep's output folder has, for every case in case order:
+``case`` (its id), one column per varied value, ``status``, ``message``,
+``wall_time`` [s], then the key figures of ``sweep_metrics`` in recorded units
+(empty where a case did not complete or its table lacks the columns). Floats
+are written exactly and shortest (``repr``), so 0.1 reads 0.1.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Optional
+
+import pandas as pd
+
+from .csvio import write_csv_atomically
+from .sweep import Sweep
+from .sweep_metrics import FIGURES, axis_label, drawing_scale, figure_order
+from .sweep_runner import Outcome
+
+SUMMARY_CSV = "summary.csv"
+
+
+def summary_table(sweep: Sweep, outcomes: dict[str, Outcome]) -> pd.DataFrame:
+    rows = []
+    for case in sweep.cases:
+        outcome = outcomes[case.id]
+        rows.append({"case": case.id, **case.values, "status": outcome.status, "message": outcome.message,
+                     "wall_time": outcome.wall_time, **outcome.figures})
+    frame = pd.DataFrame(rows)
+    figures = sorted({*FIGURES, *(c for o in outcomes.values() for c in o.figures)}, key=figure_order)
+    return frame.reindex(columns=["case", *sweep.varied, "status", "message", "wall_time", *figures])
+
+
+def _exact(value):
+    """A float as its shortest exact text (write_csv_atomically's %.17g would write 0.1 as
+    0.10000000000000001), a missing one as an empty cell."""
+    if isinstance(value, float):
+        return "" if math.isnan(value) else repr(value)
+    return value
+
+
+def write_summary(frame: pd.DataFrame, folder: Path) -> Path:
+    return write_csv_atomically(frame.astype(object).apply(lambda column: column.map(_exact)),
+                                Path(folder) / SUMMARY_CSV)
+
+
+def format_table(frame: pd.DataFrame) -> str:
+    """The table for a terminal: no message column, no all-empty figure column, 4 significant digits."""
+    shown = frame.drop(columns=["message"])
+    empty = [c for c in shown.columns if c not in ("case", "status") and shown[c].isna().all()]
+    return shown.drop(columns=empty).to_string(index=False, na_rep="-",
+                                               float_format=lambda v: f"{v:.4g}")
+
+
+def _x_label(sweep: Sweep, name: str) -> str:
+    unit = sweep.varied[name].unit
+    return f"{name} [{unit}]" if unit else name
+
+
+def draw_figure(sweep: Sweep, frame: pd.DataFrame) -> Optional[Path]:
+    """``figure.y`` against ``figure.x``, a line per value of ``figure.group``; None if no case has y."""
+    from .plotting import _pyplot
+
+    spec = sweep.figure
+    x, y, group = spec["x"], spec["y"], spec["group"]
+    points = frame[frame[y].notna()] if y in frame else frame.iloc[:0]
+    if points.empty:
+        return None
+    # several cases at one (group, x) (a third varied value, or random samples): points, no lines
+    keys = [group, x] if group else [x]
+    style = "-" if not points.duplicated(subset=keys).any() else "none"
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    for value, part in (points.groupby(group, sort=True) if group else [(None, points)]):
+        part = part.sort_values(x)
+        ax.plot(part[x], part[y] * drawing_scale(y), marker="o", linestyle=style,
+                label=None if group is None else f"{group} = {value}")
+    ax.set_xlabel(_x_label(sweep, x))
+    ax.set_ylabel(axis_label(y))
+    ax.set_title(spec["title"] or f"{sweep.name}: {axis_label(y).rsplit(' [', 1)[0]} against {x}")
+    if group:
+        ax.legend(loc="best")
+    ax.grid(True, lw=0.3)
+    path = Path(spec["file"])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
