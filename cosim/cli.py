@@ -276,9 +276,13 @@ def _write_sweep_summary(loaded, plan) -> bool:
 @main.command()
 @click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
 def validate(scenario):
-    """Check a SCENARIO (or study) against the schema and its FMUs, without running it."""
+    """Check a SCENARIO (or study, or sweep) against the schema and its FMUs, without running it."""
     from .study import is_study, validate_study
+    from .sweep import is_sweep
 
+    if is_sweep(scenario):
+        _validate_sweep(scenario)
+        return
     if is_study(scenario):
         for warning_list in validate_study(scenario):
             _echo_warnings(warning_list)
@@ -291,6 +295,15 @@ def validate(scenario):
     steps = ", ".join(f"{n} {f.step_ns / 1e9:g} s" for n, f in loaded.fmus.items())
     click.echo(f"{scenario}: valid ({len(loaded.fmus)} FMUs: {steps}; {loaded.algorithm}; "
                f"{loaded.start_time:g} to {loaded.stop_time:g} s)")
+
+
+def _validate_sweep(path: Path) -> None:
+    from .sweep import load_sweep
+
+    loaded = load_sweep(path)
+    _echo_warnings(loaded.scenario.warnings)
+    click.echo(f"{path}: valid sweep ({len(loaded.cases)} cases of {loaded.scenario.path.name}; "
+               f"each case's values are checked when it runs)")
 
 
 @main.command()

@@ -316,6 +316,11 @@ def _cases(document: dict, sweep_doc: dict, varied: dict[str, Varied], scenario:
     return cases
 
 
+def is_sweep(path: Path) -> bool:
+    """A sweep file names a ``scenario``; a scenario has ``fmus``, a study ``runs``."""
+    return "scenario" in read_document(Path(path))
+
+
 def load_sweep(path: Path, out: Optional[Path] = None) -> Sweep:
     """Read and check a sweep file and its scenario; every case planned, nothing written."""
     from .study import is_study
