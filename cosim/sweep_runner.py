@@ -76,14 +76,16 @@ def run_case(folder: str, input_hash: str, timeout: Optional[float], stop: Calla
     started = time.perf_counter()
     with open(folder / CASE_LOG, "w", encoding="utf-8") as log:
         process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
-        stopped = _wait(process, stop)
+        # a Ctrl-C at the terminal reaches the case process too, and may end it before stop() is seen
+        stopped = _wait(process, stop) or stop()
     recorded = recorded_outcome(folder, input_hash)
     if recorded is not None:
         return recorded
     last = _last_line(folder / CASE_LOG)
     wall = time.perf_counter() - started
     if stopped:
-        return Outcome("interrupted", f"stopped before its run began (exit code {process.returncode})", wall)
+        return Outcome("interrupted", f"stopped before it recorded a result (exit code {process.returncode})",
+                       wall)
     return Outcome("failed", f"the case process ended with exit code {process.returncode}"
                    + (f": {last}" if last else ""), wall)
 
