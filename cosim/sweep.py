@@ -327,6 +327,9 @@ def load_sweep(path: Path, out: Optional[Path] = None) -> Sweep:
 
     path = Path(path)
     document = read_document(path)
+    if "scenario" not in document and ("fmus" in document or "runs" in document):
+        raise InputError(f"{path}: is a {'study' if 'runs' in document else 'scenario'}, not a sweep file "
+                         f"(which names a scenario); run it with cosim run")
     problems = _schema_problems(document, path)
     if problems:
         raise ScenarioError(problems)

@@ -181,6 +181,14 @@ def test_a_bad_sweep_file_is_one_line_naming_file_and_key_and_exit_2(tmp_path, b
     assert not (tmp_path / "out").exists()
 
 
+def test_a_scenario_given_as_a_sweep_file_is_bad_input(tmp_path, built_fmus):
+    scenario = write_scenario(tmp_path, plant_step_document(built_fmus))
+    result = cosim("sweep", str(scenario))
+    assert result.returncode == 2
+    assert result.stderr == f"cosim: error: {scenario}: is a scenario, not a sweep file (which names a " \
+                            f"scenario); run it with cosim run\n"
+
+
 def test_random_samples_are_numpys_draws_for_the_seed_with_every_grid_combination(tmp_path, built_fmus):
     from cosim.sweep import load_sweep
 
