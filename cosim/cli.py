@@ -204,6 +204,11 @@ def _print_summary(summary) -> None:
     click.echo(f"{summary.scenario.name}: {s.status} at t={s.time_reached:.6g} s; "
                f"{s.rows} rows in {summary.csv}")
     click.echo(f"  wall time {s.wall_time:.2f} s, real-time factor {summary.real_time_factor:.2f}")
+    if s.wall_time > 0 and s.fmu_seconds:
+        shares = [f"{name} {t['doStep'] / s.wall_time:.0%}" for name, t in s.fmu_seconds.items()]
+        exchange = sum(t["exchange"] for t in s.fmu_seconds.values()) / s.wall_time
+        master = 1 - sum(t["doStep"] for t in s.fmu_seconds.values()) / s.wall_time - exchange
+        click.echo(f"  time in doStep: {', '.join(shares)}; get/set {exchange:.0%}; master {master:.0%}")
     if not s.completed:
         click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
         return

@@ -54,8 +54,9 @@ class RunStatus:
     message: str
     time_reached: float
     rows: int
-    wall_time: float
-    doStep_seconds: dict
+    wall_time: float  # [s] of the loop (initialisation excluded)
+    fmu_seconds: dict  # {instance: {"doStep": s, "exchange": s}}: wall time inside its calls
+    cpu_time: float = 0.0  # [s] of this process's CPU in the loop (the CSV writer's apart)
 
 
 class StopRequested(Exception):
@@ -208,7 +209,7 @@ class Execution:
         n_ticks = (sc.stop_ns - sc.start_ns) // sc.base_ns
         out_every = sc.output.interval_ns // sc.base_ns
         row = self._row_reader()
-        started = wallclock.perf_counter()
+        started, cpu_started = wallclock.perf_counter(), wallclock.process_time()
         rows, k = 0, 0
         status, message = "completed", ""
         deadline = None if timeout is None else started + timeout
@@ -242,7 +243,13 @@ class Execution:
             o.on_progress(self.algorithm.time(k))
         return RunStatus(completed=status == "completed", status=status, message=message,
                          time_reached=self.algorithm.time(k), rows=rows,
-                         wall_time=wallclock.perf_counter() - started, doStep_seconds={})
+                         wall_time=wallclock.perf_counter() - started, fmu_seconds=self.fmu_seconds(),
+                         cpu_time=wallclock.process_time() - cpu_started)
+
+    def fmu_seconds(self) -> dict:
+        """Wall seconds spent in each FMU's doStep and in its get/set calls so far."""
+        return {name: {"doStep": node.step_seconds, "exchange": node.exchange_seconds}
+                for name, node in self.nodes.items()}
 
     def _emit(self, observers, k: int, values: list[float]) -> None:
         t = self.algorithm.time(k)
