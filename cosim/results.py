@@ -27,7 +27,9 @@ from typing import Optional
 
 from .errors import InputError, RunError
 
-CHUNK_ROWS = 2000
+CHUNK_ROWS = 1000
+PIPE_BYTES = 1 << 20  # the writer's pipe: room for a few chunks, so a write does not wait for it
+F_SETPIPE_SZ = 1031  # fcntl command (Linux; elsewhere the pipe keeps its size)
 
 
 def metadata_path(csv: Path) -> Path:
@@ -93,6 +95,7 @@ class CsvRecorder:
                 self._sink = subprocess.Popen(
                     [sys.executable, "-m", "cosim.csv_sink", str(self.part), str(len(self.columns) + 1)],
                     stdin=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+                _enlarge_pipe(self._sink.stdin)
                 self._sink.stdin.write(header.encode("utf-8"))
                 return
             except OSError:  # no interpreter to start (an embedded Python): format here
@@ -146,6 +149,18 @@ class CsvRecorder:
             self._stream.close()
             self._stream = None
         os.replace(self.part, self.csv)
+
+
+def _enlarge_pipe(stream) -> None:
+    """Give the pipe to the writer PIPE_BYTES where the system allows it: a 64 KiB pipe
+    made each chunk's write wait until the writer had formatted most of it (measured:
+    7 % of a paper run's wall time blocked)."""
+    try:
+        import fcntl
+
+        fcntl.fcntl(stream.fileno(), F_SETPIPE_SZ, PIPE_BYTES)
+    except (ImportError, OSError):  # not Linux, or above /proc/sys/fs/pipe-max-size
+        pass
 
 
 class ProgressBar:
