@@ -10,12 +10,25 @@ import pandas as pd
 KEY_COLUMNS = ("time", "rig.mu0", "rig.creepage", "rig.creep_force", "motor.T_e")
 
 
+CHUNK_ROWS = 100_000  # rows read at a time: memory does not grow with the run's length
+
+
 def key_figures_of_file(csv: Path) -> list[str]:
-    """``key_figures`` of a result CSV, reading only its key columns; [] if it lacks one."""
+    """``key_figures`` of a result CSV, reading only its key columns, in chunks; [] if it
+    lacks one."""
     header = pd.read_csv(csv, nrows=0).columns
     if not set(KEY_COLUMNS) <= set(header):
         return []
-    return key_figures(pd.read_csv(csv, usecols=list(KEY_COLUMNS)))
+    phases: list[list[float]] = []
+    for chunk in pd.read_csv(csv, usecols=list(KEY_COLUMNS), chunksize=CHUNK_ROWS):
+        for phase in phase_peaks(chunk):
+            if phases and phases[-1][2] == phase[2]:  # a phase that a chunk boundary split
+                last = phases[-1]
+                last[1] = phase[1]
+                last[3:] = [max(a, b) for a, b in zip(last[3:], phase[3:])]
+            else:
+                phases.append(phase)
+    return [_line(*phase) for phase in phases]
 
 
 def friction_phases(frame: pd.DataFrame) -> list[tuple[float, float, float]]:
@@ -30,18 +43,24 @@ def friction_phases(frame: pd.DataFrame) -> list[tuple[float, float, float]]:
     return phases
 
 
-def key_figures(frame: pd.DataFrame) -> list[str]:
-    """One line per friction phase: peak |creepage|, peak creep force, peak |T_e|."""
-    lines = []
+def phase_peaks(frame: pd.DataFrame) -> list[list[float]]:
+    """[t_start, t_end, mu0, peak |creepage|, peak |creep force|, peak |T_e|] per friction phase."""
+    peaks = []
     for t0, t1, mu0 in friction_phases(frame):
         part = frame[(frame["time"] >= t0) & (frame["time"] <= t1)]
-        lines.append(
-            f"mu0 = {mu0:.3g} ({t0:.3g}-{t1:.3g} s): peak |creepage| "
-            f"{100 * part['rig.creepage'].abs().max():.2f} %, peak creep force "
-            f"{part['rig.creep_force'].abs().max():.0f} N, peak |T_e| "
-            f"{part['motor.T_e'].abs().max():.0f} N.m"
-        )
-    return lines
+        peaks.append([t0, t1, mu0, float(part["rig.creepage"].abs().max()),
+                      float(part["rig.creep_force"].abs().max()), float(part["motor.T_e"].abs().max())])
+    return peaks
+
+
+def key_figures(frame: pd.DataFrame) -> list[str]:
+    """One line per friction phase: peak |creepage|, peak creep force, peak |T_e|."""
+    return [_line(*phase) for phase in phase_peaks(frame)]
+
+
+def _line(t0: float, t1: float, mu0: float, creepage: float, force: float, torque: float) -> str:
+    return (f"mu0 = {mu0:.3g} ({t0:.3g}-{t1:.3g} s): peak |creepage| {100 * creepage:.2f} %, "
+            f"peak creep force {force:.0f} N, peak |T_e| {torque:.0f} N.m")
 
 
 def quick_look(frame: pd.DataFrame, path: Path, title: str) -> Path:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import shutil
+import sys
 import tempfile
 import time as wallclock
 from dataclasses import dataclass, field
@@ -123,6 +124,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
                 "message": status.message, "time_reached": status.time_reached, "rows": recorder.rows,
                 "wall_time": wallclock.perf_counter() - started, "run_wall_time": status.wall_time,
                 "run_cpu_time": status.cpu_time, "fmu_seconds": status.fmu_seconds,
+                "peak_memory_mib": _peak_memory_mib(),
                 "close_problems": close_problems,
                 "fmu_log": {n: [{"status": s, "message": m} for s, m in msgs] for n, msgs in fmu_logs.items()},
             }), meta_file)
@@ -132,6 +134,16 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
         for spec in scenario.output.figures:
             summary.figures.append(draw({scenario.name: frame}, spec, csv.parent / spec["file"]))
     return summary
+
+
+def _peak_memory_mib() -> Optional[float]:
+    """This process's peak resident memory so far [MiB] (None where resource is missing)."""
+    try:
+        import resource
+    except ImportError:  # Windows
+        return None
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (1 << 20) if sys.platform == "darwin" else peak / 1024  # bytes on macOS, KiB on Linux
 
 
 def _close(sim: Simulator) -> str:
