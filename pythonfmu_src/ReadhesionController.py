@@ -150,6 +150,8 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         self._clock = SampleClock(self._start_time, speed.sample_time)
         self._L_m = model_machine.L_m
         self._rng = random.Random(self.noise_seed)
+        self._sensor_model = any((self.noise_current, self.noise_voltage, self.noise_speed,
+                                  self.quantum_current, self.quantum_speed))  # else ideal sensors
         self._started_filter = False
         self.T_e_limit = speed.T_max
 
@@ -174,10 +176,13 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         return value
 
     def _sample(self):
-        m = self._measure
-        i_abc = [m(getattr(self, f"i_{p}"), self.noise_current, self.quantum_current) for p in "abc"]
-        u_abc = [m(getattr(self, f"u_{p}"), self.noise_voltage, 0.0) for p in "abc"]
-        omega = m(self.omega_motor, self.noise_speed, self.quantum_speed)
+        i_abc, u_abc = (self.i_a, self.i_b, self.i_c), (self.u_a, self.u_b, self.u_c)
+        omega = self.omega_motor
+        if self._sensor_model:
+            m = self._measure
+            i_abc = [m(i, self.noise_current, self.quantum_current) for i in i_abc]
+            u_abc = [m(u, self.noise_voltage, 0.0) for u in u_abc]
+            omega = m(omega, self.noise_speed, self.quantum_speed)
         i_alpha, i_beta = abc_to_alpha_beta(*i_abc)
         u_alpha, u_beta = abc_to_alpha_beta(*u_abc)
         ekf = self._ekf

@@ -59,6 +59,14 @@ class StepFailure(ArithmeticError):
     """A step could not be completed; the message names the variable and the time."""
 
 
+def _values_getter(names: tuple):
+    """A function of an object returning the tuple of its attributes ``names`` (one C call)."""
+    if not names:
+        return lambda obj: ()
+    getter = attrgetter(*names)
+    return (lambda obj: (getter(obj),)) if len(names) == 1 else getter
+
+
 class FmuShell:
     """Mixin for an ``Fmi2Slave``: declare variables, describe them fully, guard the step.
 
@@ -82,6 +90,7 @@ class FmuShell:
         self._started = False
         self._start_time = 0.0
         self._real_getters: dict = {}
+        self._value_getters: dict = {}  # names -> a function returning their values, a tuple
         self._real_setters: dict = {}
 
     def _declare(self, name: str, causality: str, unit: str, description: str, start,
@@ -218,7 +227,11 @@ class FmuShell:
         return False
 
     def _check_finite(self, time: float, names, role: str = "output") -> None:
-        values = [getattr(self, name) for name in names]
+        key = tuple(names)
+        values = self._value_getters.get(key)
+        if values is None:
+            values = self._value_getters[key] = _values_getter(key)
+        values = values(self)
         if math.isfinite(sum(values)):  # one test for all: NaN and inf propagate through a sum
             return
         for name, value in zip(names, values):  # (or the finite values overflowed the sum)

@@ -40,6 +40,7 @@ from __future__ import annotations
 import cmath
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 from itertools import chain
 
 import numpy as np
@@ -111,8 +112,7 @@ class EkfTuning:
             raise ParameterError(f"EkfTuning.mu0_start must lie in mu0_range, got {self.mu0_start!r}")
 
 
-@dataclass(frozen=True)
-class Estimates:
+class Estimates(NamedTuple):
     """What the filter knows after a correction."""
 
     T_e: float  # eq. 3-12 with the measured currents and the estimated flux [N.m]
