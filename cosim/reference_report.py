@@ -5,6 +5,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from .metrics import friction_phases, in_phase
+
 
 #: The columns ``key_figures`` reads.
 KEY_COLUMNS = ("time", "rig.mu0", "rig.creepage", "rig.creep_force", "motor.T_e")
@@ -31,24 +33,12 @@ def key_figures_of_file(csv: Path) -> list[str]:
     return [_line(*phase) for phase in phases]
 
 
-def friction_phases(frame: pd.DataFrame) -> list[tuple[float, float, float]]:
-    """(t_start, t_end, mu0) for each run of constant rig.mu0."""
-    mu0 = frame["rig.mu0"].to_numpy()
-    time = frame["time"].to_numpy()
-    phases, start = [], 0
-    for k in range(1, len(mu0) + 1):
-        if k == len(mu0) or mu0[k] != mu0[start]:
-            phases.append((float(time[start]), float(time[k - 1]), float(mu0[start])))
-            start = k
-    return phases
-
-
 def phase_peaks(frame: pd.DataFrame) -> list[list[float]]:
     """[t_start, t_end, mu0, peak |creepage|, peak |creep force|, peak |T_e|] per friction phase."""
     peaks = []
-    for t0, t1, mu0 in friction_phases(frame):
-        part = frame[(frame["time"] >= t0) & (frame["time"] <= t1)]
-        peaks.append([t0, t1, mu0, float(part["rig.creepage"].abs().max()),
+    for phase in friction_phases(frame):
+        part = in_phase(frame, phase)
+        peaks.append([*phase, float(part["rig.creepage"].abs().max()),
                       float(part["rig.creep_force"].abs().max()), float(part["motor.T_e"].abs().max())])
     return peaks
 
