@@ -23,10 +23,15 @@ import sys
 ROWS_PER_READ = 4096
 
 
+def format_rows(values, n_columns: int) -> str:
+    """Doubles, row after row, as CSV lines (each value exactly, by ``repr``)."""
+    row_format = ",".join(["%r"] * n_columns)
+    return "".join(row_format % tuple(values[i:i + n_columns]) + "\n" for i in range(0, len(values), n_columns))
+
+
 def write_rows(source, target, n_columns: int) -> int:
     """Copy the header line, then format doubles from ``source`` as CSV rows; returns the rows."""
     target.write(source.readline().decode("utf-8"))
-    row_format = ",".join(["%r"] * n_columns)
     row_bytes = 8 * n_columns
     rows = 0
     while True:
@@ -34,10 +39,8 @@ def write_rows(source, target, n_columns: int) -> int:
         if not data:
             return rows
         whole = len(data) - len(data) % row_bytes  # a partial row: only at a killed master's end
-        values = array.array("d", data[:whole])
-        lines = [row_format % tuple(values[i:i + n_columns]) for i in range(0, len(values), n_columns)]
-        target.write("\n".join(lines) + "\n")
-        rows += len(lines)
+        target.write(format_rows(array.array("d", data[:whole]), n_columns))
+        rows += whole // row_bytes
 
 
 def main(argv: list[str]) -> int:

@@ -25,6 +25,7 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Optional
 
+from .csv_sink import format_rows
 from .errors import InputError, RunError
 
 CHUNK_ROWS = 1000
@@ -122,10 +123,7 @@ class CsvRecorder:
             except BrokenPipeError:
                 pass  # the sink has ended; finish() reports why
         else:
-            n = len(self.columns) + 1
-            row_format = ",".join(["%r"] * n)
-            v = self._values
-            self._stream.write("".join(row_format % tuple(v[i:i + n]) + "\n" for i in range(0, len(v), n)))
+            self._stream.write(format_rows(self._values, len(self.columns) + 1))
         self._values = array.array("d")
 
     def finish(self) -> None:
