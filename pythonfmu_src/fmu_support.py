@@ -119,13 +119,10 @@ class FmuShell:
     # once into one attrgetter (the variables are plain attributes: _declare).
     def get_real(self, vrs):
         key = tuple(vrs)
-        if not key:
-            return []
         getter = self._real_getters.get(key)
         if getter is None:
-            getter = self._real_getters[key] = attrgetter(*self._real_names(key))
-        values = getter(self)
-        return [float(values)] if len(key) == 1 else list(map(float, values))
+            getter = self._real_getters[key] = _values_getter(self._real_names(key))
+        return list(map(float, getter(self)))
 
     def set_real(self, vrs, values):
         key = tuple(vrs)
