@@ -198,6 +198,7 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet):
 
 
 def _print_summary(summary) -> None:
+    from .execution import time_shares
     from .reference_report import key_figures_of_file
 
     s = summary.status
@@ -205,10 +206,9 @@ def _print_summary(summary) -> None:
                f"{s.rows} rows in {summary.csv}")
     click.echo(f"  wall time {s.wall_time:.2f} s, real-time factor {summary.real_time_factor:.2f}")
     if s.wall_time > 0 and s.fmu_seconds:
-        shares = [f"{name} {t['doStep'] / s.wall_time:.0%}" for name, t in s.fmu_seconds.items()]
-        exchange = sum(t["exchange"] for t in s.fmu_seconds.values()) / s.wall_time
-        master = 1 - sum(t["doStep"] for t in s.fmu_seconds.values()) / s.wall_time - exchange
-        click.echo(f"  time in doStep: {', '.join(shares)}; get/set {exchange:.0%}; master {master:.0%}")
+        do_step, exchange, master = time_shares(s.wall_time, s.fmu_seconds)
+        shares = ", ".join(f"{name} {share:.0%}" for name, share in do_step.items())
+        click.echo(f"  time in doStep: {shares}; get/set {exchange:.0%}; master {master:.0%}")
     if not s.completed:
         click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
         return

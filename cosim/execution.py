@@ -59,6 +59,14 @@ class RunStatus:
     cpu_time: float = 0.0  # [s] of this process's CPU in the loop (the CSV writer's apart)
 
 
+def time_shares(wall_time: float, fmu_seconds: dict) -> tuple[dict, float, float]:
+    """Of a run's wall time: ({instance: share in its doStep}, share in get/set calls,
+    share left to the master itself)."""
+    do_step = {name: t["doStep"] / wall_time for name, t in fmu_seconds.items()}
+    exchange = sum(t["exchange"] for t in fmu_seconds.values()) / wall_time
+    return do_step, exchange, 1 - sum(do_step.values()) - exchange
+
+
 class StopRequested(Exception):
     """The run was asked to stop (SIGINT or SIGTERM, see ``interrupts``); raised between steps."""
 
