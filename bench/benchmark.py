@@ -41,6 +41,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
+from cosim.execution import time_shares
 from engines import last_line
 from scenario_copy import retarget
 
@@ -81,13 +82,12 @@ def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm:
     meta = json.loads(csv.with_suffix(".meta.json").read_text())
     if meta["status"] != "completed":
         raise RuntimeError(f"run {meta['status']}: {meta.get('message', '')}")
-    wall, fmus = meta["run_wall_time"], meta["fmu_seconds"]
-    do_step = {name: t["doStep"] / wall for name, t in fmus.items()}
-    exchange = sum(t["exchange"] for t in fmus.values()) / wall
+    wall = meta["run_wall_time"]
+    do_step, exchange, master = time_shares(wall, meta["fmu_seconds"])
     return {"engine": "this master, " + (algorithm or "gauss-seidel"), "wall_time": wall,
             "cpu_time": meta["run_cpu_time"], "simulated": stop_time, "real_time_factor": stop_time / wall,
             "setup_time": meta["wall_time"] - wall, "peak_rss_mib": peak, "doStep_share": do_step,
-            "exchange_share": exchange, "master_share": 1 - sum(do_step.values()) - exchange,
+            "exchange_share": exchange, "master_share": master,
             "csv": str(csv)}
 
 
@@ -141,21 +141,30 @@ def _median(values: list[float]) -> float:
     return statistics.median(values) if values else float("nan")
 
 
+def completed(records: list[dict], key: str, label: Optional[str] = None) -> list[dict]:
+    """The records of engine ``key`` (of scenario ``label``, or of every one) that did not fail."""
+    return [r for r in records if r["key"] == key and label in (None, r["scenario"]) and "error" not in r]
+
+
+def ratios(records: list[dict], key: str, label: str, measure: str) -> list[float]:
+    """``measure`` of each run of ``key`` over this master's Gauss-Seidel run of the same round."""
+    base = {r["round"]: r for r in completed(records, "ours", label)}
+    return [r[measure] / base[r["round"]][measure] for r in completed(records, key, label) if r["round"] in base]
+
+
 def ratio_table(records: list[dict], engines: list[str]) -> list[str]:
     lines = ["| scenario | engine | wall [s] | CPU [s] | RTF | wall / ours | CPU / ours | peak memory [MiB] |",
              "|---|---|---|---|---|---|---|---|"]
     for label in SCENARIOS:
-        base = {r["round"]: r for r in records if r["scenario"] == label and r["key"] == "ours" and "error" not in r}
         for engine in engines:
             runs = [r for r in records if r["scenario"] == label and r["key"] == engine]
             if not runs:
                 continue
-            good = [r for r in runs if "error" not in r]
+            good = completed(runs, engine)
             if not good:
                 lines.append(f"| {label} | {engine} | failed: {runs[0]['error']} | | | | | |")
                 continue
-            wall_ratio = [r["wall_time"] / base[r["round"]]["wall_time"] for r in good if r["round"] in base]
-            cpu_ratio = [r["cpu_time"] / base[r["round"]]["cpu_time"] for r in good if r["round"] in base]
+            wall_ratio, cpu_ratio = (ratios(records, engine, label, m) for m in ("wall_time", "cpu_time"))
             lines.append(f"| {label} | {good[0]['engine']} | {_median([r['wall_time'] for r in good]):.2f} "
                          f"| {_median([r['cpu_time'] for r in good]):.2f} "
                          f"| {_median([r['real_time_factor'] for r in good]):.2f} "
@@ -165,7 +174,7 @@ def ratio_table(records: list[dict], engines: list[str]) -> list[str]:
 
 
 def share_table(records: list[dict]) -> list[str]:
-    ourselves = [r for r in records if r["key"] == "ours" and "error" not in r]
+    ourselves = completed(records, "ours")
     if not ourselves:
         return []
     names = list(ourselves[0]["doStep_share"])
@@ -184,7 +193,7 @@ def share_table(records: list[dict]) -> list[str]:
 def controller_steps(records: list[dict]) -> Optional[dict]:
     from controller_replay import replay
 
-    runs = [r for r in records if r["key"] == "ours" and r["scenario"] == "with controller" and "error" not in r]
+    runs = completed(records, "ours", "with controller")
     return replay(SCENARIOS["with controller"], Path(runs[-1]["csv"])) if runs else None
 
 
@@ -197,7 +206,7 @@ def long_run(stop_time: float, fmu_dir: Path, out: Path) -> dict:
 
 
 def verdicts(records: list[dict], steps: Optional[dict], long: Optional[dict]) -> list[str]:
-    with_ctrl = [r for r in records if r["key"] == "ours" and r["scenario"] == "with controller" and "error" not in r]
+    with_ctrl = completed(records, "ours", "with controller")
     lines = []
     if with_ctrl:
         rtf = _median([r["real_time_factor"] for r in with_ctrl])
@@ -208,11 +217,9 @@ def verdicts(records: list[dict], steps: Optional[dict], long: Optional[dict]) -
                      f"{master + _median([r['exchange_share'] for r in with_ctrl]):.1%}")
     for engine in ("libcosim", "cofmupy"):
         for label in SCENARIOS:
-            base = {r["round"]: r for r in records if r["scenario"] == label and r["key"] == "ours" and "error" not in r}
-            ratios = [r["cpu_time"] / base[r["round"]]["cpu_time"] for r in records
-                      if r["key"] == engine and r["scenario"] == label and "error" not in r and r["round"] in base]
-            if ratios:
-                lines.append(f"- {engine} / this master, CPU time, {label}: {_median(ratios):.2f} (target >= 1)")
+            cpu_ratio = ratios(records, engine, label, "cpu_time")
+            if cpu_ratio:
+                lines.append(f"- {engine} / this master, CPU time, {label}: {_median(cpu_ratio):.2f} (target >= 1)")
     if steps:
         lines.append(f"- controller doStep: median {steps['median_us']:.1f} us, mean {steps['mean_us']:.1f} us, "
                      f"p90 {steps['p90_us']:.1f} us over {steps['steps']} calls (target median <= "
