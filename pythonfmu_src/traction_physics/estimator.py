@@ -170,8 +170,9 @@ class ExtendedKalmanFilter:
         x_new, F = self.transition(self.x, u_alpha, u_beta, h)
         self.x = x_new
         self.P = F @ self.P @ F.T + self._Q  # eq. 3-6
-        # how the prior force moved this prediction: column F_STATE of F
-        self._force_column = (0.0, 0.0, 0.0, 0.0, float(F[4, F_STATE]), float(F[5, F_STATE]), 1.0, 0.0)
+        # how the prior force moved this prediction: column F_STATE of F (eq. 2-1, 2-3 rows)
+        self._force_column = (0.0, 0.0, 0.0, 0.0, -h * self._motor_per_force, h * self._roller_per_force,
+                              1.0, 0.0)
         self._cap_mu0_variance()
 
     def transition(self, x, u_alpha: float, u_beta: float, h: float):
