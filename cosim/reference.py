@@ -14,7 +14,6 @@ depends on a communication step.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -27,7 +26,7 @@ from traction_physics.foc import FieldOrientedControl
 from traction_physics.mechanics import outputs as rig_outputs
 from traction_physics.parameters import (FocParams, ParameterError, PlantParams,
                                          PolachCondition, SpeedLoopParams)
-from traction_physics.polach import creep_force_and_slopes
+from traction_physics.polach import CreepLaw
 from traction_physics.speed_control import SpeedController
 
 from .schedules import PiecewiseConstant, paper_friction, paper_speed_command
@@ -91,6 +90,7 @@ class _Plant:
         self.k = machine.MachineCoefficients.of(plant.machine)
         self.rig = plant.rig
         self.contact = plant.contact
+        self.law = CreepLaw(plant.contact, plant.rig.F_N)
         self.u_alpha = 0.0
         self.u_beta = 0.0
         self.cond: Optional[PolachCondition] = None
@@ -99,7 +99,7 @@ class _Plant:
         rig = self.rig
         v_w = rig.R_wheel * omega_motor / rig.gear_ratio
         v_r = rig.R_roller * omega_roller
-        return creep_force_and_slopes(self.cond, self.contact, rig.F_N, v_r - v_w, 0.5 * (v_r + v_w))
+        return self.law.partials(self.cond, v_r - v_w, 0.5 * (v_r + v_w))[:3]
 
     def rhs(self, t, y):
         i_a, i_b, p_a, p_b, w_m, w_r = y
@@ -288,11 +288,12 @@ def simulate_rig(T_e: PiecewiseConstant, friction: PiecewiseConstant, t_stop: fl
     """The rig part of the reference: mechanics and Polach contact under a torque schedule."""
     rig, contact = plant.rig, plant.contact
     state = {"T_e": 0.0, "cond": None}
+    law = CreepLaw(contact, rig.F_N)
 
     def contact_force(y):
         v_w = rig.R_wheel * y[0] / rig.gear_ratio
         v_r = rig.R_roller * y[1]
-        return creep_force_and_slopes(state["cond"], contact, rig.F_N, v_r - v_w, 0.5 * (v_r + v_w))
+        return law.partials(state["cond"], v_r - v_w, 0.5 * (v_r + v_w))[:3]
 
     def rhs(t, y):
         F, _, _ = contact_force(y)
@@ -313,7 +314,7 @@ def simulate_rig(T_e: PiecewiseConstant, friction: PiecewiseConstant, t_stop: fl
     for n in range(n_rows + 1):
         t = n * output_interval
         r = rig_outputs(rig, contact, friction(t), y[0], y[1])
-        rows.append({"time": t, "T_e": T_e(t), **{f: getattr(r, f) for f in r.__dataclass_fields__}})
+        rows.append({"time": t, "T_e": T_e(t), **r._asdict()})
         if n == n_rows:
             break
         edges = _split([T_e, friction], t, (n + 1) * output_interval)

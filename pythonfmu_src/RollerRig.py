@@ -118,7 +118,7 @@ class RollerRig(FmuShell, Fmi2Slave):
         return T0, (T1 - T0) / h - c * h, c
 
     def _update_outputs(self):
-        r = outputs(self._rig, self._contact, self._condition(), *self._w)
+        r = outputs(self._rig, self._contact, self._condition(), *self._w, law=self._integrator.law)
         self.omega_motor, self.omega_wheel, self.omega_roller = r.omega_motor, r.omega_wheel, r.omega_roller
         self.v_wheel, self.v_roller, self.V = r.v_wheel, r.v_roller, r.V
         self.creepage, self.creep_force, self.mu, self.adhesion = r.creepage, r.creep_force, r.mu, r.adhesion

@@ -4,9 +4,9 @@ import math
 import pytest
 
 from traction_physics.parameters import ContactParams, ParameterError, PolachCondition
-from traction_physics.polach import (TABLE1, TABLE1_LITERAL, creep_force, creep_force_and_slopes,
-                                     creepage, optimum_creepage, polach_force, table1,
-                                     traction_coefficient)
+from traction_physics.polach import (TABLE1, TABLE1_LITERAL, CreepLaw, creep_force,
+                                     creep_force_and_slopes, creepage, optimum_creepage, polach_force,
+                                     table1, traction_coefficient)
 
 CONTACT = ContactParams()
 F_N = 5000.0
@@ -99,6 +99,18 @@ def test_force_slopes_match_finite_differences(dv, V):
     assert s_dv == pytest.approx(num_dv, rel=1e-5, abs=1e-3)
     assert s_V == pytest.approx(num_V, rel=1e-5, abs=1e-3)
     assert F == pytest.approx(creep_force(cond, CONTACT, F_N, V + dv / 2, V - dv / 2))
+
+
+@pytest.mark.parametrize("dv, V", [(-0.02, 0.2), (0.003, 0.25), (-0.3, 0.26), (0.05, -0.3)])
+def test_friction_partial_matches_finite_difference(dv, V):
+    """dF/d(mu0) at fixed A, B: the estimator's creep-law row in mu0 (eq. 2-8 to 2-10)."""
+    law, cond = CreepLaw(CONTACT, F_N), TABLE1["wet"]
+    F, _, _, F_mu0 = law.partials(cond, dv, V)
+    h = 1e-7
+    shifted = [PolachCondition(cond.mu0 + s, cond.A, cond.B, cond.k_A, cond.k_S) for s in (h, -h)]
+    numeric = (law.partials(shifted[0], dv, V)[0] - law.partials(shifted[1], dv, V)[0]) / (2 * h)
+    assert F_mu0 == pytest.approx(numeric, rel=1e-6)
+    assert F == pytest.approx(creep_force(cond, CONTACT, F_N, V + dv / 2, V - dv / 2), rel=1e-14)
 
 
 def test_creepage_is_finite_at_standstill():

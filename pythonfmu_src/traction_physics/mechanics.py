@@ -20,10 +20,10 @@ each stage a safeguarded scalar Newton solve.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from .parameters import ContactParams, PolachCondition, RigParams
-from .polach import creep_force_and_slopes, creepage, traction_coefficient
+from .polach import CreepLaw, creepage, traction_coefficient
 
 #: Alexander's SDIRK2 diagonal coefficient, 1 - 1/sqrt(2)
 _GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
@@ -40,8 +40,7 @@ def derivatives(rig: RigParams, T_e: float, F: float) -> tuple[float, float]:
     return domega_motor, domega_roller
 
 
-@dataclass(frozen=True)
-class RigOutputs:
+class RigOutputs(NamedTuple):
     """Everything a rig state implies: speeds, creepage, creep force, traction coefficient."""
 
     omega_motor: float
@@ -57,14 +56,15 @@ class RigOutputs:
 
 
 def outputs(rig: RigParams, contact: ContactParams, cond: PolachCondition,
-            omega_motor: float, omega_roller: float) -> RigOutputs:
-    """Derived rig quantities (eq. 2-2, 2-8 to 2-12) at a state."""
+            omega_motor: float, omega_roller: float, law: CreepLaw | None = None) -> RigOutputs:
+    """Derived rig quantities (eq. 2-2, 2-8 to 2-12) at a state (``law``: the contact's
+    CreepLaw, if the caller keeps one)."""
     omega_wheel = omega_motor / rig.gear_ratio  # eq. 2-2
     v_wheel = rig.R_wheel * omega_wheel
     v_roller = rig.R_roller * omega_roller
     V = 0.5 * (v_roller + v_wheel)  # eq. 2-11
     gamma = creepage(v_roller, v_wheel, contact.creep_speed_floor)  # eq. 2-12
-    F, _, _ = creep_force_and_slopes(cond, contact, rig.F_N, v_roller - v_wheel, V)
+    F = (law or CreepLaw(contact, rig.F_N)).partials(cond, v_roller - v_wheel, V)[0]
     mu = traction_coefficient(cond, v_roller - v_wheel)  # eq. 2-10
     return RigOutputs(omega_motor, omega_wheel, omega_roller, v_wheel, v_roller, V,
                       gamma, F, mu, F / rig.F_N)
@@ -83,6 +83,7 @@ class RigIntegrator:
         self.contact = contact
         self.newton_tol = newton_tol
         self.max_iterations = max_iterations
+        self.law = CreepLaw(contact, rig.F_N)
         self._M_w = rig.M_wheel
         self._M_r = rig.M_roller
         self._M = self._M_w + self._M_r
@@ -138,9 +139,10 @@ class RigIntegrator:
         hi = base - gh * forcing + bound
         x = min(max(base, lo), hi)
         P_over_M = P / self._M
+        partials = self.law.partials
         for _ in range(self.max_iterations):
             V = P_over_M + x * self._dV_ddv
-            F, slope_dv, slope_V = creep_force_and_slopes(cond, self.contact, F_N, x, V)
+            F, slope_dv, slope_V, _ = partials(cond, x, V)
             g = x - base - gh * (self._c * F - forcing)
             if g > 0.0:
                 hi = x

@@ -98,25 +98,57 @@ def creep_force_and_slopes(cond: PolachCondition, contact: ContactParams, F_N: f
 
     dv = v_roller - v_wheel [m/s], V the mean surface speed of eq. 2-11 [m/s];
     below ``creep_speed_floor`` |V| is held at the floor (and dF/dV = 0).
-    Used by the implicit rig integrator (Newton on dv).
+    ``CreepLaw.partials`` for one call; callers that ask every step keep a CreepLaw.
     """
-    V_eff = max(abs(V), contact.creep_speed_floor)
-    gamma = dv / V_eff
-    decay = math.exp(-cond.B * abs(dv))  # slip velocity w = |gamma| V = |dv|
-    mu = cond.mu0 * ((1.0 - cond.A) * decay + cond.A)  # eq. 2-10
-    k_c = contact.stiffness
-    eps = k_c * gamma / (F_N * mu)  # eq. 2-9
-    h = _shape(cond, eps)
-    h_slope = _shape_slope(cond, eps)
-    force = -2.0 * F_N * mu / math.pi * h  # eq. 2-8, force on the roller
-    dforce_dgamma = -2.0 * k_c / math.pi * h_slope
-    dforce_dmu = -2.0 * F_N / math.pi * (h - eps * h_slope)
-    dmu_ddv = -cond.mu0 * (1.0 - cond.A) * cond.B * decay * math.copysign(1.0, dv)
-    slope_dv = dforce_dgamma / V_eff + dforce_dmu * dmu_ddv
-    slope_V = -dforce_dgamma * gamma / V_eff if abs(V) > contact.creep_speed_floor else 0.0
-    if V < 0.0:
-        slope_V = -slope_V
+    force, slope_dv, slope_V, _ = CreepLaw(contact, F_N).partials(cond, dv, V)
     return force, slope_dv, slope_V
+
+
+class CreepLaw:
+    """Eq. 2-8 to 2-10 for one contact and normal force: the creep force on the roller
+    and its partials, with the contact's constants computed once (the rig's Newton solve
+    and the estimator ask for them several times a step)."""
+
+    def __init__(self, contact: ContactParams, F_N: float):
+        self.contact, self.F_N = contact, F_N
+        self.stiffness = contact.stiffness  # k_c of eq. 2-9
+        self.speed_floor = contact.creep_speed_floor
+        self._eps_scale = self.stiffness / F_N  # eq. 2-9: eps = (k_c / F_N) gamma / mu
+        self._force_scale = -2.0 * F_N / math.pi  # eq. 2-8, the force on the roller
+        self._slope_scale = -2.0 * self.stiffness / math.pi
+
+    def partials(self, cond: PolachCondition, dv: float,
+                 V: float) -> tuple[float, float, float, float]:
+        """(F, dF/d(dv) at fixed V, dF/dV at fixed dv, dF/d(mu0) at fixed A, B) [N, N.s/m, N.s/m, N].
+
+        dv = v_roller - v_wheel [m/s], V the mean surface speed of eq. 2-11 [m/s]; below
+        the creep speed floor |V| is held at the floor (and dF/dV = 0). The bracket of
+        eq. 2-8 and its slope in eps are written out here (``_shape``, ``_shape_slope``).
+        """
+        floor = self.speed_floor
+        V_eff = max(abs(V), floor)
+        gamma = dv / V_eff
+        A, mu0 = cond.A, cond.mu0
+        decay = math.exp(-cond.B * abs(dv))  # slip velocity w = |gamma| V = |dv|
+        shape_factor = (1.0 - A) * decay + A  # mu / mu0, eq. 2-10
+        mu = mu0 * shape_factor
+        eps = self._eps_scale * gamma / mu  # eq. 2-9
+        k_A, k_S = cond.k_A, cond.k_S
+        ka_eps = k_A * eps
+        ka_eps2 = ka_eps * ka_eps
+        ks_eps = k_S * eps
+        q = 1.0 + ka_eps2
+        h = ka_eps / q + math.atan(ks_eps)  # the bracket of eq. 2-8
+        h_slope = k_A * (1.0 - ka_eps2) / (q * q) + k_S / (1.0 + ks_eps * ks_eps)
+        force = self._force_scale * mu * h  # eq. 2-8
+        dforce_dgamma = self._slope_scale * h_slope
+        dforce_dmu = self._force_scale * (h - eps * h_slope)
+        dmu_ddv = -mu0 * (1.0 - A) * cond.B * decay * math.copysign(1.0, dv)
+        slope_dv = dforce_dgamma / V_eff + dforce_dmu * dmu_ddv
+        slope_V = -dforce_dgamma * gamma / V_eff if abs(V) > floor else 0.0
+        if V < 0.0:
+            slope_V = -slope_V
+        return force, slope_dv, slope_V, dforce_dmu * shape_factor
 
 
 def optimum_creepage(cond: PolachCondition, contact: ContactParams, F_N: float,
@@ -158,15 +190,22 @@ def interpolate_conditions(mu0: float, table: dict) -> PolachCondition:
 class FrictionInterpolation:
     """``interpolate_conditions`` for one table, for callers that ask every sample.
 
-    The table is sorted once, and the last answer is kept (the estimator asks for
-    the same mu0 several times a sample). An interpolated condition is built
-    without PolachCondition's checks: A, B, k_A and k_S are convex combinations of
-    (or equal to) a checked condition's, which keeps every bound, so only mu0 needs
-    checking (positive and finite).
+    The table is sorted once into segments (lower mu0, the other values there and
+    their slopes in mu0), and the last answer is kept (the estimator asks for the
+    same mu0 several times a sample). An interpolated condition is built without
+    PolachCondition's checks: A, B, k_A and k_S are convex combinations of (or equal
+    to) a checked condition's, which keeps every bound, so only mu0 needs checking
+    (positive and finite).
     """
 
     def __init__(self, table: dict):
-        self._ordered = sorted(table.values(), key=lambda c: c.mu0)
+        self._ordered = ordered = sorted(table.values(), key=lambda c: c.mu0)
+        self._segments = []  # (upper mu0, lower mu0, (A, B, k_A, k_S) there, their slopes in mu0)
+        for lo, hi in zip(ordered, ordered[1:]):
+            span = hi.mu0 - lo.mu0
+            values = (lo.A, lo.B, lo.k_A, lo.k_S)
+            slopes = tuple((b - a) / span for a, b in zip(values, (hi.A, hi.B, hi.k_A, hi.k_S)))
+            self._segments.append((hi.mu0, lo.mu0, values, slopes))
         self._last_mu0, self._last = None, None
 
     def __call__(self, mu0: float) -> PolachCondition:
@@ -182,11 +221,10 @@ class FrictionInterpolation:
             return PolachCondition(mu0, first.A, first.B, first.k_A, first.k_S)  # raises, naming mu0
         if mu0 <= ordered[0].mu0:
             return _held(mu0, ordered[0])
-        for lo, hi in zip(ordered, ordered[1:]):
-            if mu0 <= hi.mu0:
-                w = (mu0 - lo.mu0) / (hi.mu0 - lo.mu0)
-                return _trusted_condition(mu0, lo.A + w * (hi.A - lo.A), lo.B + w * (hi.B - lo.B),
-                                          lo.k_A + w * (hi.k_A - lo.k_A), lo.k_S + w * (hi.k_S - lo.k_S))
+        for upper, lower, (A, B, k_A, k_S), (dA, dB, dk_A, dk_S) in self._segments:
+            if mu0 <= upper:
+                w = mu0 - lower
+                return _trusted_condition(mu0, A + w * dA, B + w * dB, k_A + w * dk_A, k_S + w * dk_S)
         return _held(mu0, ordered[-1])
 
 
@@ -198,29 +236,20 @@ def _held(mu0: float, end: PolachCondition) -> PolachCondition:
 def _trusted_condition(mu0: float, A: float, B: float, k_A: float, k_S: float) -> PolachCondition:
     """A PolachCondition whose values are known to pass its checks (see FrictionInterpolation)."""
     cond = object.__new__(PolachCondition)
-    cond.__dict__.update(mu0=mu0, A=A, B=B, k_A=k_A, k_S=k_S)
+    object.__setattr__(cond, "__dict__", {"mu0": mu0, "A": A, "B": B, "k_A": k_A, "k_S": k_S})
     return cond
 
 
 def force_partials(cond: PolachCondition, contact: ContactParams, F_N: float,
                    dv: float, V: float) -> tuple[float, float, float, float]:
-    """Creep force F on the roller and its partials dF/d(dv), dF/dV and dF/d(mu0).
-
-    As creep_force_and_slopes, plus the sensitivity to mu0 at fixed A, B (the
-    estimator's friction state).
-    """
-    force, slope_dv, slope_V = creep_force_and_slopes(cond, contact, F_N, dv, V)
-    V_eff = max(abs(V), contact.creep_speed_floor)
-    gamma = dv / V_eff
-    shape_factor = (1.0 - cond.A) * math.exp(-cond.B * abs(dv)) + cond.A  # mu / mu0
-    mu = cond.mu0 * shape_factor
-    eps = contact.stiffness * gamma / (F_N * mu)
-    dforce_dmu = -2.0 * F_N / math.pi * (_shape(cond, eps) - eps * _shape_slope(cond, eps))
-    return force, slope_dv, slope_V, dforce_dmu * shape_factor
+    """Creep force F on the roller and its partials dF/d(dv), dF/dV and dF/d(mu0)
+    (``CreepLaw.partials`` for one call)."""
+    return CreepLaw(contact, F_N).partials(cond, dv, V)
 
 
 def optimum_force(cond: PolachCondition, contact: ContactParams, F_N: float, mu: float,
-                  gamma_opt: float) -> float:
-    """F_opt of eq. 4-2: the creep force at gamma_opt for the traction coefficient mu [N]."""
-    eps = contact.stiffness * gamma_opt / (F_N * mu)  # eq. 2-9 at gamma_opt
+                  gamma_opt: float, stiffness: float | None = None) -> float:
+    """F_opt of eq. 4-2: the creep force at gamma_opt for the traction coefficient mu [N]
+    (``stiffness``: the contact's k_c, if the caller keeps it)."""
+    eps = (stiffness or contact.stiffness) * gamma_opt / (F_N * mu)  # eq. 2-9 at gamma_opt
     return 2.0 * F_N * mu / math.pi * _shape(cond, eps)
