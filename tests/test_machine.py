@@ -49,6 +49,21 @@ def test_exact_step_matches_tight_integration(omega_r, h):
     assert np.allclose(exact, sol.y[:, -1], rtol=1e-8, atol=1e-9)
 
 
+@pytest.mark.parametrize("omega_r, h", [(0.0, 1e-4), (4 * math.pi, 1e-4), (-30.0, 1e-4)])
+def test_speed_sensitivity_matches_central_difference(omega_r, h):
+    """The EKF's d(step)/d(omega_r): the trapezoidal rule on the variational equation, relative
+    error about (h lambda)^2 / 12 with M's fast eigenvalue lambda = -2.7e3 1/s: 0.6 % at 1e-4 s."""
+    x0, u = [30.0, -20.0, 3.5, 4.0], (120.0, -40.0)
+    new = machine.step_exact(K, *x0, omega_r, *u, h)
+    propagator = machine.zoh_propagator(K, omega_r, h)
+    s_i, s_psi = machine.speed_sensitivity(K, propagator, complex(x0[2], x0[3]), complex(new[2], new[3]), h)
+    d = 1e-4
+    numeric = (np.array(machine.step_exact(K, *x0, omega_r + d, *u, h))
+               - np.array(machine.step_exact(K, *x0, omega_r - d, *u, h))) / (2 * d)
+    analytic = np.array([s_i.real, s_i.imag, s_psi.real, s_psi.imag])
+    assert np.allclose(analytic, numeric, rtol=0, atol=1e-2 * np.abs(numeric).max())
+
+
 def test_torque_is_eq_3_12_with_three_halves_pole_pairs():
     T = machine.torque(K, 1.0, 2.0, 3.0, 0.5)
     assert T == pytest.approx(1.5 * 2 * 0.361 / 0.362 * (3.0 * 2.0 - 0.5 * 1.0))

@@ -37,17 +37,16 @@ separately from the plant's, so a mismatch is explicit.
 """
 from __future__ import annotations
 
-import cmath
 import math
+import struct
 from dataclasses import dataclass, field
 from typing import NamedTuple
-from itertools import chain
 
 import numpy as np
 
 from . import machine
 from .parameters import ContactParams, MachineParams, ParameterError, PolachCondition, RigParams
-from .polach import TABLE1, FrictionInterpolation, force_partials, traction_coefficient
+from .polach import TABLE1, CreepLaw, FrictionInterpolation, traction_coefficient
 
 STATE = ("i_alpha", "i_beta", "psi_alpha", "psi_beta", "omega_motor", "omega_roller",
          "creep_force", "mu0")
@@ -56,6 +55,7 @@ MEASURED = (0, 1, 4)  # i_alpha, i_beta, omega_motor
 F_STATE, MU0_STATE = 6, 7
 _MU0_ROW = (0.0,) * MU0_STATE + (1.0,)  # mu0 is a random walk: its row of the Jacobian
 SYMMETRISE_EVERY = 64  # samples between making P exactly symmetric again
+_MATRIX = struct.Struct(f"{N * N}d")  # the Jacobian's 64 floats, packed for numpy in one call
 
 
 @dataclass(frozen=True)
@@ -145,8 +145,11 @@ class ExtendedKalmanFilter:
         # force per torque while the contact adheres: the roller's share of the inertia
         self._force_per_torque_stuck = r.J_roller * r.R_wheel / (
             2.0 * r.R_roller**2 * r.gear_ratio * r.J_total)
+        self._J_eqv = r.J_eqv
+        self._law = CreepLaw(self.contact, r.F_N)
         self._friction = FrictionInterpolation(self.friction_table)
         self._force_column = None
+        self._posterior_mu = None  # mu of ``estimates`` at the current posterior (None: not taken)
         self.x = np.zeros(N)
         self.P = np.diag(self.tuning.p0)
         self.episode_peak = 0.0  # largest |creepage| of the current slip episode
@@ -160,6 +163,7 @@ class ExtendedKalmanFilter:
                            omega_motor * ratio, 0.0, self.tuning.mu0_start])
         self.P = np.diag(self.tuning.p0)
         self.episode_peak = 0.0
+        self._posterior_mu = None
 
     def condition(self, mu0: float) -> PolachCondition:
         """The filter's friction model: Table 1 interpolated in mu0."""
@@ -169,7 +173,9 @@ class ExtendedKalmanFilter:
     def predict(self, u_alpha: float, u_beta: float, h: float) -> None:
         x_new, F = self.transition(self.x, u_alpha, u_beta, h)
         self.x = x_new
-        self.P = F @ self.P @ F.T + self._Q  # eq. 3-6
+        P = np.dot(np.dot(F, self.P), F.T)  # eq. 3-6
+        P += self._Q
+        self.P = P
         # how the prior force moved this prediction: column F_STATE of F (eq. 2-1, 2-3 rows)
         self._force_column = (0.0, 0.0, 0.0, 0.0, -h * self._motor_per_force, h * self._roller_per_force,
                               1.0, 0.0)
@@ -184,39 +190,39 @@ class ExtendedKalmanFilter:
         Computed in plain floats (small, structured matrices), then made one array.
         """
         xs = x.tolist()
-        electrical, phi, d_e = self._electrical_step(xs, u_alpha, u_beta, h)
+        electrical, phi, d_e, dT1_dx = self._electrical_step(xs, u_alpha, u_beta, h)
         T0, dT0 = self._torque(xs)
-        T1, dT1 = self._torque(electrical)
-        a_m, a_r, J = self._motor_per_force, self._roller_per_force, self.rig.J_eqv
+        T1 = self._k.k_T * (electrical[2] * electrical[1] - electrical[3] * electrical[0])  # eq. 3-12
+        a_m, a_r, J = self._motor_per_force, self._roller_per_force, self._J_eqv
         # the force follows the torque while the contact adheres and holds while it slips
         share = self._force_per_torque_stuck * self._adhesion_share(xs)
         force = xs[F_STATE] + share * (T1 - T0)
         F_mean = 0.5 * (xs[F_STATE] + force)
         omega_motor = xs[4] + h * (0.5 * (T0 + T1) / J - a_m * F_mean)  # eq. 2-1
         omega_roller = xs[5] + h * a_r * F_mean  # eq. 2-3
-        # d T1 / d(x_electrical) through the machine step (dT1 phi), and d T1 / d omega_motor
-        t0, t1, t2, t3 = dT1
-        dT1_dx = [t0 * a + t1 * b + t2 * c + t3 * d for a, b, c, d in zip(*phi)]
-        dT1_domega = t0 * d_e[0] + t1 * d_e[1] + t2 * d_e[2] + t3 * d_e[3]
-        # rows of the Jacobian: the force, then the speeds through F_mean = F + share (T1 - T0) / 2
+        # rows of the Jacobian: the force, then the speeds through F_mean = F + share (T1 - T0) / 2;
+        # dT1_dx: d T1 / d(i_alpha, i_beta, psi_alpha, psi_beta, omega_motor) through the step
         force_row = [share * (a - b) for a, b in zip(dT1_dx, dT0)]
-        force_row += (share * dT1_domega, 0.0, 1.0, 0.0)
         hm, hr, hJ = -h * a_m, h * a_r, 0.5 * h / J
         motor_row = [0.5 * hm * f + hJ * (a + b) for f, a, b in zip(force_row, dT0, dT1_dx)]
-        motor_row += (0.5 * hm * force_row[4] + 1.0 + hJ * dT1_domega, 0.0, hm, 0.0)
-        roller_row = [0.5 * hr * f for f in force_row[:5]]
-        roller_row += (1.0, hr, 0.0)
-        entries = chain(*(row + (d, 0.0, 0.0, 0.0) for row, d in zip(phi, d_e)),
-                        motor_row, roller_row, force_row, _MU0_ROW)
-        F = np.fromiter(entries, float, N * N).reshape(N, N)
+        motor_row[4] += 1.0
+        roller_row = [0.5 * hr * f for f in force_row]
+        e0, e1, e2, e3 = d_e
+        F = np.frombuffer(_MATRIX.pack(*phi[0], e0, 0.0, 0.0, 0.0, *phi[1], e1, 0.0, 0.0, 0.0,
+                                       *phi[2], e2, 0.0, 0.0, 0.0, *phi[3], e3, 0.0, 0.0, 0.0,
+                                       *motor_row, 0.0, hm, 0.0, *roller_row, 1.0, hr, 0.0,
+                                       *force_row, 0.0, 1.0, 0.0, *_MU0_ROW)).reshape(N, N)
         return np.array((*electrical, omega_motor, omega_roller, force, xs[MU0_STATE])), F
 
     def _adhesion_share(self, x) -> float:
         """How much of a torque change the contact passes to the roller: all of it while the
         force is below the top of the creep curve (the creepage settles on the curve within
         microseconds), none at the top; a linear fade over the last 10 % of mu F_N."""
-        cond, dv, V = self._contact_point(x)
-        top = traction_coefficient(cond, dv) * self.rig.F_N
+        mu = self._posterior_mu  # the estimates' traction coefficient, if taken at this x
+        if mu is None:
+            cond, dv, _ = self._contact_point(x)
+            mu = traction_coefficient(cond, dv)
+        top = mu * self.rig.F_N
         return min(1.0, max(0.0, (top - abs(x[F_STATE])) / (0.1 * top)))
 
     def _contact_point(self, x):
@@ -227,7 +233,7 @@ class ExtendedKalmanFilter:
 
     def _cap_mu0_variance(self) -> None:
         """mu0 is unobservable in adhesion, where its variance would grow without end."""
-        p = self.P[MU0_STATE, MU0_STATE]
+        p = self.P.item(MU0_STATE, MU0_STATE)
         cap = self.tuning.mu0_variance_max
         if p > cap:
             scale = math.sqrt(cap / p)
@@ -236,28 +242,37 @@ class ExtendedKalmanFilter:
 
     def _electrical_step(self, x, u_alpha, u_beta, h):
         """Exact ZOH step of eq. 2-4 to 2-7 (machine.step_exact), its Jacobian e^{Mh} in the
-        real (i_alpha, i_beta, psi_alpha, psi_beta) coordinates, and d/d(omega_motor)."""
+        real (i_alpha, i_beta, psi_alpha, psi_beta) coordinates, d/d(omega_motor)
+        (machine.speed_sensitivity), and the gradient of the torque at the step's end
+        (eq. 3-12) in (i_alpha, i_beta, psi_alpha, psi_beta, omega_motor) at its start.
+
+        Gradients of the real torque in complex states are written as complex numbers,
+        dT/d(re) + j dT/d(im): at the end, j k_T psi in i and -j k_T i in psi; a complex
+        linear map z1 = a z0 carries a gradient g at z1 back to g conj(a) at z0.
+        """
         k = self._k
-        omega_r = k.pole_pairs * x[4]
-        propagator = machine.zoh_propagator(k, omega_r, h)
-        a = propagator[3:]  # e^{Mh}: a11, a12, a21, a22, complex
-        phi = []
-        for r in range(2):  # complex multiplication as a real 2x2 block
-            z1, z2 = a[2 * r], a[2 * r + 1]
-            phi.append((z1.real, -z1.imag, z2.real, -z2.imag))
-            phi.append((z1.imag, z1.real, z2.imag, z2.real))
+        n_p = k.pole_pairs
+        propagator = machine.zoh_propagator(k, n_p * x[4], h)
+        _, _, _, a11, a12, a21, a22 = propagator  # e^{Mh}, complex
+        phi = ((a11.real, -a11.imag, a12.real, -a12.imag),  # complex products as real 2x2 blocks
+               (a11.imag, a11.real, a12.imag, a12.real),
+               (a21.real, -a21.imag, a22.real, -a22.imag),
+               (a21.imag, a21.real, a22.imag, a22.real))
         new = machine.propagate(k, propagator, x[0], x[1], x[2], x[3], u_alpha, u_beta)
-        # d/d(omega_motor) by a forward difference of the exact step
-        delta = 1e-6 * max(1.0, abs(omega_r))
-        shifted = machine.step_exact(k, x[0], x[1], x[2], x[3], omega_r + delta, u_alpha, u_beta, h)
-        d_domega = [(b - a) / delta * k.pole_pairs for a, b in zip(new, shifted)]
-        return new, phi, d_domega
+        s_i, s_psi = machine.speed_sensitivity(k, propagator, complex(x[2], x[3]),
+                                               complex(new[2], new[3]), h)
+        d_domega = (n_p * s_i.real, n_p * s_i.imag, n_p * s_psi.real, n_p * s_psi.imag)
+        g_i, g_psi = 1j * k.k_T * complex(new[2], new[3]), -1j * k.k_T * complex(new[0], new[1])
+        start_i = g_i * a11.conjugate() + g_psi * a21.conjugate()
+        start_psi = g_i * a12.conjugate() + g_psi * a22.conjugate()
+        speed = n_p * (g_i.conjugate() * s_i + g_psi.conjugate() * s_psi).real
+        return new, phi, d_domega, (start_i.real, start_i.imag, start_psi.real, start_psi.imag, speed)
 
     def _torque(self, x):
-        """T_e of eq. 3-12 and its gradient in (i_alpha, i_beta, psi_alpha, psi_beta)."""
+        """T_e of eq. 3-12 and its gradient in (i_alpha, i_beta, psi_alpha, psi_beta, omega_motor)."""
         kT = self._k.k_T
         T = kT * (x[2] * x[1] - x[3] * x[0])
-        return T, (-kT * x[3], kT * x[2], kT * x[1], -kT * x[0])
+        return T, (-kT * x[3], kT * x[2], kT * x[1], -kT * x[0], 0.0)
 
     # ---- correction, eq. 3-7 to 3-9 -------------------------------------------------
     def update(self, i_alpha: float, i_beta: float, omega_motor: float) -> None:
@@ -265,11 +280,14 @@ class ExtendedKalmanFilter:
 
         Both with the optimal gain: K = P H^T S^-1, x += K residual, P -= K (P H^T)^T.
         """
+        self._posterior_mu = None
         self._adapt_force_variance(omega_motor)
         self._correct_measured(i_alpha, i_beta, omega_motor)
-        h_row, value = self._creep_law(self.x.tolist())
-        PHt = self.P @ h_row
-        K = PHt * (1.0 / (float(h_row @ PHt) + self.tuning.r_creep_law))  # eq. 3-7, S a scalar
+        (h_m, h_r, h_mu0), value = self._creep_law(self.x.tolist())
+        PHt = np.dot(self.P[:, 4:], (h_m, h_r, 1.0, h_mu0))  # H is zero but in states 4 to 7
+        item = PHt.item
+        S = h_m * item(4) + h_r * item(5) + item(6) + h_mu0 * item(7) + self.tuning.r_creep_law
+        K = PHt * (1.0 / S)  # eq. 3-7, S a scalar
         self.x -= K * value  # eq. 3-8, the residual is 0 - value
         self.P -= np.multiply.outer(K, PHt)  # eq. 3-9
         self._samples += 1
@@ -277,26 +295,29 @@ class ExtendedKalmanFilter:
             self.P += self.P.T
             self.P *= 0.5
         lo, hi = self.tuning.mu0_range
-        mu0 = self.x[MU0_STATE]
+        mu0 = self.x.item(MU0_STATE)
         if not lo <= mu0 <= hi:
             self.x[MU0_STATE] = min(max(mu0, lo), hi)
 
     def _correct_measured(self, i_alpha: float, i_beta: float, omega_motor: float) -> None:
         """z = (i_alpha, i_beta, omega_motor): H picks states 0, 1 and 4, so (P H^T)^T is three
         rows of P and S = H P H^T + R is 3x3, inverted in closed form."""
-        rows = self.P[MEASURED, :]  # (P H^T)^T, P symmetric
-        (a, b, c), (_, d, e), (_, _, f) = (row[0:2] + row[4:5] for row in rows.tolist())
+        P, x = self.P, self.x
+        rows = P.take(MEASURED, axis=0)  # (P H^T)^T, P symmetric
+        item = P.item
         r0, r1, r2 = self._r
-        a, d, f = a + r0, d + r1, f + r2  # S
+        a, b, c = item(0, 0) + r0, item(0, 1), item(0, 4)  # S = H P H^T + R
+        d, e, f = item(1, 1) + r1, item(1, 4), item(4, 4) + r2
         # S^-1 by cofactors (S symmetric positive definite)
         c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
         c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
-        inv_det = 1.0 / (a * c00 + b * c01 + c * c02)
-        S_inv = np.array(((c00, c01, c02), (c01, c11, c12), (c02, c12, c22))) * inv_det
-        K = rows.T @ S_inv  # eq. 3-7
-        x = self.x
-        x += K @ np.array((i_alpha - x[0], i_beta - x[1], omega_motor - x[4]))  # eq. 3-8
-        self.P -= K @ rows  # eq. 3-9
+        k = 1.0 / (a * c00 + b * c01 + c * c02)  # 1 / det S
+        c00, c01, c02, c11, c12, c22 = k * c00, k * c01, k * c02, k * c11, k * c12, k * c22
+        S_inv = np.array(((c00, c01, c02), (c01, c11, c12), (c02, c12, c22)))
+        gain_rows = np.dot(S_inv, rows)  # K^T = S^-1 (P H^T)^T, eq. 3-7
+        residual = np.array((i_alpha - x.item(0), i_beta - x.item(1), omega_motor - x.item(4)))
+        x += np.dot(residual, gain_rows)  # eq. 3-8
+        P -= np.dot(rows.T, gain_rows)  # eq. 3-9
 
     def _adapt_force_variance(self, omega_motor: float) -> None:
         """Raise the force's process noise of the last prediction when the speed innovation
@@ -304,8 +325,8 @@ class ExtendedKalmanFilter:
         column = self._force_column
         if column is None:
             return
-        residual = omega_motor - self.x[4]
-        S = self.P[4, 4] + self._r[2]
+        residual = omega_motor - self.x.item(4)
+        S = self.P.item(4, 4) + self._r[2]
         if residual * residual > self.tuning.innovation_gate * S:
             extra = (residual * residual - S) / (column[4] * column[4])
             self.P += extra * np.outer(column, column)
@@ -313,16 +334,16 @@ class ExtendedKalmanFilter:
     def _creep_law(self, x):
         """g(x) = F - F_Polach(dv, V, mu0) and its gradient (the pseudo-measurement 0 = g).
 
-        mu0 enters the gradient only near saturation (saturation_gate): in adhesion the
-        curve does not depend on mu0, and a transient mismatch there must not move it.
+        The gradient is zero but in omega_motor, omega_roller, F (1) and mu0: returned as
+        (d/d omega_motor, d/d omega_roller, d/d mu0). mu0 enters it only near saturation
+        (saturation_gate): in adhesion the curve does not depend on mu0, and a transient
+        mismatch there must not move it.
         """
-        rig, kF = self.rig, self._kF
         cond, dv, V = self._contact_point(x)
-        polach, F_dv, F_V, F_mu0 = force_partials(cond, self.contact, rig.F_N, dv, V)
+        polach, F_dv, F_V, F_mu0 = self._law.partials(cond, dv, V)
         d_mu0 = -F_mu0 if self._saturated(cond, dv, V) else 0.0
-        row = np.array((0.0, 0.0, 0.0, 0.0, -(-F_dv + 0.5 * F_V) / kF, -(F_dv + 0.5 * F_V) * rig.R_roller,
-                        1.0, d_mu0))
-        return row, x[F_STATE] - polach
+        return ((F_dv - 0.5 * F_V) / self._kF, -(F_dv + 0.5 * F_V) * self.rig.R_roller, d_mu0), \
+            x[F_STATE] - polach
 
     def _saturated(self, cond, dv, V) -> bool:
         """Is the contact saturated with confidence: epsilon (eq. 2-9) at the creepage's
@@ -331,11 +352,11 @@ class ExtendedKalmanFilter:
         V_eff = max(abs(V), self.contact.creep_speed_floor)
         # d gamma / dx, gamma = (v_r - v_w) / V: nonzero in omega_motor and omega_roller only
         g_m, g_r = -1.0 / (self._kF * V_eff), self.rig.R_roller / V_eff
-        P = self.P
-        variance = g_m * g_m * P[4, 4] + 2.0 * g_m * g_r * P[4, 5] + g_r * g_r * P[5, 5]
-        sigma = math.sqrt(max(float(variance), 0.0))
+        item = self.P.item
+        variance = g_m * g_m * item(4, 4) + 2.0 * g_m * g_r * item(4, 5) + g_r * g_r * item(5, 5)
+        sigma = math.sqrt(max(variance, 0.0))
         gamma = abs(dv) / V_eff
-        stiffness = self.contact.stiffness / (self.rig.F_N * traction_coefficient(cond, dv))
+        stiffness = self._law.stiffness / (self.rig.F_N * traction_coefficient(cond, dv))
         if stiffness * gamma < 1.0:  # back on the steep part of the curve: the episode is over
             self.episode_peak = 0.0
         gamma_low = max(gamma - self.tuning.gate_sigmas * sigma, 0.0)
@@ -353,10 +374,9 @@ class ExtendedKalmanFilter:
         v_r = rig.R_roller * x[5]
         V = 0.5 * (v_w + v_r)  # eq. 2-11
         floor = self.contact.creep_speed_floor
-        return Estimates(T_e=T_e, creepage=(v_r - v_w) / max(abs(V), floor),
-                         creep_force=x[F_STATE],
-                         mu=traction_coefficient(self.condition(x[MU0_STATE]), v_r - v_w),
-                         mu0=x[MU0_STATE], omega_roller=x[5])
+        mu = self._posterior_mu = traction_coefficient(self.condition(x[MU0_STATE]), v_r - v_w)
+        return Estimates(T_e=T_e, creepage=(v_r - v_w) / max(abs(V), floor), creep_force=x[F_STATE],
+                         mu=mu, mu0=x[MU0_STATE], omega_roller=x[5])
 
     def is_finite(self) -> bool:
         """Whether the estimate, its covariance and the episode peak are all finite."""
@@ -372,4 +392,5 @@ class ExtendedKalmanFilter:
         self.x = np.array(values[:N], dtype=float)
         self.P = np.array(values[N:N + N * N], dtype=float).reshape(N, N)
         self.episode_peak = float(values[N + N * N])
+        self._posterior_mu = None
         self._samples = int(values[N + N * N + 1])

@@ -117,6 +117,23 @@ def propagate(k: MachineCoefficients, propagator: tuple, i_alpha: float, i_beta:
     return i1.real, i1.imag, psi1.real, psi1.imag
 
 
+def speed_sensitivity(k: MachineCoefficients, propagator: tuple, psi_start: complex,
+                      psi_end: complex, h: float) -> tuple[complex, complex]:
+    """d(i, psi)(h) / d(omega_r) of one ``propagate`` step, held u, to third order in h.
+
+    The sensitivity s = dx/d(omega_r) obeys the variational equation of eq. 2-4 to 2-7,
+    s' = M s + (dM/d(omega_r)) x, s(0) = 0, where omega_r enters only as -j omega_r psi,
+    so (dM/d(omega_r)) (i, psi) = (-j c psi, j psi). The trapezoidal rule on its
+    solution s(h) = integral of e^{M(h-t)} (dM/d(omega_r)) x(t) dt gives
+    s(h) = h/2 (e^{Mh} (dM/d(omega_r)) x(0) + (dM/d(omega_r)) x(h)).
+    """
+    _, _, _, a11, a12, a21, a22 = propagator
+    w_i, w_psi = -1j * k.c * psi_start, 1j * psi_start
+    half = 0.5 * h
+    return (half * (a11 * w_i + a12 * w_psi - 1j * k.c * psi_end),
+            half * (a21 * w_i + a22 * w_psi + 1j * psi_end))
+
+
 def steady_state_torque(p: MachineParams, u_peak: float, omega_e: float,
                         omega_slip: float) -> float:
     """Torque of the T-equivalent circuit fed with a balanced voltage of peak u_peak [V].

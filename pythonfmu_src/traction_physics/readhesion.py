@@ -63,19 +63,22 @@ class TorqueLimit:
                         for c in table.values())
         self.mu0_points = [p[0] for p in points]
         self.gamma_points = [p[1] for p in points]
+        # (upper mu0, lower mu0, gamma_opt there, its slope in mu0) of each interval
+        self._segments = [(x1, x0, y0, (y1 - y0) / (x1 - x0))
+                          for (x0, y0), (x1, y1) in zip(points, points[1:])]
+        self._stiffness = contact.stiffness
         r = rig
         self._torque_per_force = 2.0 * (r.R_wheel / r.gear_ratio
                                         + r.J_eqv * r.gear_ratio * r.R_roller**2 / (r.R_wheel * r.J_roller))
 
     def gamma_opt(self, mu0: float) -> float:
         """Optimum creepage interpolated linearly in mu0 between the Table 1 conditions."""
-        xs, ys = self.mu0_points, self.gamma_points
-        if mu0 <= xs[0]:
-            return ys[0]
-        for (x0, y0), (x1, y1) in zip(zip(xs, ys), zip(xs[1:], ys[1:])):
-            if mu0 <= x1:
-                return y0 + (y1 - y0) * (mu0 - x0) / (x1 - x0)
-        return ys[-1]
+        if mu0 <= self.mu0_points[0]:
+            return self.gamma_points[0]
+        for upper, lower, gamma, slope in self._segments:
+            if mu0 <= upper:
+                return gamma + slope * (mu0 - lower)
+        return self.gamma_points[-1]
 
     def limit(self, mu: float, mu0: float, creepage: float = 0.0,
               creep_force: float = 0.0) -> tuple[float, float, float]:
@@ -88,7 +91,8 @@ class TorqueLimit:
         estimator has learnt so far.
         """
         gamma_opt = self.gamma_opt(mu0)
-        F_opt = optimum_force(self._friction(mu0), self.contact, self.rig.F_N, mu, gamma_opt)  # eq. 4-2
+        F_opt = optimum_force(self._friction(mu0), self.contact, self.rig.F_N, mu, gamma_opt,
+                              self._stiffness)  # eq. 4-2
         if abs(creepage) > gamma_opt:
             F_opt = min(F_opt, abs(creep_force))
         return self._torque_per_force * F_opt, F_opt, gamma_opt  # eq. 4-1
