@@ -101,10 +101,13 @@ class RollerRig(FmuShell, Fmi2Slave):
         dt = h / n
         T0, b1, c = self._torque_polynomial(h)
         w_m, w_r = self._w
-        step = self._integrator.step
+        integrator = self._integrator
+        near = self._contact_state if self._contact_cond is cond else None  # at this state, if still valid
         for k in range(n):
             s = k * dt  # the polynomial re-expanded about this internal step's start
-            w_m, w_r = step(cond, T0 + s * (b1 + s * c), w_m, w_r, dt, t + s, b1 + 2.0 * c * s, c)
+            w_m, w_r = integrator.step(cond, T0 + s * (b1 + s * c), w_m, w_r, dt, t + s, b1 + 2.0 * c * s, c,
+                                       near=near)
+            near = integrator.last
         self._w = [w_m, w_r]
         self._update_outputs()
 
@@ -118,7 +121,10 @@ class RollerRig(FmuShell, Fmi2Slave):
         return T0, (T1 - T0) / h - c * h, c
 
     def _update_outputs(self):
-        r = outputs(self._rig, self._contact, self._condition(), *self._w, law=self._integrator.law)
+        cond = self._condition()
+        # the contact state here: the creep force output, and the next step's first linearisation
+        self._contact_state, self._contact_cond = self._integrator.contact_state(cond, *self._w), cond
+        r = outputs(self._rig, self._contact, cond, *self._w, force=self._contact_state.F)
         self.omega_motor, self.omega_wheel, self.omega_roller = r.omega_motor, r.omega_wheel, r.omega_roller
         self.v_wheel, self.v_roller, self.V = r.v_wheel, r.v_roller, r.V
         self.creepage, self.creep_force, self.mu, self.adhesion = r.creepage, r.creep_force, r.mu, r.adhesion
@@ -129,3 +135,4 @@ class RollerRig(FmuShell, Fmi2Slave):
     def _restore_internal_state(self, values):
         self._w = list(values)
         self._friction_inputs = None
+        self._update_outputs()  # the same outputs, and the contact state the next step starts from

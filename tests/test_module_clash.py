@@ -17,9 +17,8 @@ VARIANT_PATCH = '''
 _original_outputs = outputs
 
 
-def outputs(*args):
-    r = _original_outputs(*args)
-    return RigOutputs(**{**r.__dict__, "adhesion": -1.0})
+def outputs(*args, **kwargs):
+    return _original_outputs(*args, **kwargs)._replace(adhesion=-1.0)
 '''
 
 PROBE = textwrap.dedent('''

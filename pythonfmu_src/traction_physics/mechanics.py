@@ -55,16 +55,26 @@ class RigOutputs(NamedTuple):
     adhesion: float
 
 
+class ContactState(NamedTuple):
+    """The creep force at a rig state and its slopes: where the implicit stages linearise."""
+
+    dv: float  # creep velocity v_roller - v_wheel [m/s]
+    V: float  # mean surface speed, eq. 2-11 [m/s]
+    F: float  # creep force on the roller [N]
+    slope_dv: float  # dF/d(dv) at fixed V
+    slope_V: float  # dF/dV at fixed dv
+
+
 def outputs(rig: RigParams, contact: ContactParams, cond: PolachCondition,
-            omega_motor: float, omega_roller: float, law: CreepLaw | None = None) -> RigOutputs:
-    """Derived rig quantities (eq. 2-2, 2-8 to 2-12) at a state (``law``: the contact's
-    CreepLaw, if the caller keeps one)."""
+            omega_motor: float, omega_roller: float, force: float | None = None) -> RigOutputs:
+    """Derived rig quantities (eq. 2-2, 2-8 to 2-12) at a state (``force``: the creep force
+    there, if the caller has it: RigIntegrator.contact_state)."""
     omega_wheel = omega_motor / rig.gear_ratio  # eq. 2-2
     v_wheel = rig.R_wheel * omega_wheel
     v_roller = rig.R_roller * omega_roller
     V = 0.5 * (v_roller + v_wheel)  # eq. 2-11
     gamma = creepage(v_roller, v_wheel, contact.creep_speed_floor)  # eq. 2-12
-    F = (law or CreepLaw(contact, rig.F_N)).partials(cond, v_roller - v_wheel, V)[0]
+    F = force if force is not None else CreepLaw(contact, rig.F_N).partials(cond, v_roller - v_wheel, V)[0]
     mu = traction_coefficient(cond, v_roller - v_wheel)  # eq. 2-10
     return RigOutputs(omega_motor, omega_wheel, omega_roller, v_wheel, v_roller, V,
                       gamma, F, mu, F / rig.F_N)
@@ -75,6 +85,14 @@ class RigIntegrator:
 
     ``step`` may be called with any h > 0; the integration is stable for any h
     (L-stable in the stiff creep mode) and second-order accurate.
+
+    Each stage's Newton solve starts from the root of the stage equation with the creep
+    force linearised at a nearby ``ContactState`` (the step's start, given by the caller
+    as ``near``, then the previous stage's last evaluation), rather than from the explicit
+    guess: in adhesion the first Newton step is then within the tolerance, and a stage
+    costs one evaluation of the creep force instead of two. The guess changes where
+    Newton starts, never what it converges to (within ``newton_tol``); the start state
+    is a function of the rig state, so a restored state steps as the original did.
     """
 
     def __init__(self, rig: RigParams, contact: ContactParams, newton_tol: float = 1e-12,
@@ -84,6 +102,7 @@ class RigIntegrator:
         self.newton_tol = newton_tol
         self.max_iterations = max_iterations
         self.law = CreepLaw(contact, rig.F_N)
+        self.last: ContactState | None = None  # the last evaluation of the last step
         self._M_w = rig.M_wheel
         self._M_r = rig.M_roller
         self._M = self._M_w + self._M_r
@@ -92,14 +111,24 @@ class RigIntegrator:
         self._wheel_speed_per_omega = rig.R_wheel / rig.gear_ratio
         self._force_per_torque = rig.gear_ratio / rig.R_wheel
 
+    def contact_state(self, cond: PolachCondition, omega_motor: float, omega_roller: float) -> ContactState:
+        """The creep force and its slopes at a rig state (the ``near`` of the next step)."""
+        v_w = self._wheel_speed_per_omega * omega_motor
+        v_r = self.rig.R_roller * omega_roller
+        dv, V = v_r - v_w, (self._M_w * v_w + self._M_r * v_r) / self._M + (v_r - v_w) * self._dV_ddv
+        F, slope_dv, slope_V, _ = self.law.partials(cond, dv, V)
+        return ContactState(dv, V, F, slope_dv, slope_V)
+
     def step(self, cond: PolachCondition, T_e: float, omega_motor: float,
              omega_roller: float, h: float, time: float = float("nan"),
-             T_rate: float = 0.0, T_curvature: float = 0.0) -> tuple[float, float]:
+             T_rate: float = 0.0, T_curvature: float = 0.0,
+             near: ContactState | None = None) -> tuple[float, float]:
         """New (omega_motor, omega_roller) after h seconds [rad/s].
 
         The torque over the step is T_e + T_rate s + T_curvature s^2 (s from the step's
         start; constant by default). Each stage sees the torque at its own time, and
-        the momentum takes the torque's exact integral.
+        the momentum takes the torque's exact integral. ``near``: the contact state at
+        the start (``contact_state``), for the first stage's initial guess.
         """
         v_w = self._wheel_speed_per_omega * omega_motor
         v_r = self.rig.R_roller * omega_roller
@@ -115,30 +144,38 @@ class RigIntegrator:
 
         gh = _GAMMA * h
         # stage 1 at t + gamma h
-        dv1 = self._solve_stage(cond, dv0, P0 + impulse(gh), gh, forcing(gh), time)
+        dv1 = self._solve_stage(cond, dv0, P0 + impulse(gh), gh, forcing(gh), time, near)
         k1 = (dv1 - dv0) / gh
         # stage 2 at t + h (stiffly accurate: the stage value is the result)
         base = dv0 + (1.0 - _GAMMA) * h * k1
         P1 = P0 + impulse(h)
-        dv2 = self._solve_stage(cond, base, P1, gh, forcing(h), time)
+        dv2 = self._solve_stage(cond, base, P1, gh, forcing(h), time, self.last)
         v_w1 = (P1 - self._M_r * dv2) / self._M
         v_r1 = v_w1 + dv2
         return v_w1 / self._wheel_speed_per_omega, v_r1 / self.rig.R_roller
 
     def _solve_stage(self, cond, base: float, P: float, gh: float, forcing: float,
-                     time: float) -> float:
+                     time: float, near: ContactState | None) -> float:
         """Solve x = base + gh (c F(x, V(x)) - forcing) for the creep velocity x.
 
         g(x) = x - base - gh (c F - forcing) is increasing for |gamma| < 2, and
         |F| < (1 + 1/pi) mu0 F_N bounds the root: Newton steps that leave the
-        bracket are replaced by bisection.
+        bracket are replaced by bisection. The first guess: the root with F
+        linearised at ``near`` (explicit, ``base``, without one).
         """
         F_N = self.rig.F_N
         bound = gh * self._c * (1.0 + 1.0 / math.pi) * cond.mu0 * F_N * 1.0001
         lo = base - gh * forcing - bound
         hi = base - gh * forcing + bound
-        x = min(max(base, lo), hi)
         P_over_M = P / self._M
+        x = base
+        if near is not None:
+            gain = gh * self._c  # g(x) = x - base - gain F(x) + gh forcing, F linear about near:
+            dg = 1.0 - gain * (near.slope_dv + near.slope_V * self._dV_ddv)
+            if dg > 0.0:
+                x = (base - gh * forcing + gain * (near.F - near.slope_dv * near.dv
+                                                   + near.slope_V * (P_over_M - near.V))) / dg
+        x = min(max(x, lo), hi)
         partials = self.law.partials
         for _ in range(self.max_iterations):
             V = P_over_M + x * self._dV_ddv
@@ -153,6 +190,7 @@ class RigIntegrator:
             if not lo <= x_new <= hi:
                 x_new = 0.5 * (lo + hi)
             if abs(x_new - x) <= self.newton_tol * (1.0 + abs(P_over_M)):
+                self.last = ContactState(x, V, F, slope_dv, slope_V)
                 return x_new
             x = x_new
         raise SolverError(
