@@ -92,6 +92,7 @@ class FmuShell:
         self._real_getters: dict = {}
         self._value_getters: dict = {}  # names -> a function returning their values, a tuple
         self._real_setters: dict = {}
+        self._input_values = self._output_values = _values_getter(())  # set at exit of initialisation
 
     def _declare(self, name: str, causality: str, unit: str, description: str, start,
                  kind=Real, tunable: bool = False) -> None:
@@ -194,6 +195,8 @@ class FmuShell:
     # error level and latched instead; the next doStep reports them.
     def exit_initialization_mode(self):
         try:
+            self._input_values = _values_getter(tuple(self._inputs))  # for do_step's finiteness tests
+            self._output_values = _values_getter(tuple(self._outputs))
             self._start()
             self._started = True
             self._check_finite(self._start_time, self._outputs)
@@ -206,9 +209,11 @@ class FmuShell:
                      f"an earlier failure: {self._failure}", Fmi2Status.error)
             return False
         try:
-            self._check_finite(current_time, self._inputs, "input")
+            if not math.isfinite(sum(self._input_values(self))):  # one test for all (see _check_finite)
+                self._check_finite(current_time, self._inputs, "input")
             self._advance(current_time, step_size)
-            self._check_finite(current_time + step_size, self._outputs)
+            if not math.isfinite(sum(self._output_values(self))):
+                self._check_finite(current_time + step_size, self._outputs)
             self._check_internal_finite(current_time + step_size)
         except StepFailure as exc:
             return self._fail(str(exc))
