@@ -4,7 +4,9 @@ One invocation runs, side by side on the same FMUs (one ``cosim build``), steps 
 time, each engine in its own process (so each has its own peak memory and none warms
 another's caches):
 
-- this master, Gauss-Seidel (the scenarios' algorithm) and Jacobi, with its CSV written
+- this master, Gauss-Seidel (the scenarios' algorithm), Jacobi, and Jacobi with the
+  controller in a process of its own (``parallel``: it steps while the master steps
+  motor and rig), with its CSV written
   as always: wall and CPU time of the loop, real-time factor, the share of wall time
   inside each FMU's doStep, inside the get/set calls, and in the master itself (the
   rest: the loop, events, rows, progress), peak memory;
@@ -22,7 +24,7 @@ same round, CPU time beside wall time: the machines are shared, and CPU time mov
 less with the load. ``--rounds N`` repeats the engines in turn and reports medians.
 
     python bench/benchmark.py [--stop-time 3.5] [--rounds 1] [--long-stop-time 60]
-                              [--engines ours,jacobi,libcosim,cofmupy,reference] [--out DIR]
+                              [--engines ours,jacobi,parallel,libcosim,cofmupy,reference] [--out DIR]
 
 writes ``benchmark.json`` (every record) and ``benchmark.md`` (the tables) into DIR
 (default ``results/bench``) and prints the tables.
@@ -49,7 +51,8 @@ BENCH = Path(__file__).resolve().parent
 PROJECT = BENCH.parent
 SCENARIOS = {"with controller": PROJECT / "scenarios" / "paper-with-controller.yaml",
              "without controller": PROJECT / "scenarios" / "paper-without-controller.yaml"}
-ENGINES = ("ours", "jacobi", "libcosim", "cofmupy", "reference")
+ENGINES = ("ours", "jacobi", "parallel", "libcosim", "cofmupy", "reference")
+OWN_PROCESS = ("controller",)  # the engine "parallel": Jacobi, these instances in processes of their own
 TARGETS = {"real_time_factor": 1.0, "master_share": 0.15, "controller_median_us": 50.0,
            "long_run_memory_growth": 0.20}
 
@@ -73,9 +76,10 @@ def measured(command: list[str], cwd: Path) -> tuple[str, float, str]:
     return stdout, usage.ru_maxrss / 1024, last_line(stderr)
 
 
-def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm: Optional[str]) -> dict:
+def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm: Optional[str],
+         own_process: tuple = ()) -> dict:
     """This master (``cosim run``) on a copy of ``scenario``: the record, from its metadata."""
-    copy = retarget(scenario, work, fmu_dir, algorithm)
+    copy = retarget(scenario, work, fmu_dir, algorithm, own_process)
     csv = copy.with_suffix(".csv")
     _, peak, _ = measured([sys.executable, "-m", "cosim.cli", "run", str(copy), "--stop-time", repr(stop_time),
                            "--out", str(csv), "--quiet"], work)
@@ -84,7 +88,10 @@ def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm:
         raise RuntimeError(f"run {meta['status']}: {meta.get('message', '')}")
     wall = meta["run_wall_time"]
     do_step, exchange, master = time_shares(wall, meta["fmu_seconds"])
-    return {"engine": "this master, " + (algorithm or "gauss-seidel"), "wall_time": wall,
+    engine = "this master, " + (algorithm or "gauss-seidel")
+    if own_process:
+        engine += f", {' and '.join(own_process)} in its own process"
+    return {"engine": engine, "wall_time": wall,
             "cpu_time": meta["run_cpu_time"], "simulated": stop_time, "real_time_factor": stop_time / wall,
             "setup_time": meta["wall_time"] - wall, "peak_rss_mib": peak, "doStep_share": do_step,
             "exchange_share": exchange, "master_share": master,
@@ -112,6 +119,8 @@ def one_run(engine: str, label: str, stop_time: float, fmu_dir: Path, work: Path
         return ours(scenario, stop_time, fmu_dir, work, None)
     if engine == "jacobi":
         return ours(scenario, stop_time, fmu_dir, work, "jacobi")
+    if engine == "parallel":
+        return ours(scenario, stop_time, fmu_dir, work, "jacobi", OWN_PROCESS)
     if engine == "reference":
         return reference_record(stop_time, work) if label == "without controller" else None
     return engine_record(f"{engine}_runner", scenario, stop_time, fmu_dir, work)
@@ -208,6 +217,11 @@ def long_run(stop_time: float, fmu_dir: Path, out: Path) -> dict:
 def verdicts(records: list[dict], steps: Optional[dict], long: Optional[dict]) -> list[str]:
     with_ctrl = completed(records, "ours", "with controller")
     lines = []
+    parallel = completed(records, "parallel", "with controller")
+    if parallel:
+        lines.append(f"- real-time factor, with controller, Jacobi with the controller in its own process: "
+                     f"{_median([r['real_time_factor'] for r in parallel]):.2f} (target >= "
+                     f"{TARGETS['real_time_factor']:g})")
     if with_ctrl:
         rtf = _median([r["real_time_factor"] for r in with_ctrl])
         master = _median([r["master_share"] for r in with_ctrl])

@@ -13,6 +13,10 @@ rules (docs/master-algorithm.md):
   takes the newest outputs, including those just computed at this tick by a
   node earlier in the order.
 
+Under Jacobi a node whose simulator is ``concurrent`` (an FMU in a process of its
+own, cosim.remote) is started first and collected last, so it steps while the
+master steps the others; its inputs are the same, so are the results.
+
 A node keeps its outputs at the end of its last step (``current``, valid from
 tick ``tick``) and at its start (``previous``), which is all both rules need.
 """
@@ -22,6 +26,8 @@ import math
 from dataclasses import dataclass, field
 from time import perf_counter
 from typing import Callable, Optional, Protocol, Sequence
+
+from .errors import RunError
 
 
 class NonFiniteOutput(ArithmeticError):
@@ -75,7 +81,13 @@ class Node:
     last_inputs: list[float] = field(default_factory=list)
     step_seconds: float = 0.0  # wall-clock time inside the simulator's step
     exchange_seconds: float = 0.0  # and inside its input writes and output reads
+    wait_seconds: float = 0.0  # a concurrent node: the master's time starting and awaiting it
     _plan: Optional[list] = None
+
+    @property
+    def concurrent(self) -> bool:
+        """Does the simulator step in a process of its own (begin_step / end_step)?"""
+        return getattr(self.sim, "concurrent", False)
 
     def plan(self) -> list:
         """(producer node, output slot, signal source) per input slot, None where not used:
@@ -129,11 +141,28 @@ class Algorithm:
         stepping = clock()
         node.sim.step(t, node.ticks * self.base_ns / 1e9)
         stepped = clock()
-        node.previous = node.current
-        node.current = node.sim.read_outputs()
+        outputs = node.sim.read_outputs()
         done = clock()
         node.step_seconds += stepped - stepping
         node.exchange_seconds += (stepping - started) + (done - stepped)
+        self._stepped(node, outputs, values, k)
+
+    def _begin(self, node: Node, values: list[float], t: float) -> None:
+        """Start a concurrent node's step (it returns at once)."""
+        started = perf_counter()
+        node.sim.begin_step(values, t, node.ticks * self.base_ns / 1e9)
+        node.wait_seconds += perf_counter() - started
+
+    def _end(self, node: Node, values: list[float], k: int) -> None:
+        """Await a concurrent node's step begun at tick k."""
+        started = perf_counter()
+        outputs = node.sim.end_step()
+        node.wait_seconds += perf_counter() - started
+        self._stepped(node, outputs, values, k)
+
+    def _stepped(self, node: Node, outputs: list[float], values: list[float], k: int) -> None:
+        node.previous = node.current
+        node.current = outputs
         node.last_inputs = values
         node.tick = k + node.ticks
         if not math.isfinite(sum(node.current)):  # one check for all: NaN and inf propagate
@@ -159,8 +188,22 @@ class Jacobi(Algorithm):
         t = self.time(k)
         due = [node for node in self.nodes if k % node.ticks == 0]
         values = [self.inputs(node, k, t) for node in due]
-        for node, inputs in zip(due, values):
-            self._advance(node, inputs, k, t)
+        concurrent = [(node, inputs) for node, inputs in zip(due, values) if node.concurrent]
+        for node, inputs in concurrent:  # started first, they step while the master steps the rest
+            self._begin(node, inputs, t)
+        try:
+            for node, inputs in zip(due, values):
+                if not node.concurrent:
+                    self._advance(node, inputs, k, t)
+        except BaseException:  # the started steps end before the first error is reported
+            for node, _ in concurrent:
+                try:
+                    node.sim.end_step()
+                except RunError:
+                    pass
+            raise
+        for node, inputs in concurrent:
+            self._end(node, inputs, k)
 
 
 ALGORITHMS = {"gauss-seidel": GaussSeidel, "jacobi": Jacobi}

@@ -207,7 +207,9 @@ def _print_summary(summary) -> None:
     click.echo(f"  wall time {s.wall_time:.2f} s, real-time factor {summary.real_time_factor:.2f}")
     if s.wall_time > 0 and s.fmu_seconds:
         do_step, exchange, master = time_shares(s.wall_time, s.fmu_seconds)
-        shares = ", ".join(f"{name} {share:.0%}" for name, share in do_step.items())
+        own = {name for name, seconds in s.fmu_seconds.items() if "wait" in seconds}  # cosim.remote
+        shares = ", ".join(f"{name} {share:.0%}{' (own process)' if name in own else ''}"
+                           for name, share in do_step.items())
         click.echo(f"  time in doStep: {shares}; get/set {exchange:.0%}; master {master:.0%}")
     if not s.completed:
         click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)

@@ -56,15 +56,21 @@ class RunStatus:
     rows: int
     wall_time: float  # [s] of the loop (initialisation excluded)
     fmu_seconds: dict  # {instance: {"doStep": s, "exchange": s}}: wall time inside its calls
-    cpu_time: float = 0.0  # [s] of this process's CPU in the loop (the CSV writer's apart)
+    cpu_time: float = 0.0  # [s] of CPU in the loop: this process and the FMUs' own (the CSV writer's apart)
 
 
 def time_shares(wall_time: float, fmu_seconds: dict) -> tuple[dict, float, float]:
     """Of a run's wall time: ({instance: share in its doStep}, share in get/set calls,
-    share left to the master itself)."""
+    share left to the master itself).
+
+    An FMU in a process of its own (a "wait" entry: the master's time starting and
+    awaiting its steps) spends its doStep and get/set time beside the master's, so
+    the master's share is what its own process did not spend in FMU calls or waits.
+    """
     do_step = {name: t["doStep"] / wall_time for name, t in fmu_seconds.items()}
     exchange = sum(t["exchange"] for t in fmu_seconds.values()) / wall_time
-    return do_step, exchange, 1 - sum(do_step.values()) - exchange
+    in_master = sum(t.get("wait", t["doStep"] + t["exchange"]) for t in fmu_seconds.values())
+    return do_step, exchange, 1 - in_master / wall_time
 
 
 class StopRequested(Exception):
@@ -102,7 +108,7 @@ class Execution:
         for inst, var in sc.output.columns:
             if sc.fmus[inst].variables[var].causality == "output" and var not in needed[inst]:
                 needed[inst].append(var)
-        self.adapters = {name: _FmuAdapter(self.simulators[name], list(driven[name]), needed[name])
+        self.adapters = {name: self._adapter(self.simulators[name], list(driven[name]), needed[name])
                          for name in sc.fmus}
         self.nodes = {name: Node(self.adapters[name], sc.fmus[name].step_ns // sc.base_ns)
                       for name in sc.fmus}
@@ -115,6 +121,13 @@ class Execution:
                     node.sources.append(FromSignal(source))
         order = [self.nodes[n] for n in sc.order]
         self.algorithm = ALGORITHMS[sc.algorithm](order, sc.base_ns, sc.start_ns)
+
+    @staticmethod
+    def _adapter(sim, input_names: list[str], output_names: list[str]):
+        """A simulator in this process, or one in its own process (cosim.remote), as the
+        algorithm sees it."""
+        own = getattr(sim, "adapter", None)
+        return own(input_names, output_names) if own else _FmuAdapter(sim, input_names, output_names)
 
     # ---- initialisation ---------------------------------------------------------
     def initialise(self) -> None:
@@ -217,6 +230,7 @@ class Execution:
         n_ticks = (sc.stop_ns - sc.start_ns) // sc.base_ns
         out_every = sc.output.interval_ns // sc.base_ns
         row = self._row_reader()
+        remote_cpu = self._remote_cpu_seconds()
         started, cpu_started = wallclock.perf_counter(), wallclock.process_time()
         rows, k = 0, 0
         status, message = "completed", ""
@@ -252,12 +266,34 @@ class Execution:
         return RunStatus(completed=status == "completed", status=status, message=message,
                          time_reached=self.algorithm.time(k), rows=rows,
                          wall_time=wallclock.perf_counter() - started, fmu_seconds=self.fmu_seconds(),
-                         cpu_time=wallclock.process_time() - cpu_started)
+                         cpu_time=wallclock.process_time() - cpu_started
+                         + self._remote_cpu_seconds(remote_cpu))
+
+    def _remote_cpu_seconds(self, since: Optional[dict] = None):
+        """CPU seconds of the FMUs' own processes (cosim.remote): {name: seconds} so far, or, given
+        such a reading, their sum since then (a process that is gone counts nothing)."""
+        now = {}
+        for name, sim in self.simulators.items():
+            if hasattr(sim, "cpu_seconds"):
+                try:
+                    now[name] = sim.cpu_seconds()
+                except RunError:
+                    pass
+        if since is None:
+            return now
+        return sum(now[name] - seconds for name, seconds in since.items() if name in now)
 
     def fmu_seconds(self) -> dict:
-        """Wall seconds spent in each FMU's doStep and in its get/set calls so far."""
-        return {name: {"doStep": node.step_seconds, "exchange": node.exchange_seconds}
-                for name, node in self.nodes.items()}
+        """Wall seconds spent in each FMU's doStep and in its get/set calls so far; for an FMU
+        in its own process, measured there, with the master's time waiting for it."""
+        seconds = {}
+        for name, node in self.nodes.items():
+            if node.concurrent:
+                do_step, exchange = node.sim.worker_seconds
+                seconds[name] = {"doStep": do_step, "exchange": exchange, "wait": node.wait_seconds}
+            else:
+                seconds[name] = {"doStep": node.step_seconds, "exchange": node.exchange_seconds}
+        return seconds
 
     def _emit(self, observers, k: int, values: list[float]) -> None:
         t = self.algorithm.time(k)

@@ -28,6 +28,7 @@ from .plotting import draw
 from .results import (CsvRecorder, ProgressBar, check_output_target, metadata_path, package_versions,
                       write_json_atomically)
 from .scenario import NS, Overrides, Scenario, load_scenario
+from .remote import RemoteSimulator
 from .simulator import Simulator
 
 
@@ -164,7 +165,8 @@ def _instantiate(scenario: Scenario, workdir: Path) -> dict[str, Simulator]:
             fmu = scenario.fmus[name]
             if fmu.path not in unzipped:
                 unzipped[fmu.path] = extract(str(fmu.path), str(workdir / f"{len(unzipped)}-{fmu.path.stem}"))
-            simulators[name] = Simulator(name, fmu.model_description, unzipped[fmu.path])
+            kind = RemoteSimulator if fmu.own_process else Simulator
+            simulators[name] = kind(name, fmu.model_description, unzipped[fmu.path])
     except BaseException:
         for sim in simulators.values():
             _close(sim)

@@ -41,6 +41,7 @@ class FmuInstance:
     parameters: dict
     variables: dict[str, Variable]
     model_description: Any = field(repr=False)
+    own_process: bool = False  # process: own (cosim.remote)
 
 
 @dataclass(frozen=True)
@@ -268,6 +269,14 @@ class _Resolver:
             self.problem(where, f"{given} is a model-exchange-only FMU; a co-simulation FMU is needed")
             return None
         return md
+
+    def check_processes(self) -> None:
+        """An FMU in a process of its own steps beside the others only under Jacobi."""
+        algorithm = self.doc.get("algorithm", "gauss-seidel")
+        for name, spec in self.doc["fmus"].items():
+            if spec.get("process") == "own" and algorithm != "jacobi":
+                self.problem(f"fmus.{name}.process", f"'own' needs algorithm: jacobi (under {algorithm} "
+                             f"the FMUs step one after another, so a process of its own gains nothing)")
 
     # -- times and steps
     def times(self, loaded) -> tuple[int, int, int, dict[str, int]]:
@@ -607,10 +616,12 @@ def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool
     events = r.events(loaded, start_ns, stop_ns)
     r.check_drivers(connections, inputs, loaded)
     order = r.order(connections)
+    r.check_processes()
     output = r.output(loaded, base_ns)
     if r.problems:
         raise ScenarioError(r.problems)
-    fmus = {name: FmuInstance(name, path_, steps[name], parameters[name], variables_of(md), md)
+    fmus = {name: FmuInstance(name, path_, steps[name], parameters[name], variables_of(md), md,
+                              own_process=document["fmus"][name].get("process") == "own")
             for name, (path_, md) in loaded.items()}
     return Scenario(path=path, name=document.get("name", path.stem),
                     description=document.get("description", ""), start_ns=start_ns, stop_ns=stop_ns,
