@@ -100,15 +100,22 @@ class TractionMotor(FmuShell, Fmi2Slave):
         self.u_a, self.u_b, self.u_c = alpha_beta_to_abc(self.u_alpha, self.u_beta)
 
     def _integrate(self, dt):
-        """Exact step of the machine, and the torque impulse over it by Simpson's rule."""
+        """Exact step of the machine in two halves (one propagator, one steady state: u is
+        held), and the torque impulse over it by Simpson's rule (eq. 3-12 at both ends and
+        the middle, as k_T Im(conj(psi) i))."""
         k = self._k
         half = self._propagator(k.pole_pairs * self.omega_motor, 0.5 * dt)
-        T_start = machine.torque(k, *self._x)
-        x_mid = machine.propagate(k, half, *self._x, *self._u)
-        self._x = list(machine.propagate(k, half, *x_mid, *self._u))
-        self._impulse += dt / 6.0 * (T_start + 4.0 * machine.torque(k, *x_mid) + machine.torque(k, *self._x))
-        self._volt_seconds[0] += dt * self._u[0]
-        self._volt_seconds[1] += dt * self._u[1]
+        u_alpha, u_beta = self._u
+        i_ss, psi_ss = machine.steady_state(k, half, u_alpha, u_beta)
+        i_alpha, i_beta, psi_alpha, psi_beta = self._x
+        i0, psi0 = complex(i_alpha, i_beta), complex(psi_alpha, psi_beta)
+        i1, psi1 = machine.relax(half, i_ss, psi_ss, i0, psi0)
+        i2, psi2 = machine.relax(half, i_ss, psi_ss, i1, psi1)
+        self._x = [i2.real, i2.imag, psi2.real, psi2.imag]
+        torques = (psi0.conjugate() * i0).imag + 4.0 * (psi1.conjugate() * i1).imag + (psi2.conjugate() * i2).imag
+        self._impulse += dt / 6.0 * k.k_T * torques
+        self._volt_seconds[0] += dt * u_alpha
+        self._volt_seconds[1] += dt * u_beta
 
     def _propagator(self, omega_r, h):
         """machine.zoh_propagator, computed again only when omega_r or h changes (the speed

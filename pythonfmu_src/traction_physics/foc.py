@@ -54,6 +54,9 @@ class FieldOrientedControl:
         self._n_p = machine.pole_pairs
         self._T_s = params.sample_time
         self._psi_floor = 0.05 * params.psi_r_ref
+        self._U_max = params.U_max
+        self._i_d_ref = params.psi_r_ref / self._L_m  # the flux current of psi_r*
+        self._i_q_max = math.sqrt(max(params.I_max**2 - self._i_d_ref**2, 0.0))  # what the limit leaves
         self.reset_magnetised()
 
     def reset_magnetised(self) -> None:
@@ -84,12 +87,10 @@ class FieldOrientedControl:
 
     def current_references(self, T_e_ref: float) -> tuple[float, float]:
         """(i_d*, i_q*) from psi_r* and T_e*, with i_q* limited by the current limit."""
-        p = self.params
-        i_d_ref = p.psi_r_ref / self._L_m
         psi = max(self.psi_est, self._psi_floor)
         i_q_ref = T_e_ref / (self._k_T * psi)
-        i_q_max = math.sqrt(max(p.I_max**2 - i_d_ref**2, 0.0))
-        return i_d_ref, max(-i_q_max, min(i_q_max, i_q_ref))
+        i_q_max = self._i_q_max
+        return self._i_d_ref, max(-i_q_max, min(i_q_max, i_q_ref))
 
     def sample(self, i_alpha: float, i_beta: float, omega_motor: float,
                T_e_ref: float) -> tuple[float, float]:
@@ -109,7 +110,7 @@ class FieldOrientedControl:
         u_q = u_q_pi + omega_e * (self._sigma_L_s * i_d + self._Lm_over_Lr * psi)
         # Inverter voltage limit, then back-calculation anti-windup (gain 1/K_p)
         magnitude = math.hypot(u_d, u_q)
-        scale = min(1.0, self.params.U_max / magnitude) if magnitude > 0.0 else 1.0
+        scale = min(1.0, self._U_max / magnitude) if magnitude > 0.0 else 1.0
         u_d_lim, u_q_lim = scale * u_d, scale * u_q
         self.integ_d += self.K_i_d * T_s * (e_d + (u_d_lim - u_d) / self.K_p)
         self.integ_q += self.K_i_q * T_s * (e_q + (u_q_lim - u_q) / self.K_p)

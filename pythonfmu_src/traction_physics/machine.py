@@ -106,15 +106,25 @@ def propagate(k: MachineCoefficients, propagator: tuple, i_alpha: float, i_beta:
               psi_alpha: float, psi_beta: float, u_alpha: float,
               u_beta: float) -> tuple[float, float, float, float]:
     """x(h) = x_ss + e^{Mh} (x(0) - x_ss) with a ``zoh_propagator`` of M."""
-    m21, m22, det, a11, a12, a21, a22 = propagator
-    u = complex(u_alpha, u_beta)
-    # Steady state: M x_ss = -(b u, 0)
-    i_ss = -k.b * u * m22 / det
-    psi_ss = k.b * u * m21 / det
-    e_i, e_psi = complex(i_alpha, i_beta) - i_ss, complex(psi_alpha, psi_beta) - psi_ss
-    i1 = i_ss + a11 * e_i + a12 * e_psi
-    psi1 = psi_ss + a21 * e_i + a22 * e_psi
+    i_ss, psi_ss = steady_state(k, propagator, u_alpha, u_beta)
+    i1, psi1 = relax(propagator, i_ss, psi_ss, complex(i_alpha, i_beta), complex(psi_alpha, psi_beta))
     return i1.real, i1.imag, psi1.real, psi1.imag
+
+
+def steady_state(k: MachineCoefficients, propagator: tuple, u_alpha: float,
+                 u_beta: float) -> tuple[complex, complex]:
+    """(i_ss, psi_ss): the state the held voltage drives towards, M x_ss = -(b u, 0)."""
+    m21, m22, det = propagator[:3]
+    bu = k.b * complex(u_alpha, u_beta)
+    return -bu * m22 / det, bu * m21 / det
+
+
+def relax(propagator: tuple, i_ss: complex, psi_ss: complex, i: complex,
+          psi: complex) -> tuple[complex, complex]:
+    """The complex state (i, psi) one propagator step later: x_ss + e^{Mh} (x - x_ss)."""
+    a11, a12, a21, a22 = propagator[3:]
+    e_i, e_psi = i - i_ss, psi - psi_ss
+    return i_ss + a11 * e_i + a12 * e_psi, psi_ss + a21 * e_i + a22 * e_psi
 
 
 def speed_sensitivity(k: MachineCoefficients, propagator: tuple, psi_start: complex,
