@@ -53,7 +53,7 @@ STATE = ("i_alpha", "i_beta", "psi_alpha", "psi_beta", "omega_motor", "omega_rol
 N = len(STATE)
 MEASURED = (0, 1, 4)  # i_alpha, i_beta, omega_motor
 F_STATE, MU0_STATE = 6, 7
-_MU0_ROW = (0.0,) * MU0_STATE + (1.0,)  # mu0 is a random walk: its row of the Jacobian
+_BEFORE_MU0 = (0.0,) * MU0_STATE  # mu0 is a random walk: its row of the Jacobian is a unit row
 SYMMETRISE_EVERY = 64  # samples between making P exactly symmetric again
 _MATRIX = struct.Struct(f"{N * N}d")  # the Jacobian's 64 floats, packed for numpy in one call
 
@@ -136,6 +136,7 @@ class ExtendedKalmanFilter:
     def __post_init__(self):
         self._k = machine.MachineCoefficients.of(self.machine_params)
         self._Q = np.diag(self.tuning.q)
+        self._q_mu0 = float(self.tuning.q[MU0_STATE])
         self._R = np.diag(self.tuning.r)
         self._r = tuple(float(v) for v in self.tuning.r)
         r = self.rig
@@ -171,18 +172,28 @@ class ExtendedKalmanFilter:
 
     # ---- prediction, eq. 3-5 and 3-6 ------------------------------------------------
     def predict(self, u_alpha: float, u_beta: float, h: float) -> None:
-        x_new, F = self.transition(self.x, u_alpha, u_beta, h)
+        """Eq. 3-5 and 3-6, with mu0's variance capped (mu0_variance_max): mu0 is unobservable
+        in adhesion, where its variance would grow without end. Its predicted variance is
+        P[mu0, mu0] + q (its row of F is a unit row); past the cap, mu0's row and column of
+        the predicted P are scaled by s = sqrt(cap / that), which is mu0's row of F scaled by
+        s and its process noise by s^2: the variance is then the cap."""
+        cap = self.tuning.mu0_variance_max
+        predicted = self.P.item(MU0_STATE, MU0_STATE) + self._q_mu0
+        scale = math.sqrt(cap / predicted) if predicted > cap else 1.0
+        x_new, F = self.transition(self.x, u_alpha, u_beta, h, scale)
         self.x = x_new
         P = np.dot(np.dot(F, self.P), F.T)  # eq. 3-6
         P += self._Q
+        if scale != 1.0:
+            P[MU0_STATE, MU0_STATE] = cap
         self.P = P
         # how the prior force moved this prediction: column F_STATE of F (eq. 2-1, 2-3 rows)
         self._force_column = (0.0, 0.0, 0.0, 0.0, -h * self._motor_per_force, h * self._roller_per_force,
                               1.0, 0.0)
-        self._cap_mu0_variance()
 
-    def transition(self, x, u_alpha: float, u_beta: float, h: float):
-        """The model's state after h (eq. 3-5) and its Jacobian with respect to x.
+    def transition(self, x, u_alpha: float, u_beta: float, h: float, mu0_row: float = 1.0):
+        """The model's state after h (eq. 3-5) and its Jacobian with respect to x (its mu0 row
+        scaled by ``mu0_row``: the variance cap, ``predict``).
 
         The speeds take the torque's trapezoidal mean over the sample, from the
         machine states at both ends: the current loop moves the torque within one
@@ -211,7 +222,7 @@ class ExtendedKalmanFilter:
         F = np.frombuffer(_MATRIX.pack(*phi[0], e0, 0.0, 0.0, 0.0, *phi[1], e1, 0.0, 0.0, 0.0,
                                        *phi[2], e2, 0.0, 0.0, 0.0, *phi[3], e3, 0.0, 0.0, 0.0,
                                        *motor_row, 0.0, hm, 0.0, *roller_row, 1.0, hr, 0.0,
-                                       *force_row, 0.0, 1.0, 0.0, *_MU0_ROW)).reshape(N, N)
+                                       *force_row, 0.0, 1.0, 0.0, *_BEFORE_MU0, mu0_row)).reshape(N, N)
         return np.array((*electrical, omega_motor, omega_roller, force, xs[MU0_STATE])), F
 
     def _adhesion_share(self, x) -> float:
@@ -230,15 +241,6 @@ class ExtendedKalmanFilter:
         mu0 = min(max(x[MU0_STATE], self.tuning.mu0_range[0]), self.tuning.mu0_range[1])
         v_w, v_r = x[4] / self._kF, self.rig.R_roller * x[5]
         return self.condition(mu0), v_r - v_w, 0.5 * (v_r + v_w)
-
-    def _cap_mu0_variance(self) -> None:
-        """mu0 is unobservable in adhesion, where its variance would grow without end."""
-        p = self.P.item(MU0_STATE, MU0_STATE)
-        cap = self.tuning.mu0_variance_max
-        if p > cap:
-            scale = math.sqrt(cap / p)
-            self.P[MU0_STATE, :] *= scale
-            self.P[:, MU0_STATE] *= scale
 
     def _electrical_step(self, x, u_alpha, u_beta, h):
         """Exact ZOH step of eq. 2-4 to 2-7 (machine.step_exact), its Jacobian e^{Mh} in the
