@@ -4,9 +4,9 @@ One invocation runs, side by side on the same FMUs (one ``cosim build``), steps 
 time, each engine in its own process (so each has its own peak memory and none warms
 another's caches):
 
-- this master, Gauss-Seidel (the scenarios' algorithm), Jacobi, and Jacobi with the
-  controller in a process of its own (``parallel``: it steps while the master steps
-  motor and rig), with its CSV written
+- this master, Gauss-Seidel (the scenarios' algorithm), Jacobi, and Gauss-Seidel with
+  the controller in a process of its own (``parallel``: it steps while the master steps
+  motor and rig, and its command reaches the motor one step later), with its CSV written
   as always: wall and CPU time of the loop, real-time factor, the share of wall time
   inside each FMU's doStep, inside the get/set calls, and in the master itself (the
   rest: the loop, events, rows, progress), peak memory;
@@ -43,7 +43,10 @@ import time
 from pathlib import Path
 from typing import Optional
 
+import pandas as pd
+
 from cosim.execution import time_shares
+from cosim.metrics import peak_creepage
 from engines import last_line
 from scenario_copy import retarget
 
@@ -52,7 +55,7 @@ PROJECT = BENCH.parent
 SCENARIOS = {"with controller": PROJECT / "scenarios" / "paper-with-controller.yaml",
              "without controller": PROJECT / "scenarios" / "paper-without-controller.yaml"}
 ENGINES = ("ours", "jacobi", "parallel", "libcosim", "cofmupy", "reference")
-OWN_PROCESS = ("controller",)  # the engine "parallel": Jacobi, these instances in processes of their own
+OWN_PROCESS = ("controller",)  # the engine "parallel": these instances in processes of their own
 TARGETS = {"real_time_factor": 1.0, "master_share": 0.15, "controller_median_us": 50.0,
            "long_run_memory_growth": 0.20}
 
@@ -88,6 +91,7 @@ def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm:
         raise RuntimeError(f"run {meta['status']}: {meta.get('message', '')}")
     wall = meta["run_wall_time"]
     do_step, exchange, master = time_shares(wall, meta["fmu_seconds"])
+    result = pd.read_csv(csv, usecols=["time", "rig.mu0", "rig.creepage"])
     engine = "this master, " + (algorithm or "gauss-seidel")
     if own_process:
         engine += f", {' and '.join(own_process)} in its own process"
@@ -95,7 +99,7 @@ def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm:
             "cpu_time": meta["run_cpu_time"], "simulated": stop_time, "real_time_factor": stop_time / wall,
             "setup_time": meta["wall_time"] - wall, "peak_rss_mib": peak, "doStep_share": do_step,
             "exchange_share": exchange, "master_share": master,
-            "csv": str(csv)}
+            "peak_creepage": peak_creepage(result), "csv": str(csv)}
 
 
 def engine_record(runner: str, scenario: Path, stop_time: float, fmu_dir: Path, work: Path) -> dict:
@@ -120,7 +124,7 @@ def one_run(engine: str, label: str, stop_time: float, fmu_dir: Path, work: Path
     if engine == "jacobi":
         return ours(scenario, stop_time, fmu_dir, work, "jacobi")
     if engine == "parallel":
-        return ours(scenario, stop_time, fmu_dir, work, "jacobi", OWN_PROCESS)
+        return ours(scenario, stop_time, fmu_dir, work, None, OWN_PROCESS)
     if engine == "reference":
         return reference_record(stop_time, work) if label == "without controller" else None
     return engine_record(f"{engine}_runner", scenario, stop_time, fmu_dir, work)
@@ -218,10 +222,12 @@ def verdicts(records: list[dict], steps: Optional[dict], long: Optional[dict]) -
     with_ctrl = completed(records, "ours", "with controller")
     lines = []
     parallel = completed(records, "parallel", "with controller")
-    if parallel:
-        lines.append(f"- real-time factor, with controller, Jacobi with the controller in its own process: "
-                     f"{_median([r['real_time_factor'] for r in parallel]):.2f} (target >= "
-                     f"{TARGETS['real_time_factor']:g})")
+    if parallel and with_ctrl:
+        low = [f"{r['peak_creepage'][-1][1]:.2%}" for r in (with_ctrl[0], parallel[0])]
+        lines.append(f"- real-time factor, with controller, the controller in its own process: "
+                     f"{_median([r['real_time_factor'] for r in parallel]):.2f}; not the same result: its "
+                     f"command reaches the motor one step later (peak |creepage| in the last friction phase "
+                     f"{low[1]} against {low[0]} in one process)")
     if with_ctrl:
         rtf = _median([r["real_time_factor"] for r in with_ctrl])
         master = _median([r["master_share"] for r in with_ctrl])

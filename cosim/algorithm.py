@@ -13,9 +13,12 @@ rules (docs/master-algorithm.md):
   takes the newest outputs, including those just computed at this tick by a
   node earlier in the order.
 
-Under Jacobi a node whose simulator is ``concurrent`` (an FMU in a process of its
-own, cosim.remote) is started first and collected last, so it steps while the
-master steps the others; its inputs are the same, so are the results.
+A node whose simulator is ``concurrent`` (an FMU in a process of its own,
+cosim.remote) is started first, with its inputs as of tick k, and collected last,
+so it steps while the master steps the others; the others see its new outputs
+from the next tick on. Under Jacobi that is Jacobi's own rule, so the results are
+those of a run in one process; under Gauss-Seidel the node is exchanged as under
+Jacobi and the others keep the Gauss-Seidel order among themselves.
 
 A node keeps its outputs at the end of its last step (``current``, valid from
 tick ``tick``) and at its start (``previous``), which is all both rules need.
@@ -169,32 +172,26 @@ class Algorithm:
             if not all(math.isfinite(v) for v in node.current):  # (huge finite values can sum to inf)
                 raise NonFiniteOutput(node.sim, node.current, self.time(node.tick))
 
-    def step(self, k: int) -> None:
-        raise NotImplementedError
+    def step(self, k: int, meanwhile: Optional[Callable[[], None]] = None) -> None:
+        """Advance the due nodes from tick k; call ``meanwhile`` (the master's work on the
+        outputs as of tick k, such as recording a row) before any output changes.
 
-
-class GaussSeidel(Algorithm):
-    newest_outputs = True
-
-    def step(self, k: int) -> None:
-        t = self.time(k)
-        for node in self.nodes:  # in the stepping order
-            if k % node.ticks == 0:
-                self._advance(node, self.inputs(node, k, t), k, t)
-
-
-class Jacobi(Algorithm):
-    def step(self, k: int) -> None:
+        Concurrent nodes (FMUs in their own processes) are started first, with their
+        inputs as of tick k, and collected last: they step while the master calls
+        ``meanwhile`` and steps the others, whose inputs follow the algorithm's rule
+        (``_local_inputs``); a concurrent node's new outputs reach the others from the
+        next tick on, as under Jacobi."""
         t = self.time(k)
         due = [node for node in self.nodes if k % node.ticks == 0]
-        values = [self.inputs(node, k, t) for node in due]
-        concurrent = [(node, inputs) for node, inputs in zip(due, values) if node.concurrent]
-        for node, inputs in concurrent:  # started first, they step while the master steps the rest
+        concurrent = [(node, self.inputs(node, k, t)) for node in due if node.concurrent]
+        for node, inputs in concurrent:
             self._begin(node, inputs, t)
         try:
-            for node, inputs in zip(due, values):
-                if not node.concurrent:
-                    self._advance(node, inputs, k, t)
+            if meanwhile is not None:  # no output has changed yet
+                meanwhile()
+            local = [node for node in due if not node.concurrent]
+            for node, inputs in zip(local, self._local_inputs(local, k, t)):
+                self._advance(node, inputs, k, t)
         except BaseException:  # the started steps end before the first error is reported
             for node, _ in concurrent:
                 try:
@@ -204,6 +201,23 @@ class Jacobi(Algorithm):
             raise
         for node, inputs in concurrent:
             self._end(node, inputs, k)
+
+    def _local_inputs(self, local: list[Node], k: int, t: float):
+        """The inputs of the master's own due nodes, each taken just before it steps."""
+        raise NotImplementedError
+
+
+class GaussSeidel(Algorithm):
+    newest_outputs = True
+
+    def _local_inputs(self, local, k, t):
+        for node in local:  # in the stepping order, each with the newest outputs (a generator:
+            yield self.inputs(node, k, t)  # each node's inputs after the previous one stepped)
+
+
+class Jacobi(Algorithm):
+    def _local_inputs(self, local, k, t):
+        return [self.inputs(node, k, t) for node in local]  # all as of tick k, before any steps
 
 
 ALGORITHMS = {"gauss-seidel": GaussSeidel, "jacobi": Jacobi}

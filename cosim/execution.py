@@ -232,28 +232,33 @@ class Execution:
         row = self._row_reader()
         remote_cpu = self._remote_cpu_seconds()
         started, cpu_started = wallclock.perf_counter(), wallclock.process_time()
-        rows, k = 0, 0
+        rows, k = [0], 0  # rows emitted (a cell: the recording runs inside the algorithm's step)
         status, message = "completed", ""
         deadline = None if timeout is None else started + timeout
+
+        def record(k: int) -> None:  # the row of tick k, from the outputs as of k
+            self._emit(observers, k, row(k))
+            rows[0] += 1
         try:
             for k in range(n_ticks):
                 self._apply_events(k)
-                if k % out_every == 0:
-                    self._emit(observers, k, row(k))
-                    rows += 1
-                if stop is not None and stop.received:
-                    raise StopRequested(stop.received)
-                if deadline is not None and wallclock.perf_counter() > deadline:
+                on_grid = k % out_every == 0
+                if (stop is not None and stop.received) or (
+                        deadline is not None and wallclock.perf_counter() > deadline):
+                    if on_grid:
+                        record(k)
+                    if stop is not None and stop.received:
+                        raise StopRequested(stop.received)
                     raise WallClockTimeout(f"wall-clock timeout of {timeout:g} s exceeded at "
                                            f"t={self.algorithm.time(k):.9g} s")
-                self.algorithm.step(k)
+                # the row is recorded while FMUs in their own processes step (cosim.remote)
+                self.algorithm.step(k, (lambda: record(k)) if on_grid else None)
                 if k % progress_every == 0:
                     for o in observers:
                         o.on_progress(self.algorithm.time(k))
             else:
                 k = n_ticks
-                self._emit(observers, k, row(k))
-                rows += 1
+                record(k)
         except WallClockTimeout as exc:
             status, message = "timeout", str(exc)
         except (RunError, NonFiniteOutput) as exc:
@@ -264,7 +269,7 @@ class Execution:
         for o in observers:
             o.on_progress(self.algorithm.time(k))
         return RunStatus(completed=status == "completed", status=status, message=message,
-                         time_reached=self.algorithm.time(k), rows=rows,
+                         time_reached=self.algorithm.time(k), rows=rows[0],
                          wall_time=wallclock.perf_counter() - started, fmu_seconds=self.fmu_seconds(),
                          cpu_time=wallclock.process_time() - cpu_started
                          + self._remote_cpu_seconds(remote_cpu))

@@ -1,6 +1,6 @@
 """One FMU instance in a process of its own, stepped while the master steps the others.
 
-``process: own`` on an FMU of a Jacobi scenario (docs/master-algorithm.md). Every
+``process: own`` on an FMU of a scenario (docs/master-algorithm.md). Every
 FMU of this project embeds Python, and all of them share the master's interpreter
 and its lock when they run in its process: only separate processes step at once.
 

@@ -270,14 +270,6 @@ class _Resolver:
             return None
         return md
 
-    def check_processes(self) -> None:
-        """An FMU in a process of its own steps beside the others only under Jacobi."""
-        algorithm = self.doc.get("algorithm", "gauss-seidel")
-        for name, spec in self.doc["fmus"].items():
-            if spec.get("process") == "own" and algorithm != "jacobi":
-                self.problem(f"fmus.{name}.process", f"'own' needs algorithm: jacobi (under {algorithm} "
-                             f"the FMUs step one after another, so a process of its own gains nothing)")
-
     # -- times and steps
     def times(self, loaded) -> tuple[int, int, int, dict[str, int]]:
         start = self.doc.get("start_time", 0.0)
@@ -616,7 +608,6 @@ def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool
     events = r.events(loaded, start_ns, stop_ns)
     r.check_drivers(connections, inputs, loaded)
     order = r.order(connections)
-    r.check_processes()
     output = r.output(loaded, base_ns)
     if r.problems:
         raise ScenarioError(r.problems)

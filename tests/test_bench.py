@@ -18,7 +18,8 @@ def test_benchmark_script_reports_every_figure_for_a_short_run(tmp_path):
     assert done.returncode == 0, done.stderr
     report = (tmp_path / "benchmark.md").read_text()
     for line in ("| with controller | this master, gauss-seidel |", "| without controller | this master, jacobi |",
-                 "| with controller | this master, jacobi, controller in its own process |",
+                 "| with controller | this master, gauss-seidel, controller in its own process |",
+                 "the controller in its own process: ",
                  "real-time factor, with controller", "controller doStep: median", "peak memory:"):
         assert line in report
     data = json.loads((tmp_path / "benchmark.json").read_text())

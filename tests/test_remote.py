@@ -1,5 +1,6 @@
-"""An FMU in a process of its own (``process: own``, cosim.remote): the same result as the
-Jacobi run in one process, bit for bit, and the same failures, named the same way."""
+"""An FMU in a process of its own (``process: own``, cosim.remote): under Jacobi the same
+result as the run in one process, bit for bit; under Gauss-Seidel exchanged as under
+Jacobi, the others in their order; the same failures, named the same way."""
 from __future__ import annotations
 
 import json
@@ -18,10 +19,10 @@ from scenario_util import PROJECT, write_scenario
 from test_faults import assert_incomplete_result, cosim_run, fmu_folder, scenario, the_error_line  # noqa: F401
 
 
-def paper_document(built_fmus, stop_time: float, own: tuple = ()) -> dict:
-    """paper-with-controller under Jacobi, short, its FMUs the session's, ``own`` in their own process."""
+def paper_document(built_fmus, stop_time: float, own: tuple = (), algorithm: str = "jacobi") -> dict:
+    """paper-with-controller, short, its FMUs the session's, ``own`` in their own process."""
     doc = yaml.safe_load((PROJECT / "scenarios" / "paper-with-controller.yaml").read_text())
-    doc.update(stop_time=stop_time, algorithm="jacobi")
+    doc.update(stop_time=stop_time, algorithm=algorithm)
     for name, spec in doc["fmus"].items():
         spec["path"] = str(built_fmus[Path(spec["path"]).stem])
         spec.pop("build", None)
@@ -56,6 +57,22 @@ def test_two_fmus_each_in_its_own_process(built_fmus, tmp_path):
     shared = run(paper_document(built_fmus, 0.01), tmp_path, "shared")
     own = run(paper_document(built_fmus, 0.01, own=("controller", "rig")), tmp_path, "own")
     assert own.read_bytes() == shared.read_bytes()
+
+
+def test_under_gauss_seidel_an_fmu_in_its_own_process_is_exchanged_as_under_jacobi(built_fmus, tmp_path):
+    """The motor takes the command of the controller's previous step (the controller steps
+    beside it), the rig the motor's newest torque (Gauss-Seidel between them)."""
+    frames = {}
+    for own in ((), ("controller",)):
+        doc = paper_document(built_fmus, 0.6, own, algorithm="gauss-seidel")
+        doc["output"]["variables"] = ["controller.T_e_ref", "motor.T_e_ref", "motor.T_e", "rig.T_e"]
+        frames[own] = pd.read_csv(run(doc, tmp_path, "own" if own else "shared"))
+    shared, own = frames[()], frames[("controller",)]
+    assert (shared["motor.T_e_ref"] == shared["controller.T_e_ref"]).all()  # the newest command
+    assert (own["motor.T_e_ref"].iloc[2:].to_numpy() == own["controller.T_e_ref"].iloc[1:-1].to_numpy()).all()
+    for frame in (shared, own):
+        assert (frame["rig.T_e"].iloc[1:] == frame["motor.T_e"].iloc[1:]).all()
+    assert own["controller.T_e_ref"].abs().max() > 10.0
 
 
 def jacobi_own(path: Path) -> Path:
