@@ -121,6 +121,8 @@ class Algorithm:
         self.nodes = nodes
         self.base_ns = base_ns
         self.start_ns = start_ns
+        self._period: Optional[int] = None  # _due's cache, made at the first step
+        self._due_at: dict = {}
 
     def time(self, k: int) -> float:
         """Tick k in seconds, computed from integer nanoseconds: the grid never drifts."""
@@ -182,14 +184,13 @@ class Algorithm:
         (``_local_inputs``); a concurrent node's new outputs reach the others from the
         next tick on, as under Jacobi."""
         t = self.time(k)
-        due = [node for node in self.nodes if k % node.ticks == 0]
-        concurrent = [(node, self.inputs(node, k, t)) for node in due if node.concurrent]
+        remote, local = self._due(k)
+        concurrent = [(node, self.inputs(node, k, t)) for node in remote]
         for node, inputs in concurrent:
             self._begin(node, inputs, t)
         try:
             if meanwhile is not None:  # no output has changed yet
                 meanwhile()
-            local = [node for node in due if not node.concurrent]
             for node, inputs in zip(local, self._local_inputs(local, k, t)):
                 self._advance(node, inputs, k, t)
         except BaseException:  # the started steps end before the first error is reported
@@ -201,6 +202,21 @@ class Algorithm:
             raise
         for node, inputs in concurrent:
             self._end(node, inputs, k)
+
+    def _due(self, k: int) -> tuple[list[Node], list[Node]]:
+        """(concurrent, other) nodes due at tick k, in the stepping order; the same for every
+        k of one residue modulo the steps' least common multiple, so kept per residue."""
+        if self._period is None:
+            self._period = math.lcm(*(node.ticks for node in self.nodes)) if self.nodes else 1
+            self._due_at = {}
+        residue = k % self._period
+        due = self._due_at.get(residue)
+        if due is None:
+            nodes = [node for node in self.nodes if k % node.ticks == 0]
+            due = ([n for n in nodes if n.concurrent], [n for n in nodes if not n.concurrent])
+            if len(self._due_at) < 10_000:  # (a bound for uncommon step ratios)
+                self._due_at[residue] = due
+        return due
 
     def _local_inputs(self, local: list[Node], k: int, t: float):
         """The inputs of the master's own due nodes, each taken just before it steps."""

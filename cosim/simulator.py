@@ -9,6 +9,7 @@ reported with the FMU's own words.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from operator import itemgetter
 from typing import Sequence
 
 import fmpy
@@ -174,18 +175,20 @@ class VariableBatch:
             self._batches.append(_Batch(sim._fmu, kind, vrs, getter))
             self._positions.append(positions)
         self._single = len(self._batches) == 1 and self._batches[0].kind == "Real"
+        # the batches' values one after another, put back in the order of the names
+        gathered = [p for positions in self._positions for p in positions]
+        self._in_order = itemgetter(*sorted(range(len(gathered)), key=gathered.__getitem__))
 
     def read(self) -> list[float]:
         if self._single:
             b = self._batches[0]
             b.function(b.component, b.vrs, b.n, b.values)
             return b.values[:]
-        out = [0.0] * len(self.names)
-        for b, positions in zip(self._batches, self._positions):
+        values = []
+        for b in self._batches:
             b.function(b.component, b.vrs, b.n, b.values)
-            for p, v in zip(positions, b.values):
-                out[p] = float(v)
-        return out
+            values += b.values
+        return list(map(float, self._in_order(values))) if len(values) > 1 else [float(values[0])]
 
     def write(self, values: Sequence[float]) -> None:
         if self._single:
