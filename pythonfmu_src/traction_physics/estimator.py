@@ -148,11 +148,16 @@ class ExtendedKalmanFilter:
             2.0 * r.R_roller**2 * r.gear_ratio * r.J_total)
         self._J_eqv = r.J_eqv
         self._law = CreepLaw(self.contact, r.F_N)
+        t = self.tuning  # the values the samples read, as plain attributes
+        self._mu0_low, self._mu0_high = t.mu0_range
+        self._R_roller, self._F_N, self._speed_floor = r.R_roller, r.F_N, self.contact.creep_speed_floor
         self._friction = FrictionInterpolation(self.friction_table)
         self._force_column = None
         self._posterior_mu = None  # mu of ``estimates`` at the current posterior (None: not taken)
-        self.x = np.zeros(N)
-        self.P = np.diag(self.tuning.p0)
+        # x and P are views of one buffer, updated in place: no array per sample, one sum to test
+        self._state = np.zeros(N + N * N)
+        self.x, self.P = self._state[:N], self._state[N:].reshape(N, N)
+        self.P[...] = np.diag(self.tuning.p0)
         self.episode_peak = 0.0  # largest |creepage| of the current slip episode
         self._samples = 0
 
@@ -160,9 +165,9 @@ class ExtendedKalmanFilter:
               omega_motor: float) -> None:
         """Initial state: the drive's flux (it magnetised the machine), no slip, no force, mu0_start."""
         ratio = self.rig.R_wheel / (self.rig.gear_ratio * self.rig.R_roller)
-        self.x = np.array([i_alpha, i_beta, psi_alpha, psi_beta, omega_motor,
-                           omega_motor * ratio, 0.0, self.tuning.mu0_start])
-        self.P = np.diag(self.tuning.p0)
+        self.x[:] = (i_alpha, i_beta, psi_alpha, psi_beta, omega_motor, omega_motor * ratio, 0.0,
+                     self.tuning.mu0_start)
+        self.P[...] = np.diag(self.tuning.p0)
         self.episode_peak = 0.0
         self._posterior_mu = None
 
@@ -181,12 +186,12 @@ class ExtendedKalmanFilter:
         predicted = self.P.item(MU0_STATE, MU0_STATE) + self._q_mu0
         scale = math.sqrt(cap / predicted) if predicted > cap else 1.0
         x_new, F = self.transition(self.x, u_alpha, u_beta, h, scale)
-        self.x = x_new
-        P = np.dot(np.dot(F, self.P), F.T)  # eq. 3-6
+        self.x[:] = x_new
+        P = self.P
+        np.dot(np.dot(F, P), F.T, out=P)  # eq. 3-6
         P += self._Q
         if scale != 1.0:
             P[MU0_STATE, MU0_STATE] = cap
-        self.P = P
         # how the prior force moved this prediction: column F_STATE of F (eq. 2-1, 2-3 rows)
         self._force_column = (0.0, 0.0, 0.0, 0.0, -h * self._motor_per_force, h * self._roller_per_force,
                               1.0, 0.0)
@@ -198,7 +203,8 @@ class ExtendedKalmanFilter:
         The speeds take the torque's trapezoidal mean over the sample, from the
         machine states at both ends: the current loop moves the torque within one
         sample, and the start value alone reads a torque rise as a creep force.
-        Computed in plain floats (small, structured matrices), then made one array.
+        Computed in plain floats (small, structured matrices): the state a tuple, the Jacobian
+        one array.
         """
         xs = x.tolist()
         electrical, phi, d_e, dT1_dx = self._electrical_step(xs, u_alpha, u_beta, h)
@@ -223,7 +229,7 @@ class ExtendedKalmanFilter:
                                        *phi[2], e2, 0.0, 0.0, 0.0, *phi[3], e3, 0.0, 0.0, 0.0,
                                        *motor_row, 0.0, hm, 0.0, *roller_row, 1.0, hr, 0.0,
                                        *force_row, 0.0, 1.0, 0.0, *_BEFORE_MU0, mu0_row)).reshape(N, N)
-        return np.array((*electrical, omega_motor, omega_roller, force, xs[MU0_STATE])), F
+        return (*electrical, omega_motor, omega_roller, force, xs[MU0_STATE]), F
 
     def _adhesion_share(self, x) -> float:
         """How much of a torque change the contact passes to the roller: all of it while the
@@ -233,13 +239,13 @@ class ExtendedKalmanFilter:
         if mu is None:
             cond, dv, _ = self._contact_point(x)
             mu = traction_coefficient(cond, dv)
-        top = mu * self.rig.F_N
+        top = mu * self._F_N
         return min(1.0, max(0.0, (top - abs(x[F_STATE])) / (0.1 * top)))
 
     def _contact_point(self, x):
         """(friction condition, creep velocity dv, mean speed V) at the state."""
-        mu0 = min(max(x[MU0_STATE], self.tuning.mu0_range[0]), self.tuning.mu0_range[1])
-        v_w, v_r = x[4] / self._kF, self.rig.R_roller * x[5]
+        mu0 = min(max(x[MU0_STATE], self._mu0_low), self._mu0_high)
+        v_w, v_r = x[4] / self._kF, self._R_roller * x[5]
         return self.condition(mu0), v_r - v_w, 0.5 * (v_r + v_w)
 
     def _electrical_step(self, x, u_alpha, u_beta, h):
@@ -296,7 +302,7 @@ class ExtendedKalmanFilter:
         if self._samples % SYMMETRISE_EVERY == 0:  # P - K (P H^T)^T is symmetric up to rounding
             self.P += self.P.T
             self.P *= 0.5
-        lo, hi = self.tuning.mu0_range
+        lo, hi = self._mu0_low, self._mu0_high
         mu0 = self.x.item(MU0_STATE)
         if not lo <= mu0 <= hi:
             self.x[MU0_STATE] = min(max(mu0, lo), hi)
@@ -344,21 +350,21 @@ class ExtendedKalmanFilter:
         cond, dv, V = self._contact_point(x)
         polach, F_dv, F_V, F_mu0 = self._law.partials(cond, dv, V)
         d_mu0 = -F_mu0 if self._saturated(cond, dv, V) else 0.0
-        return ((F_dv - 0.5 * F_V) / self._kF, -(F_dv + 0.5 * F_V) * self.rig.R_roller, d_mu0), \
+        return ((F_dv - 0.5 * F_V) / self._kF, -(F_dv + 0.5 * F_V) * self._R_roller, d_mu0), \
             x[F_STATE] - polach
 
     def _saturated(self, cond, dv, V) -> bool:
         """Is the contact saturated with confidence: epsilon (eq. 2-9) at the creepage's
         lower bound |gamma| - gate_sigmas sigma_gamma at least saturation_gate, and the
         creepage not yet fallen below half its peak of this slip episode?"""
-        V_eff = max(abs(V), self.contact.creep_speed_floor)
+        V_eff = max(abs(V), self._speed_floor)
         # d gamma / dx, gamma = (v_r - v_w) / V: nonzero in omega_motor and omega_roller only
-        g_m, g_r = -1.0 / (self._kF * V_eff), self.rig.R_roller / V_eff
+        g_m, g_r = -1.0 / (self._kF * V_eff), self._R_roller / V_eff
         item = self.P.item
         variance = g_m * g_m * item(4, 4) + 2.0 * g_m * g_r * item(4, 5) + g_r * g_r * item(5, 5)
         sigma = math.sqrt(max(variance, 0.0))
         gamma = abs(dv) / V_eff
-        stiffness = self._law.stiffness / (self.rig.F_N * traction_coefficient(cond, dv))
+        stiffness = self._law.stiffness / (self._F_N * traction_coefficient(cond, dv))
         if stiffness * gamma < 1.0:  # back on the steep part of the curve: the episode is over
             self.episode_peak = 0.0
         gamma_low = max(gamma - self.tuning.gate_sigmas * sigma, 0.0)
@@ -382,17 +388,16 @@ class ExtendedKalmanFilter:
 
     def is_finite(self) -> bool:
         """Whether the estimate, its covariance and the episode peak are all finite."""
-        return math.isfinite(float(self.x.sum()) + float(self.P.sum()) + self.episode_peak)
+        return math.isfinite(self._state.sum() + self.episode_peak)
 
     #: get_state: x, P (row by row), the episode peak and the sample count
     STATE_SIZE = N + N * N + 2
 
     def get_state(self) -> list[float]:
-        return [*self.x.tolist(), *self.P.ravel().tolist(), self.episode_peak, float(self._samples)]
+        return [*self._state.tolist(), self.episode_peak, float(self._samples)]
 
     def set_state(self, values) -> None:
-        self.x = np.array(values[:N], dtype=float)
-        self.P = np.array(values[N:N + N * N], dtype=float).reshape(N, N)
+        self._state[:] = values[:N + N * N]
         self.episode_peak = float(values[N + N * N])
         self._posterior_mu = None
         self._samples = int(values[N + N * N + 1])
