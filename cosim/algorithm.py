@@ -180,9 +180,10 @@ class Algorithm:
 
         Concurrent nodes (FMUs in their own processes) are started first, with their
         inputs as of tick k, and collected last: they step while the master calls
-        ``meanwhile`` and steps the others, whose inputs follow the algorithm's rule
-        (``_local_inputs``); a concurrent node's new outputs reach the others from the
-        next tick on, as under Jacobi."""
+        ``meanwhile`` and steps the others in order, each taking its inputs just before
+        it steps, by the algorithm's rule (``newest_outputs``: under Jacobi those are the
+        outputs as of tick k whether or not their producer has stepped since); a
+        concurrent node's new outputs reach the others from the next tick on."""
         t = self.time(k)
         remote, local = self._due(k)
         concurrent = [(node, self.inputs(node, k, t)) for node in remote]
@@ -191,8 +192,8 @@ class Algorithm:
         try:
             if meanwhile is not None:  # no output has changed yet
                 meanwhile()
-            for node, inputs in zip(local, self._local_inputs(local, k, t)):
-                self._advance(node, inputs, k, t)
+            for node in local:
+                self._advance(node, self.inputs(node, k, t), k, t)
         except BaseException:  # the started steps end before the first error is reported
             for node, _ in concurrent:
                 try:
@@ -208,7 +209,6 @@ class Algorithm:
         k of one residue modulo the steps' least common multiple, so kept per residue."""
         if self._period is None:
             self._period = math.lcm(*(node.ticks for node in self.nodes)) if self.nodes else 1
-            self._due_at = {}
         residue = k % self._period
         due = self._due_at.get(residue)
         if due is None:
@@ -218,22 +218,14 @@ class Algorithm:
                 self._due_at[residue] = due
         return due
 
-    def _local_inputs(self, local: list[Node], k: int, t: float):
-        """The inputs of the master's own due nodes, each taken just before it steps."""
-        raise NotImplementedError
 
 
 class GaussSeidel(Algorithm):
     newest_outputs = True
 
-    def _local_inputs(self, local, k, t):
-        for node in local:  # in the stepping order, each with the newest outputs (a generator:
-            yield self.inputs(node, k, t)  # each node's inputs after the previous one stepped)
-
 
 class Jacobi(Algorithm):
-    def _local_inputs(self, local, k, t):
-        return [self.inputs(node, k, t) for node in local]  # all as of tick k, before any steps
+    newest_outputs = False  # every input as of tick k
 
 
 ALGORITHMS = {"gauss-seidel": GaussSeidel, "jacobi": Jacobi}

@@ -232,25 +232,23 @@ class Execution:
         row = self._row_reader()
         remote_cpu = self._remote_cpu_seconds()
         started, cpu_started = wallclock.perf_counter(), wallclock.process_time()
-        rows, k = [0], 0  # rows emitted (a cell: the recording runs inside the algorithm's step)
+        rows, k = 0, 0
         status, message = "completed", ""
         deadline = None if timeout is None else started + timeout
 
         def record(k: int) -> None:  # the row of tick k, from the outputs as of k
+            nonlocal rows
             self._emit(observers, k, row(k))
-            rows[0] += 1
+            rows += 1
         try:
             for k in range(n_ticks):
                 self._apply_events(k)
                 on_grid = k % out_every == 0
-                if (stop is not None and stop.received) or (
-                        deadline is not None and wallclock.perf_counter() > deadline):
+                end = self._end_requested(stop, deadline, timeout, k)
+                if end is not None:  # the row of this tick still goes out
                     if on_grid:
                         record(k)
-                    if stop is not None and stop.received:
-                        raise StopRequested(stop.received)
-                    raise WallClockTimeout(f"wall-clock timeout of {timeout:g} s exceeded at "
-                                           f"t={self.algorithm.time(k):.9g} s")
+                    raise end
                 # the row is recorded while FMUs in their own processes step (cosim.remote)
                 self.algorithm.step(k, (lambda: record(k)) if on_grid else None)
                 if k % progress_every == 0:
@@ -268,25 +266,32 @@ class Execution:
             status, message = "interrupted", f"interrupted ({reason}) at t={self.algorithm.time(k):.9g} s"
         for o in observers:
             o.on_progress(self.algorithm.time(k))
+        remote_cpu_end = self._remote_cpu_seconds()  # a process that is gone counts nothing
+        remote_cpu_time = sum(remote_cpu_end.get(name, seconds) - seconds for name, seconds in remote_cpu.items())
         return RunStatus(completed=status == "completed", status=status, message=message,
-                         time_reached=self.algorithm.time(k), rows=rows[0],
+                         time_reached=self.algorithm.time(k), rows=rows,
                          wall_time=wallclock.perf_counter() - started, fmu_seconds=self.fmu_seconds(),
-                         cpu_time=wallclock.process_time() - cpu_started
-                         + self._remote_cpu_seconds(remote_cpu))
+                         cpu_time=wallclock.process_time() - cpu_started + remote_cpu_time)
 
-    def _remote_cpu_seconds(self, since: Optional[dict] = None):
-        """CPU seconds of the FMUs' own processes (cosim.remote): {name: seconds} so far, or, given
-        such a reading, their sum since then (a process that is gone counts nothing)."""
-        now = {}
+    def _end_requested(self, stop, deadline: Optional[float], timeout: Optional[float], k: int):
+        """The exception that ends the run before tick k's step (a signal, the timeout), or None."""
+        if stop is not None and stop.received:
+            return StopRequested(stop.received)
+        if deadline is not None and wallclock.perf_counter() > deadline:
+            return WallClockTimeout(f"wall-clock timeout of {timeout:g} s exceeded at "
+                                    f"t={self.algorithm.time(k):.9g} s")
+        return None
+
+    def _remote_cpu_seconds(self) -> dict[str, float]:
+        """{name: CPU seconds so far} of the FMUs in their own processes (cosim.remote) that answer."""
+        seconds = {}
         for name, sim in self.simulators.items():
             if hasattr(sim, "cpu_seconds"):
                 try:
-                    now[name] = sim.cpu_seconds()
+                    seconds[name] = sim.cpu_seconds()
                 except RunError:
                     pass
-        if since is None:
-            return now
-        return sum(now[name] - seconds for name, seconds in since.items() if name in now)
+        return seconds
 
     def fmu_seconds(self) -> dict:
         """Wall seconds spent in each FMU's doStep and in its get/set calls so far; for an FMU
