@@ -5,8 +5,8 @@ FMU of this project embeds Python, and all of them share the master's interprete
 and its lock when they run in its process: only separate processes step at once.
 
 The process holds an ordinary ``Simulator``; ``RemoteSimulator`` stands in for it
-in the master with the same calls. Set-up, parameters, reads by name and close go
-over a pipe as (call, arguments) and raise in the master the RunError they raised
+in the master with the calls the master makes. Set-up, parameters, reads by name and
+close go over a pipe as (call, arguments) and raise in the master the RunError they raised
 in the process. The per-step exchange (inputs, fmi2DoStep, outputs) goes through
 shared memory instead: a pipe round trip costs about 75 us on these machines (an
 idle CPU's wake-up), as long as a step. The master writes time, step size and
@@ -31,13 +31,21 @@ from time import perf_counter, process_time
 from typing import Sequence
 
 from .errors import RunError
-from .simulator import variables_of
 
 SPIN_SECONDS = 0.02  # [s] of non-blocking polls of a semaphore before a blocking wait
 _POLLS = 256  # polls between looks at the clock
 _CONTROL, _STEP = 1.0, 2.0  # request kinds (the block's first double)
-_HEADER = struct.Struct("3d")  # request: kind, time, step size
-_REPLY_HEADER = struct.Struct("3d")  # reply: status (0 ok), doStep seconds, get/set seconds (sums)
+_HEADER = struct.Struct("3d")  # the start of a request: kind, time, step size
+
+
+def _request(n_inputs: int) -> struct.Struct:
+    """The request at the block's start: kind, time, step size, the inputs."""
+    return struct.Struct(f"3d{n_inputs}d")
+
+
+def _reply(n_outputs: int) -> struct.Struct:
+    """The reply after the request: status (0 ok), doStep and get/set seconds (sums), the outputs."""
+    return struct.Struct(f"3d{n_outputs}d")
 _ALIVE_CHECK = 1.0  # [s] between checks that the other process still runs, in a blocking wait
 CLOSE_TIMEOUT = 30.0  # [s] for the FMU's fmi2Terminate and fmi2FreeInstance in its process
 
@@ -60,10 +68,9 @@ class RemoteSimulator:
     """A Simulator in a process of its own: the same calls, and ``adapter`` for the per-step exchange."""
 
     def __init__(self, instance_name: str, model_description, unzip_dir: str):
+        """As ``Simulator``'s; the process reads the model description from ``unzip_dir``."""
         self.name = instance_name
-        self.model_description = model_description
-        self.variables = variables_of(model_description)
-        self.messages: list[tuple[int, str]] = []
+        self.messages: list[tuple[int, str]] = []  # the FMU's log, taken at close
         context = multiprocessing.get_context("spawn")
         self._conn, child = context.Pipe()
         self._request, self._reply = context.Semaphore(0), context.Semaphore(0)
@@ -129,10 +136,6 @@ class RemoteSimulator:
     def get_values(self, names: Sequence[str]) -> list:
         return self._call("get_values", list(names))
 
-    def first_error(self) -> str:
-        errors = [text for status, text in self.messages if status >= 3]
-        return errors[0] if errors else ""
-
     def cpu_seconds(self) -> float:
         """The CPU time its process has used so far [s]."""
         return self._call("cpu_seconds")
@@ -141,7 +144,7 @@ class RemoteSimulator:
         """The per-step exchange of these inputs and outputs (one per simulator)."""
         if self._block is not None:
             raise RunError(f"{self.name}: a remote simulator has one exchange")
-        size = _HEADER.size + 8 * len(input_names) + _REPLY_HEADER.size + 8 * len(output_names)
+        size = _request(len(input_names)).size + _reply(len(output_names)).size
         self._block = shared_memory.SharedMemory(create=True, size=size)
         self._call("exchange", self._block.name, list(input_names), list(output_names))
         return RemoteAdapter(self, input_names, output_names)
@@ -185,8 +188,8 @@ class RemoteAdapter:
         self.sim = sim
         self.input_names = input_names
         self.output_names = output_names
-        self._request = struct.Struct(f"3d{len(input_names)}d")
-        self._reply = struct.Struct(f"3d{len(output_names)}d")
+        self._request = _request(len(input_names))
+        self._reply = _reply(len(output_names))
         self._reply_at = self._request.size
         self._inputs: Sequence[float] = [0.0] * len(input_names)
         self._time = 0.0
@@ -294,8 +297,8 @@ class _Server:
         self.block = shared_memory.SharedMemory(name=block_name)
         self.writer = self.sim.batch(input_names, getter=False) if input_names else None
         self.reader = self.sim.batch(output_names, getter=True) if output_names else None
-        self.request = struct.Struct(f"3d{len(input_names)}d")
-        self.reply_struct = struct.Struct(f"3d{len(output_names)}d")
+        self.request = _request(len(input_names))
+        self.reply_struct = _reply(len(output_names))
         self.seconds = [0.0, 0.0]
 
     def _call_cpu_seconds(self):
