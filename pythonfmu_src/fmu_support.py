@@ -90,9 +90,9 @@ class FmuShell:
         self._started = False
         self._start_time = 0.0
         self._real_getters: dict = {}
-        self._value_getters: dict = {}  # names -> a function returning their values, a tuple
         self._real_setters: dict = {}
-        self._input_values = self._output_values = _values_getter(())  # set at exit of initialisation
+        # the inputs' and outputs' values as one tuple, made at exit of initialisation
+        self._input_values = self._output_values = _values_getter(())
 
     def _declare(self, name: str, causality: str, unit: str, description: str, start,
                  kind=Real, tunable: bool = False) -> None:
@@ -195,11 +195,11 @@ class FmuShell:
     # error level and latched instead; the next doStep reports them.
     def exit_initialization_mode(self):
         try:
-            self._input_values = _values_getter(tuple(self._inputs))  # for do_step's finiteness tests
+            self._input_values = _values_getter(tuple(self._inputs))
             self._output_values = _values_getter(tuple(self._outputs))
             self._start()
             self._started = True
-            self._check_finite(self._start_time, self._outputs)
+            self._check_finite(self._start_time, self._outputs, self._output_values(self))
         except Exception as exc:  # noqa: BLE001 - see above
             self._fail(f"initialisation failed: {exc}")
 
@@ -209,11 +209,9 @@ class FmuShell:
                      f"an earlier failure: {self._failure}", Fmi2Status.error)
             return False
         try:
-            if not math.isfinite(sum(self._input_values(self))):  # one test for all (see _check_finite)
-                self._check_finite(current_time, self._inputs, "input")
+            self._check_finite(current_time, self._inputs, self._input_values(self), "input")
             self._advance(current_time, step_size)
-            if not math.isfinite(sum(self._output_values(self))):
-                self._check_finite(current_time + step_size, self._outputs)
+            self._check_finite(current_time + step_size, self._outputs, self._output_values(self))
             self._check_internal_finite(current_time + step_size)
         except StepFailure as exc:
             return self._fail(str(exc))
@@ -228,12 +226,8 @@ class FmuShell:
         self.log(f"{self.instance_name}: {message}", Fmi2Status.error)
         return False
 
-    def _check_finite(self, time: float, names, role: str = "output") -> None:
-        key = tuple(names)
-        values = self._value_getters.get(key)
-        if values is None:
-            values = self._value_getters[key] = _values_getter(key)
-        values = values(self)
+    def _check_finite(self, time: float, names, values, role: str = "output") -> None:
+        """StepFailure naming the first of ``names`` whose value is not finite."""
         if math.isfinite(sum(values)):  # one test for all: NaN and inf propagate through a sum
             return
         for name, value in zip(names, values):  # (or the finite values overflowed the sum)
