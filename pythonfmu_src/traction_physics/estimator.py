@@ -148,8 +148,8 @@ class ExtendedKalmanFilter:
             2.0 * r.R_roller**2 * r.gear_ratio * r.J_total)
         self._J_eqv = r.J_eqv
         self._law = CreepLaw(self.contact, r.F_N)
-        t = self.tuning  # the values the samples read, as plain attributes
-        self._mu0_low, self._mu0_high = t.mu0_range
+        # the mu0 bounds and the rig's and contact's values every sample reads, as plain attributes
+        self._mu0_low, self._mu0_high = self.tuning.mu0_range
         self._R_roller, self._F_N, self._speed_floor = r.R_roller, r.F_N, self.contact.creep_speed_floor
         self._friction = FrictionInterpolation(self.friction_table)
         self._force_column = None
@@ -376,15 +376,11 @@ class ExtendedKalmanFilter:
     # ---- what it knows ------------------------------------------------------------
     def estimates(self, i_alpha: float, i_beta: float) -> Estimates:
         x = self.x.tolist()
-        rig = self.rig
         T_e = self._k.k_T * (x[2] * i_beta - x[3] * i_alpha)  # eq. 3-12, measured currents
-        v_w = rig.R_wheel * x[4] / rig.gear_ratio
-        v_r = rig.R_roller * x[5]
-        V = 0.5 * (v_w + v_r)  # eq. 2-11
-        floor = self.contact.creep_speed_floor
-        mu = self._posterior_mu = traction_coefficient(self.condition(x[MU0_STATE]), v_r - v_w)
-        return Estimates(T_e=T_e, creepage=(v_r - v_w) / max(abs(V), floor), creep_force=x[F_STATE],
-                         mu=mu, mu0=x[MU0_STATE], omega_roller=x[5])
+        cond, dv, V = self._contact_point(x)
+        mu = self._posterior_mu = traction_coefficient(cond, dv)  # eq. 2-10
+        return Estimates(T_e=T_e, creepage=dv / max(abs(V), self._speed_floor),  # eq. 2-12
+                         creep_force=x[F_STATE], mu=mu, mu0=x[MU0_STATE], omega_roller=x[5])
 
     def is_finite(self) -> bool:
         """Whether the estimate, its covariance and the episode peak are all finite."""
