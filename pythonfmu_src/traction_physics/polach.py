@@ -150,6 +150,11 @@ class CreepLaw:
             slope_V = -slope_V
         return force, slope_dv, slope_V, dforce_dmu * shape_factor
 
+    def optimum_force(self, cond: PolachCondition, mu: float, gamma_opt: float) -> float:
+        """F_opt of eq. 4-2: the creep force at gamma_opt for the traction coefficient mu [N]."""
+        eps = self.stiffness * gamma_opt / (self.F_N * mu)  # eq. 2-9 at gamma_opt
+        return 2.0 * self.F_N * mu / math.pi * _shape(cond, eps)
+
 
 def optimum_creepage(cond: PolachCondition, contact: ContactParams, F_N: float,
                      V: float, gamma_max: float = 1.0) -> tuple[float, float]:
@@ -181,14 +186,10 @@ def optimum_creepage(cond: PolachCondition, contact: ContactParams, F_N: float,
     return math.exp(result.x), -result.fun
 
 
-def interpolate_conditions(mu0: float, table: dict) -> PolachCondition:
-    """The Polach condition for a friction coefficient mu0, interpolated linearly in mu0
-    between the conditions of a table (Table 1) and held beyond its ends."""
-    return FrictionInterpolation(table)(mu0)
-
-
 class FrictionInterpolation:
-    """``interpolate_conditions`` for one table, for callers that ask every sample.
+    """The Polach condition for a friction coefficient mu0, interpolated linearly in mu0
+    between the conditions of a table (Table 1) and held beyond its ends, for callers
+    that ask every sample.
 
     The table is sorted once into segments (lower mu0, the other values there and
     their slopes in mu0), and the last answer is kept (the estimator asks for the
@@ -238,18 +239,3 @@ def _trusted_condition(mu0: float, A: float, B: float, k_A: float, k_S: float) -
     cond = object.__new__(PolachCondition)
     object.__setattr__(cond, "__dict__", {"mu0": mu0, "A": A, "B": B, "k_A": k_A, "k_S": k_S})
     return cond
-
-
-def force_partials(cond: PolachCondition, contact: ContactParams, F_N: float,
-                   dv: float, V: float) -> tuple[float, float, float, float]:
-    """Creep force F on the roller and its partials dF/d(dv), dF/dV and dF/d(mu0)
-    (``CreepLaw.partials`` for one call)."""
-    return CreepLaw(contact, F_N).partials(cond, dv, V)
-
-
-def optimum_force(cond: PolachCondition, contact: ContactParams, F_N: float, mu: float,
-                  gamma_opt: float, stiffness: float | None = None) -> float:
-    """F_opt of eq. 4-2: the creep force at gamma_opt for the traction coefficient mu [N]
-    (``stiffness``: the contact's k_c, if the caller keeps it)."""
-    eps = (stiffness or contact.stiffness) * gamma_opt / (F_N * mu)  # eq. 2-9 at gamma_opt
-    return 2.0 * F_N * mu / math.pi * _shape(cond, eps)

@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass
 
 from .parameters import ContactParams, ParameterError, RigParams
-from .polach import TABLE1, FrictionInterpolation, optimum_creepage, optimum_force
+from .polach import TABLE1, CreepLaw, FrictionInterpolation, optimum_creepage
 
 
 @dataclass(frozen=True)
@@ -59,6 +59,7 @@ class TorqueLimit:
                  table: dict = TABLE1):
         self.rig, self.contact, self.table = rig, contact, table
         self._friction = FrictionInterpolation(table)
+        self._law = CreepLaw(contact, rig.F_N)
         points = sorted((c.mu0, optimum_creepage(c, contact, rig.F_N, params.reference_speed)[0])
                         for c in table.values())
         self.mu0_points = [p[0] for p in points]
@@ -66,7 +67,6 @@ class TorqueLimit:
         # (upper mu0, lower mu0, gamma_opt there, its slope in mu0) of each interval
         self._segments = [(x1, x0, y0, (y1 - y0) / (x1 - x0))
                           for (x0, y0), (x1, y1) in zip(points, points[1:])]
-        self._stiffness = contact.stiffness
         r = rig
         self._torque_per_force = 2.0 * (r.R_wheel / r.gear_ratio
                                         + r.J_eqv * r.gear_ratio * r.R_roller**2 / (r.R_wheel * r.J_roller))
@@ -91,8 +91,7 @@ class TorqueLimit:
         estimator has learnt so far.
         """
         gamma_opt = self.gamma_opt(mu0)
-        F_opt = optimum_force(self._friction(mu0), self.contact, self.rig.F_N, mu, gamma_opt,
-                              self._stiffness)  # eq. 4-2
+        F_opt = self._law.optimum_force(self._friction(mu0), mu, gamma_opt)  # eq. 4-2
         if abs(creepage) > gamma_opt:
             F_opt = min(F_opt, abs(creep_force))
         return self._torque_per_force * F_opt, F_opt, gamma_opt  # eq. 4-1
