@@ -135,18 +135,15 @@ def run_with_control(tmp_path, settings):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="with measurement noise the estimator loses mu0 in the wet phase "
-                                       "(docs/estimator.md)")
-def test_control_result_holds_with_measurement_noise(tmp_path):
-    frame = run_with_control(tmp_path, NOISE)
-    assert dict(metrics.peak_creepage(frame))[LOW] <= 0.06
-    assert abs(frame["controller.mu0_est"].iloc[-1] - LOW) <= 0.15 * LOW
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="a 10 % error in the assumed inertias moves the force estimate by "
-                                       "hundreds of N during hard accelerations (docs/estimator.md)")
-def test_control_result_holds_with_normal_force_and_inertia_10_percent_off(tmp_path):
-    frame = run_with_control(tmp_path, MISMATCH_UP)
+@pytest.mark.parametrize("settings", [
+    pytest.param(NOISE, id="measurement-noise", marks=pytest.mark.xfail(
+        strict=True, reason="with measurement noise the estimator loses mu0 in the wet phase "
+                            "(docs/estimator.md)")),
+    pytest.param(MISMATCH_UP, id="normal-force-and-inertia-10-percent-off", marks=pytest.mark.xfail(
+        strict=True, reason="a 10 % error in the assumed inertias moves the force estimate by "
+                            "hundreds of N during hard accelerations (docs/estimator.md)")),
+])
+def test_control_result_holds(tmp_path, settings):
+    frame = run_with_control(tmp_path, settings)
     assert dict(metrics.peak_creepage(frame))[LOW] <= 0.06
     assert abs(frame["controller.mu0_est"].iloc[-1] - LOW) <= 0.15 * LOW
