@@ -20,7 +20,7 @@ from typing import Optional, Sequence
 import numpy as np
 import pandas as pd
 
-from .csvio import TableError, read_table
+from .csvio import TableError, read_result_table, read_table
 from .errors import InputError
 
 
@@ -49,11 +49,9 @@ class SignalResult:
 
 def _read(path: Path) -> pd.DataFrame:
     try:
-        frame = read_table(path)
+        frame = read_result_table(path)
     except TableError as exc:
         raise InputError(str(exc)) from None
-    if "time" not in frame.columns:
-        raise InputError(f"{path}: no 'time' column; not a result table")
     if len(frame) < 2:
         raise InputError(f"{path}: needs at least two rows, has {len(frame)}")
     time = pd.to_numeric(frame["time"], errors="coerce").to_numpy(float)

@@ -42,3 +42,11 @@ def read_table(path: Path) -> pd.DataFrame:
         raise TableError(f"{path}: is a folder, not a CSV file") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise TableError(f"{path}: not a readable CSV table ({exc})") from None
+
+
+def read_result_table(path: Path) -> pd.DataFrame:
+    """``read_table`` of a result: TableError also when it has no time column."""
+    frame = read_table(path)
+    if "time" not in frame.columns:
+        raise TableError(f"{path}: no 'time' column; not a result table")
+    return frame

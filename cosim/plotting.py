@@ -68,14 +68,12 @@ def draw(frames: dict[str, pd.DataFrame], spec: dict, path: Path) -> Path:
 
 def plot_csv(csv: Path, columns: Sequence[str], out: Path) -> Path:
     """`cosim plot`: the given columns (default all) of a result CSV, one panel each."""
-    from .csvio import TableError, read_table
+    from .csvio import TableError, read_result_table
 
     try:
-        frame = read_table(csv)
+        frame = read_result_table(csv)
     except TableError as exc:
         raise InputError(str(exc)) from None
-    if "time" not in frame.columns:
-        raise InputError(f"{csv}: no 'time' column; not a cosim result table")
     from .problems import did_you_mean
 
     columns = list(columns) or [c for c in frame.columns if c != "time"]
