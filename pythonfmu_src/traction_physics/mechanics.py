@@ -115,7 +115,7 @@ class RigIntegrator:
         """The creep force and its slopes at a rig state (the ``near`` of the next step)."""
         v_w = self._wheel_speed_per_omega * omega_motor
         v_r = self.rig.R_roller * omega_roller
-        dv, V = v_r - v_w, (self._M_w * v_w + self._M_r * v_r) / self._M + (v_r - v_w) * self._dV_ddv
+        dv, V = v_r - v_w, 0.5 * (v_r + v_w)  # eq. 2-11
         F, slope_dv, slope_V, _ = self.law.partials(cond, dv, V)
         return ContactState(dv, V, F, slope_dv, slope_V)
 
