@@ -3,18 +3,21 @@
 A sweep file names a scenario and what to vary (``docs/sweeps.md``): a ``grid``
 (every combination of listed values) and ``random`` samples (N draws from
 stated distributions with numpy's ``default_rng(seed)``); with both, every grid
-combination is run with every sample. A varied name is either
-``instance.variable`` (a parameter, or an input held at a constant, as
-``cosim run --set`` does) or a path to a number in the scenario document, such
-as ``inputs.controller.omega_ref.steps[1][1]``, for a schedule value.
+combination is run with every sample; named ``cases`` (a mapping of case
+name to values) are each run with every grid combination and sample. A varied
+name is either ``instance.variable`` (a parameter, or an input held at a
+constant, as ``cosim run --set`` does) or a path to a number in the scenario
+document, such as ``inputs.controller.omega_ref.steps[1][1]``, for a schedule
+value; a named case's value may be any YAML value, and its path may end in a
+key new to an existing mapping (``fmus.controller.process``).
 
 Loading checks the file (JSON schema ``sweep.schema.json``, the scenario, then
 every name against the scenario and its FMUs) and raises ``ScenarioError`` with
 one line per problem naming the sweep file and key; nothing is written before.
 Each case then gets a folder ``<output>/cases/<id>/`` with its own scenario
 document (``scenario.yaml``: the scenario with the case's values written in,
-standalone) and its plan (``case.json``: id, values and the hash of its
-inputs). A case whose document the scenario loader rejects is an invalid value
+standalone) and its plan (``case.json``: id, the case's name if it has one,
+values and the hash of its inputs). A case whose document the scenario loader rejects is an invalid value
 of that case, not of the sweep: it fails alone (``prepare_cases``).
 """
 from __future__ import annotations
@@ -42,6 +45,7 @@ CASE_DOCUMENT = "scenario.yaml"
 CASE_PLAN = "case.json"
 CASE_CSV = "result.csv"
 DEFAULT_FIGURE = "summary.png"
+CASE_NAME = "case_name"  # a named case's name: a key of case.json, a column of the summary
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,7 @@ class Case:
     folder: Path
     document: dict
     input_hash: str
+    name: Optional[str] = None  # of a named case (cases:)
 
     @property
     def scenario_file(self) -> Path:
@@ -72,7 +77,9 @@ class Case:
 
     @property
     def plan(self) -> dict:
-        return {"case": self.id, "index": self.index, "values": self.values, "input_hash": self.input_hash}
+        named = {} if self.name is None else {CASE_NAME: self.name}
+        return {"case": self.id, "index": self.index, **named, "values": self.values,
+                "input_hash": self.input_hash}
 
 
 @dataclass(frozen=True)
@@ -80,11 +87,12 @@ class Sweep:
     path: Path
     name: str
     scenario: Scenario
-    varied: dict[str, Varied]
+    varied: dict[str, Varied]  # of the grid and the random samples
     grid_names: tuple[str, ...]
     cases: list[Case]
     folder: Path
     figure: dict  # x, y, group (or None), file (a Path), title
+    case_names: tuple[str, ...] = ()  # the named cases, in file order
 
 
 # ---- the file --------------------------------------------------------------------
@@ -97,7 +105,7 @@ def _schema_line(error) -> str:
     """``schema_problem``, in the words of a sweep file where a scenario's differ."""
     where = key_path(error.absolute_path)
     if error.validator == "anyOf":
-        return f"{where}: needs a grid, random samples, or both"
+        return f"{where}: needs a grid, random samples or named cases"
     if error.validator == "minItems" and not error.instance:
         return f"{where}: must not be empty"
     if error.validator in ("minItems", "maxItems"):
@@ -137,15 +145,17 @@ def _distribution_problems(distributions: dict) -> list[tuple[str, str]]:
 
 # ---- names -----------------------------------------------------------------------
 
-def _resolve(name: str, scenario: Scenario) -> Varied | str:
-    """What ``name`` varies in ``scenario``, or the problem with it."""
+def _resolve(name: str, scenario: Scenario, any_value: bool = False) -> Varied | str:
+    """What ``name`` varies in ``scenario``, or the problem with it (``any_value``: for a named
+    case, as ``_document_value``)."""
     first = re.split(r"[.\[]", name, maxsplit=1)[0]
     if first in scenario_schema()["properties"]:
-        return _document_value(name, scenario.document)
+        return _document_value(name, scenario, any_value)
     instance, dot, variable = name.partition(".")
     if not dot or not variable:
+        keys = scenario_schema()["properties"]
         return (f"{name!r} must be instance.variable or a path in the scenario document "
-                f"(starting with one of {', '.join(scenario_schema()['properties'])})")
+                f"(starting with one of {', '.join(keys)}){did_you_mean(first, keys)}")
     if instance not in scenario.fmus:
         return f"unknown instance {instance!r}{did_you_mean(instance, scenario.fmus)}"
     variables = scenario.fmus[instance].variables
@@ -159,11 +169,13 @@ def _resolve(name: str, scenario: Scenario) -> Varied | str:
     return f"{name} is {_article(var.causality)}: only parameters and inputs can be varied"
 
 
-def _document_value(name: str, document: dict) -> Varied | str:
+def _document_value(name: str, scenario: Scenario, any_value: bool = False) -> Varied | str:
     """A path such as ``inputs.controller.omega_ref.steps[1][1]`` to an existing number or
     true/false; a mapping key may hold dots (``controller.omega_ref``): the longest key that
-    matches is taken."""
-    node, rest, keys = document, name, []
+    matches is taken. With ``any_value`` (a named case's value) the path may lead to any value,
+    and its last key may be one the scenario does not have yet, in a mapping it has
+    (``fmus.controller.process``): the rest of the name is that key."""
+    node, rest, keys = scenario.document, name, []
     while rest:
         index = re.match(r"\[(\d+)\]", rest)
         if index:
@@ -176,6 +188,12 @@ def _document_value(name: str, document: dict) -> Varied | str:
             if not isinstance(node, dict):
                 return f"{key_path(keys)} is not a mapping: there is no key {rest!r}"
             matches = [k for k in node if isinstance(k, str) and re.match(re.escape(k) + r"(?=$|[.\[])", rest)]
+            if not matches and any_value and "[" not in rest:
+                problem = _new_key_problem(keys, rest, scenario)
+                if problem:
+                    return problem
+                keys.append(rest)
+                break
             if not matches:
                 where = f"{key_path(keys)} in the scenario" if keys else "the scenario"
                 return (f"{where} has no key that {rest!r} starts with"
@@ -186,12 +204,64 @@ def _document_value(name: str, document: dict) -> Varied | str:
         node = node[key]
     if keys[0] == "output":
         return "the sweep sets the output of its cases; output cannot be varied"
-    if not isinstance(node, (bool, int, float)):
+    if not any_value and not isinstance(node, (bool, int, float)):
         return f"{name} is {type(node).__name__}, not a number or true/false: name one value"
     return Varied(name, tuple(keys), "")
 
 
-def _varied(document: dict, scenario: Scenario, path: Path) -> tuple[dict[str, Varied], list[str]]:
+def _new_key_problem(keys: list, key: str, scenario: Scenario) -> Optional[str]:
+    """Why ``key`` cannot be added to the mapping at ``keys`` of the scenario document (None if
+    it can): a key the scenario format does not have there, or an input or parameter that its
+    FMU does not have."""
+    if keys == ["inputs"]:
+        target = key
+    elif len(keys) == 3 and keys[0] == "fmus" and keys[2] == "parameters":
+        target = f"{keys[1]}.{key}"
+    else:
+        known = _schema_node(keys).get("properties")
+        if known is None or key in known:  # a mapping of names (fmus), or a key of the format
+            return None
+        return (f"{key_path(keys) if keys else 'a scenario'} has no key {key!r}{did_you_mean(key, known)}; "
+                f"known keys: {', '.join(known)}")
+    resolved = _resolve(target, scenario)
+    return resolved if isinstance(resolved, str) else None
+
+
+def _schema_node(keys: list) -> dict:
+    """The scenario schema's node for the value at ``keys`` (mapping keys and list indices)."""
+    schema = scenario_schema()
+
+    def followed(node):
+        while isinstance(node, dict) and "$ref" in node:
+            node = schema["$defs"][node["$ref"].rsplit("/", 1)[-1]]
+        return node if isinstance(node, dict) else {}
+
+    node = schema
+    for key in keys:
+        node = followed(node)
+        node = node.get("items") if isinstance(key, int) else (
+            node.get("properties", {}).get(key) or node.get("additionalProperties"))
+    return followed(node)
+
+
+def _checked(name: str, scenario: Scenario, taken: dict[str, Varied], any_value: bool = False) -> Varied | str:
+    """``_resolve``, and a name that sets a value another name in ``taken`` sets, or contains or
+    is inside such a value, is a problem."""
+    resolved = _resolve(name, scenario, any_value)
+    if isinstance(resolved, str):
+        return resolved
+    for other in taken.values():
+        shorter = min(len(other.keys), len(resolved.keys))
+        if other.keys == resolved.keys:
+            return f"sets the same value as {other.name}"
+        if other.keys[:shorter] == resolved.keys[:shorter]:
+            return f"overlaps {other.name}: one sets a value inside the other"
+    return resolved
+
+
+def _varied(document: dict, scenario: Scenario,
+            path: Path) -> tuple[dict[str, Varied], dict[str, dict[str, Varied]], list[str]]:
+    """The grid's and random samples' names, each named case's own, and the problems."""
     grid = document.get("grid", {})
     random = document.get("random", {}).get("variables", {})
     varied, problems = {}, []
@@ -200,16 +270,24 @@ def _varied(document: dict, scenario: Scenario, path: Path) -> tuple[dict[str, V
             if section != "grid" and name in grid:
                 problems.append(f"{path}: {section}.{name}: also in the grid; vary a value in one place")
                 continue
-            resolved = _resolve(name, scenario)
-            same = [v.name for v in varied.values() if not isinstance(resolved, str) and v.keys == resolved.keys]
-            if same:
-                resolved = f"sets the same value as {same[0]}"
+            resolved = _checked(name, scenario, varied)
             if isinstance(resolved, str):
                 problems.append(f"{path}: {section}.{name}: {resolved}")
             else:
                 varied[name] = resolved
     problems += [f"{path}: {where}: {what}" for where, what in _distribution_problems(random)]
-    return varied, problems
+    cases = {}
+    for case, values in document.get("cases", {}).items():
+        cases[case] = {}
+        for name in values:
+            clash = "the grid" if name in grid else "random.variables" if name in random else None
+            resolved = (f"also in {clash}; vary a value in one place" if clash
+                        else _checked(name, scenario, {**varied, **cases[case]}, any_value=True))
+            if isinstance(resolved, str):
+                problems.append(f"{path}: cases.{case}.{name}: {resolved}")
+            else:
+                cases[case][name] = resolved
+    return varied, cases, problems
 
 
 # ---- the figure ------------------------------------------------------------------
@@ -258,21 +336,25 @@ def _samples(random: dict) -> list[dict]:
     return [{name: values[k] for name, values in columns.items()} for k in range(n)]
 
 
-def case_values(document: dict) -> list[dict]:
-    """Every case's values: each grid combination (in file order) with each random sample."""
+def case_values(document: dict) -> list[tuple[Optional[str], dict]]:
+    """Every case's name (None without named cases) and values: each named case (in file order)
+    with each grid combination (in file order) with each random sample."""
     grid = document.get("grid", {})
     combinations = [dict(zip(grid, values)) for values in itertools.product(*grid.values())]
     samples = _samples(document.get("random", {}))
-    return [{**combination, **sample} for combination in combinations for sample in samples]
+    named = document.get("cases") or {None: {}}
+    return [(name, {**values, **combination, **sample}) for name, values in named.items()
+            for combination in combinations for sample in samples]
 
 
 def _canonical(data) -> bytes:
     return json.dumps(data, sort_keys=True, separators=(",", ":"), default=str).encode()
 
 
-def case_id(index: int, values: dict) -> str:
-    """Stable across reruns: the case's place and a short hash of its values."""
-    return f"{index:04d}-{hashlib.sha256(_canonical(values)).hexdigest()[:8]}"
+def case_id(index: int, values: dict, name: Optional[str] = None) -> str:
+    """Stable across reruns: the case's place and a short hash of its values (and name)."""
+    named = values if name is None else {CASE_NAME: name, "values": values}
+    return f"{index:04d}-{hashlib.sha256(_canonical(named)).hexdigest()[:8]}"
 
 
 def base_document(scenario: Scenario) -> dict:
@@ -297,22 +379,22 @@ def _with_values(document: dict, values: dict, varied: dict[str, Varied]) -> dic
         *parents, last = varied[name].keys
         for key in parents:
             node = node.setdefault(key, {}) if isinstance(node, dict) else node[key]
-        node[last] = value
+        node[last] = copy.deepcopy(value)
     return document
 
 
-def _cases(document: dict, sweep_doc: dict, varied: dict[str, Varied], scenario: Scenario,
-           folder: Path) -> list[Case]:
+def _cases(document: dict, sweep_doc: dict, varied: dict[str, Varied], case_varied: dict[str, dict[str, Varied]],
+           scenario: Scenario, folder: Path) -> list[Case]:
     from .run import _sha256
 
     fmu_hashes = {name: _sha256(fmu.path) for name, fmu in scenario.fmus.items()}
     cases = []
-    for index, values in enumerate(case_values(sweep_doc)):
-        case_document = _with_values(document, values, varied)
+    for index, (name, values) in enumerate(case_values(sweep_doc)):
+        case_document = _with_values(document, values, {**varied, **case_varied.get(name, {})})
         digest = hashlib.sha256(_canonical({"document": case_document, "fmus": fmu_hashes,
                                             "values": values})).hexdigest()
-        identifier = case_id(index, values)
-        cases.append(Case(index, identifier, values, folder / "cases" / identifier, case_document, digest))
+        identifier = case_id(index, values, name)
+        cases.append(Case(index, identifier, values, folder / "cases" / identifier, case_document, digest, name))
     return cases
 
 
@@ -340,17 +422,19 @@ def load_sweep(path: Path, out: Optional[Path] = None) -> Sweep:
     if is_study(scenario_path):
         raise InputError(f"{path}: scenario: {document['scenario']} is a study; a sweep varies one scenario")
     scenario = load_scenario(scenario_path)
-    varied, problems = _varied(document, scenario, path)
+    varied, case_varied, problems = _varied(document, scenario, path)
     folder = Path(out).resolve() if out is not None else (
         path.parent / document.get("output", {}).get("folder", f"../results/{path.stem}")).resolve()
     grid_names = tuple(document.get("grid", {}))
-    figure, figure_problems = _figure(document, [*document.get("grid", {}),
+    case_names = tuple(document.get("cases", {}))
+    figure, figure_problems = _figure(document, [*([CASE_NAME] if case_names else []), *document.get("grid", {}),
                                                  *document.get("random", {}).get("variables", {})],
                                       list(grid_names), folder, path)
     if problems + figure_problems:
         raise ScenarioError(problems + figure_problems)
-    cases = _cases(base_document(scenario), document, varied, scenario, folder)
-    return Sweep(path, document.get("name", path.stem), scenario, varied, grid_names, cases, folder, figure)
+    cases = _cases(base_document(scenario), document, varied, case_varied, scenario, folder)
+    return Sweep(path, document.get("name", path.stem), scenario, varied, grid_names, cases, folder, figure,
+                 case_names)
 
 
 # ---- case folders ----------------------------------------------------------------

@@ -1,7 +1,8 @@
 """The summary of a sweep: a table with a row per case and a figure of a key figure against the values.
 
 ``summary.csv`` in the sweep's output folder has, for every case in case order:
-``case`` (its id), one column per varied value, ``status``, ``message``,
+``case`` (its id), ``case_name`` (in a sweep of named cases), one column per
+varied value of the grid and the random samples, ``status``, ``message``,
 ``wall_time`` [s], then the key figures of ``sweep_metrics`` in recorded units
 (empty where a case did not complete or its table lacks the columns). Floats
 are written exactly and shortest (``repr``), so 0.1 reads 0.1.
@@ -15,7 +16,7 @@ from typing import Optional
 import pandas as pd
 
 from .csvio import write_csv_atomically
-from .sweep import Sweep
+from .sweep import CASE_NAME, Sweep
 from .sweep_metrics import FIGURES, axis_label, drawing_scale, figure_order
 from .sweep_runner import Outcome
 
@@ -26,11 +27,12 @@ def summary_table(sweep: Sweep, outcomes: dict[str, Outcome]) -> pd.DataFrame:
     rows = []
     for case in sweep.cases:
         outcome = outcomes[case.id]
-        rows.append({"case": case.id, **case.values, "status": outcome.status, "message": outcome.message,
-                     "wall_time": outcome.wall_time, **outcome.figures})
+        rows.append({"case": case.id, CASE_NAME: case.name, **case.values, "status": outcome.status,
+                     "message": outcome.message, "wall_time": outcome.wall_time, **outcome.figures})
     frame = pd.DataFrame(rows)
     figures = sorted({*FIGURES, *(c for o in outcomes.values() for c in o.figures)}, key=figure_order)
-    return frame.reindex(columns=["case", *sweep.varied, "status", "message", "wall_time", *figures])
+    named = [CASE_NAME] if sweep.case_names else []
+    return frame.reindex(columns=["case", *named, *sweep.varied, "status", "message", "wall_time", *figures])
 
 
 def _exact(value):
@@ -55,6 +57,8 @@ def format_table(frame: pd.DataFrame) -> str:
 
 
 def _x_label(sweep: Sweep, name: str) -> str:
+    if name == CASE_NAME:
+        return "case"
     unit = sweep.varied[name].unit
     return f"{name} [{unit}]" if unit else name
 
@@ -68,15 +72,20 @@ def draw_figure(sweep: Sweep, frame: pd.DataFrame) -> Optional[Path]:
     points = frame[frame[y].notna()] if y in frame else frame.iloc[:0]
     if points.empty:
         return None
-    # several cases at one (group, x) (a third varied value, or random samples): points, no lines
+    # several cases at one (group, x) (a third varied value, or random samples), or named cases
+    # along x: points, no lines
     keys = [group, x] if group else [x]
-    style = "-" if not points.duplicated(subset=keys).any() else "none"
+    named = x == CASE_NAME
+    style = "-" if not named and not points.duplicated(subset=keys).any() else "none"
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(max(8, 0.3 * points[x].nunique()) if named else 8, 4.5),
+                           constrained_layout=True)
     for value, part in (points.groupby(group, sort=True) if group else [(None, points)]):
-        part = part.sort_values(x)
+        part = part if named else part.sort_values(x)  # named cases in file order
         ax.plot(part[x], part[y] * drawing_scale(y), marker="o", linestyle=style,
                 label=None if group is None else f"{group} = {value}")
+    if named:
+        ax.tick_params(axis="x", labelrotation=90)
     ax.set_xlabel(_x_label(sweep, x))
     ax.set_ylabel(axis_label(y))
     ax.set_title(spec["title"] or f"{sweep.name}: {axis_label(y).rsplit(' [', 1)[0]} against {x}")
