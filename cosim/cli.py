@@ -235,8 +235,11 @@ def _print_summary(summary) -> None:
 @click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Stop a case's run after this many wall-clock seconds.")
 @click.option("--rerun", is_flag=True, help="Run every case, also those complete and unchanged.")
+@click.option("--fmu", "fmus", multiple=True, metavar="INSTANCE=PATH",
+              help="Run the cases on this FMU file for INSTANCE instead of the scenario's (not built); "
+                   "repeatable.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, quiet):
+def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, quiet):
     """Run the scenario of a SWEEP file over a grid or random samples of values, a case per process.
 
     Each case writes its own folder (OUT/cases/<id>/: scenario, CSV, metadata); cases complete
@@ -247,7 +250,7 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, quiet):
     from .sweep import load_sweep
     from .sweep_runner import DaskWorkers, LocalWorkers, plan_sweep, run_pending
 
-    loaded = load_sweep(sweep_file, out)
+    loaded = load_sweep(sweep_file, out, _parse_assignments(fmus, "--fmu"))
     _echo_warnings(loaded.scenario.warnings)
     plan = plan_sweep(loaded, rerun)
     click.echo(f"{loaded.name}: {len(loaded.cases)} cases of {loaded.scenario.path}; "

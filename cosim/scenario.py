@@ -102,12 +102,14 @@ class Scenario:
 
 @dataclass
 class Overrides:
-    """What the command line changes: --set, --stop-time, --step, --out."""
+    """What the command line changes: --set, --stop-time, --step, --out; and, for a sweep's
+    ``fmus`` and ``--fmu``, FMU files that replace instances' own (not built)."""
 
     set: dict[str, str] = field(default_factory=dict)
     stop_time: Optional[float] = None
     steps: dict[str, float] = field(default_factory=dict)
     out: Optional[Path] = None
+    fmus: dict[str, Path] = field(default_factory=dict)
 
 
 # ---- reading --------------------------------------------------------------------
@@ -209,11 +211,12 @@ class _Resolver:
         loaded = {}
         for name, spec in self.doc["fmus"].items():
             where = f"fmus.{name}.path"
-            path = (self.base_dir / spec["path"]).resolve()
-            if spec.get("build"):
+            replaced = self.overrides.fmus.get(name)
+            path = Path(replaced).resolve() if replaced else (self.base_dir / spec["path"]).resolve()
+            if spec.get("build") and not replaced:
                 if not self._build(name, spec["build"], path):
                     continue
-            md = self._model_description(where, spec["path"], path)
+            md = self._model_description(where, str(replaced or spec["path"]), path)
             if md is not None:
                 loaded[name] = (path, md)
         return loaded

@@ -38,7 +38,7 @@ from traction_physics.parameters import ParameterError
 
 from .errors import InputError
 from .problems import ScenarioError, did_you_mean, key_path, schema_problem
-from .scenario import Scenario, _article, _schema as scenario_schema, load_scenario, read_document
+from .scenario import Overrides, Scenario, _article, _schema as scenario_schema, load_scenario, read_document
 from .sweep_metrics import FIGURES, is_figure
 
 CASE_DOCUMENT = "scenario.yaml"
@@ -398,13 +398,36 @@ def _cases(document: dict, sweep_doc: dict, varied: dict[str, Varied], case_vari
     return cases
 
 
+def _fmu_files(document: dict, path: Path, scenario_path: Path, given: dict[str, str]) -> dict[str, Path]:
+    """The FMU files that replace the scenario's: the sweep file's ``fmus`` (relative to it), then
+    ``given`` (``--fmu``, relative to the working directory); one line per unknown instance or
+    missing file."""
+    instances = read_document(scenario_path).get("fmus")
+    instances = instances if isinstance(instances, dict) else {}
+    sources = [(f"{path}: fmus.{name}", name, text, path.parent / text) for name, text in document.get("fmus", {}).items()]
+    sources += [(f"--fmu {name}={text}", name, text, Path(text)) for name, text in given.items()]
+    files, problems = {}, []
+    for where, name, text, file in sources:
+        if name not in instances:
+            problems.append(f"{where}: unknown instance {name!r}{did_you_mean(name, instances)}; "
+                            f"the scenario has {', '.join(map(str, instances))}")
+        elif not file.is_file():
+            problems.append(f"{where}: FMU file {text} not found (looked for {file.resolve()})")
+        else:
+            files[name] = file.resolve()
+    if problems:
+        raise ScenarioError(problems)
+    return files
+
+
 def is_sweep(path: Path) -> bool:
     """A sweep file names a ``scenario``; a scenario has ``fmus``, a study ``runs``."""
     return "scenario" in read_document(Path(path))
 
 
-def load_sweep(path: Path, out: Optional[Path] = None) -> Sweep:
-    """Read and check a sweep file and its scenario; every case planned, nothing written."""
+def load_sweep(path: Path, out: Optional[Path] = None, fmus: Optional[dict[str, str]] = None) -> Sweep:
+    """Read and check a sweep file and its scenario; every case planned, nothing written.
+    ``fmus``: instance -> FMU file (``--fmu``) replacing the scenario's and the sweep file's."""
     from .study import is_study
 
     path = Path(path)
@@ -421,7 +444,7 @@ def load_sweep(path: Path, out: Optional[Path] = None) -> Sweep:
                          f"{scenario_path.resolve()})")
     if is_study(scenario_path):
         raise InputError(f"{path}: scenario: {document['scenario']} is a study; a sweep varies one scenario")
-    scenario = load_scenario(scenario_path)
+    scenario = load_scenario(scenario_path, Overrides(fmus=_fmu_files(document, path, scenario_path, fmus or {})))
     varied, case_varied, problems = _varied(document, scenario, path)
     folder = Path(out).resolve() if out is not None else (
         path.parent / document.get("output", {}).get("folder", f"../results/{path.stem}")).resolve()
