@@ -245,7 +245,9 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, q
     Each case writes its own folder (OUT/cases/<id>/: scenario, CSV, metadata); cases complete
     for unchanged inputs are skipped; OUT/summary.csv has a row per case (values, status, key
     figures), printed too, and a figure draws a key figure against the values (docs/sweeps.md).
-    Exit code 0 if every case completed, 1 if not, 2 for a bad sweep file.
+    A sweep file with a scorecard also writes OUT/scorecard.csv, .md and .png and prints the
+    table (docs/robustness.md). Exit code 0 if every case completed (and, with a scorecard,
+    every criterion of every case passed), 1 if not, 2 for a bad sweep file.
     """
     from .sweep import load_sweep
     from .sweep_runner import DaskWorkers, LocalWorkers, plan_sweep, run_pending
@@ -263,7 +265,8 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, q
         with backend:
             click.echo(f"running on {backend.description}")
             run_pending(plan, loaded, backend, timeout, progress=False if quiet else None)
-    sys.exit(0 if _write_sweep_summary(loaded, plan) else 1)
+    completed = _write_sweep_summary(loaded, plan)
+    sys.exit(0 if _write_scorecard(loaded, plan) and completed else 1)
 
 
 def _write_sweep_summary(loaded, plan) -> bool:
@@ -281,6 +284,22 @@ def _write_sweep_summary(loaded, plan) -> bool:
     if plan.stopped:
         click.echo("cosim: error: sweep interrupted; run it again to finish it", err=True)
     return unfinished.empty
+
+
+def _write_scorecard(loaded, plan) -> bool:
+    """With a scorecard: print its table, write its files; True if every criterion passed."""
+    if loaded.scorecard is None:
+        return True
+    import shlex
+
+    from .scorecard import markdown_table, score_sweep, write_scorecard
+
+    card = score_sweep(loaded, plan.outcomes)
+    paths = write_scorecard(card, loaded.folder, shlex.join(["cosim", *sys.argv[1:]]))
+    click.echo(f"\n{markdown_table(card)}\n\n{card.verdict}")
+    for path in paths:
+        click.echo(f"wrote {path}")
+    return card.passed
 
 
 @main.command()
@@ -312,7 +331,9 @@ def _validate_sweep(path: Path) -> None:
 
     loaded = load_sweep(path)
     _echo_warnings(loaded.scenario.warnings)
-    click.echo(f"{path}: valid sweep ({len(loaded.cases)} cases of {loaded.scenario.path.name}; "
+    scored = (f"; a scorecard of {len(loaded.scorecard['criteria'])} criteria for {len(loaded.case_names)} named cases"
+              if loaded.scorecard else "")
+    click.echo(f"{path}: valid sweep ({len(loaded.cases)} cases of {loaded.scenario.path.name}{scored}; "
                f"each case's values are checked when it runs)")
 
 

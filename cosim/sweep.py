@@ -39,6 +39,7 @@ from traction_physics.parameters import ParameterError
 from .errors import InputError
 from .problems import ScenarioError, did_you_mean, key_path, schema_problem
 from .scenario import Overrides, Scenario, _article, _schema as scenario_schema, load_scenario, read_document
+from .scorecard_criteria import spec_problems
 from .sweep_metrics import FIGURES, is_figure
 
 CASE_DOCUMENT = "scenario.yaml"
@@ -93,6 +94,7 @@ class Sweep:
     folder: Path
     figure: dict  # x, y, group (or None), file (a Path), title
     case_names: tuple[str, ...] = ()  # the named cases, in file order
+    scorecard: Optional[dict] = None  # the sweep file's scorecard section (cosim.scorecard)
 
 
 # ---- the file --------------------------------------------------------------------
@@ -453,11 +455,14 @@ def load_sweep(path: Path, out: Optional[Path] = None, fmus: Optional[dict[str, 
     figure, figure_problems = _figure(document, [*([CASE_NAME] if case_names else []), *document.get("grid", {}),
                                                  *document.get("random", {}).get("variables", {})],
                                       list(grid_names), folder, path)
+    if "scorecard" in document:
+        problems += [f"{path}: {where}: {what}" for where, what in
+                     spec_problems(document["scorecard"], case_names, document.get("grid", {}))]
     if problems + figure_problems:
         raise ScenarioError(problems + figure_problems)
     cases = _cases(base_document(scenario), document, varied, case_varied, scenario, folder)
     return Sweep(path, document.get("name", path.stem), scenario, varied, grid_names, cases, folder, figure,
-                 case_names)
+                 case_names, document.get("scorecard"))
 
 
 # ---- case folders ----------------------------------------------------------------

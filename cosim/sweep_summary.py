@@ -43,9 +43,13 @@ def _exact(value):
     return value
 
 
+def write_exact_csv(frame: pd.DataFrame, path: Path) -> Path:
+    """``frame`` to ``path`` atomically, floats exact and shortest, missing values empty."""
+    return write_csv_atomically(frame.astype(object).apply(lambda column: column.map(_exact)), Path(path))
+
+
 def write_summary(frame: pd.DataFrame, folder: Path) -> Path:
-    return write_csv_atomically(frame.astype(object).apply(lambda column: column.map(_exact)),
-                                Path(folder) / SUMMARY_CSV)
+    return write_exact_csv(frame, Path(folder) / SUMMARY_CSV)
 
 
 def format_table(frame: pd.DataFrame) -> str:
