@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from cosim import metrics
+from scenario_util import write_scenario
 
 PROJECT = Path(__file__).resolve().parent.parent
 SHORT = {"stop_time": 0.6, "inputs.rig.mu0.steps[1][0]": 0.2, "inputs.rig.mu0.steps[2][0]": 0.45,
@@ -23,13 +24,11 @@ def _campaign(folder, built_fmus):
     for spec in scenario["fmus"].values():
         spec["path"] = str(built_fmus[Path(spec["path"]).stem])
         spec.pop("build")
-    (folder / "paper-with-controller.yaml").write_text(yaml.safe_dump(scenario, sort_keys=False))
+    write_scenario(folder, scenario, "paper-with-controller.yaml")
     campaign = yaml.safe_load((PROJECT / "scenarios" / "robustness.yaml").read_text())
     campaign["cases"] = {name: {**campaign["cases"][name], **SHORT} for name in ("nominal", "noise-1")}
     campaign["scorecard"]["cases"] = {name: campaign["scorecard"]["cases"][name] for name in campaign["cases"]}
-    path = folder / "robustness.yaml"
-    path.write_text(yaml.safe_dump(campaign, sort_keys=False))
-    return path
+    return write_scenario(folder, campaign, "robustness.yaml")
 
 
 @pytest.fixture(scope="module")

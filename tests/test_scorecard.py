@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
 
 from scenario_util import plant_step_document, write_scenario
 
@@ -52,9 +51,8 @@ def _sweep(folder, built_fmus, scorecard=SCORECARD, cases=CASES):
     from cosim.sweep import load_sweep
 
     scenario = write_scenario(folder, plant_step_document(built_fmus, stop_time=0.02))
-    path = folder / "sweep.yaml"
-    path.write_text(yaml.safe_dump({"scenario": scenario.name, "grid": {CONTROL: [False, True]}, "cases": cases,
-                                    "scorecard": scorecard}, sort_keys=False))
+    path = write_scenario(folder, {"scenario": scenario.name, "grid": {CONTROL: [False, True]}, "cases": cases,
+                                   "scorecard": scorecard}, "sweep.yaml")
     return load_sweep(path, folder / "out")
 
 

@@ -7,7 +7,6 @@ import subprocess
 import sys
 
 import pytest
-import yaml
 
 from scenario_util import plant_step_document, write_scenario
 
@@ -25,9 +24,7 @@ CASES = {
 
 def _sweep_file(folder, built_fmus, **document):
     scenario = write_scenario(folder, plant_step_document(built_fmus, stop_time=0.02))
-    path = folder / "sweep.yaml"
-    path.write_text(yaml.safe_dump({"scenario": scenario.name, **document}, sort_keys=False))
-    return path
+    return write_scenario(folder, {"scenario": scenario.name, **document}, "sweep.yaml")
 
 
 @pytest.fixture()
