@@ -17,8 +17,9 @@ one line per problem naming the sweep file and key; nothing is written before.
 Each case then gets a folder ``<output>/cases/<id>/`` with its own scenario
 document (``scenario.yaml``: the scenario with the case's values written in,
 standalone) and its plan (``case.json``: id, the case's name if it has one,
-values and the hash of its inputs). A case whose document the scenario loader rejects is an invalid value
-of that case, not of the sweep: it fails alone (``prepare_cases``).
+values and the hash of its inputs). A case whose document the scenario loader
+rejects is an invalid value of that case, not of the sweep: it fails alone
+(``prepare_cases``).
 """
 from __future__ import annotations
 
@@ -406,7 +407,8 @@ def _fmu_files(document: dict, path: Path, scenario_path: Path, given: dict[str,
     missing file."""
     instances = read_document(scenario_path).get("fmus")
     instances = instances if isinstance(instances, dict) else {}
-    sources = [(f"{path}: fmus.{name}", name, text, path.parent / text) for name, text in document.get("fmus", {}).items()]
+    sources = [(f"{path}: fmus.{name}", name, text, path.parent / text)
+               for name, text in document.get("fmus", {}).items()]
     sources += [(f"--fmu {name}={text}", name, text, Path(text)) for name, text in given.items()]
     files, problems = {}, []
     for where, name, text, file in sources:

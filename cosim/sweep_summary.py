@@ -92,7 +92,8 @@ def draw_figure(sweep: Sweep, frame: pd.DataFrame) -> Optional[Path]:
         ax.tick_params(axis="x", labelrotation=90)
     ax.set_xlabel(_x_label(sweep, x))
     ax.set_ylabel(axis_label(y))
-    ax.set_title(spec["title"] or f"{sweep.name}: {axis_label(y).rsplit(' [', 1)[0]} against {x}")
+    against = "case" if named else x
+    ax.set_title(spec["title"] or f"{sweep.name}: {axis_label(y).rsplit(' [', 1)[0]} against {against}")
     if group:
         ax.legend(loc="best")
     ax.grid(True, lw=0.3)

@@ -144,12 +144,14 @@ def test_a_missing_column_or_rig_parameter_or_phase_leaves_only_those_criteria_n
     outcomes = {case.id: Outcome("completed", "", 1.0) for case in sweep.cases}
     cells = score_sweep(sweep, outcomes).rows[0].cells
     for key in ("friction_estimate_error", "friction_estimate_below_half"):
-        assert cells[key].passed is None and cells[key].note == "the result with control has no column controller.mu0_est"
+        assert cells[key].passed is None
+        assert cells[key].note == "the result with control has no column controller.mu0_est"
     assert cells["ample_adhesion_torque_ratio"].note == "no friction phase with mu0 >= 0.5"
     assert cells["low_adhesion_peak_creepage"].passed and cells["speed_hold_error"].passed
     on.document["fmus"]["rig"]["path"] = str(tmp_path / "none.fmu")  # the FMU to read R_wheel etc. from is gone
     cells = score_sweep(sweep, outcomes).rows[0].cells
-    assert cells["t90_ratio_to_bound"].passed is None and "cannot read the rig's parameters" in cells["t90_ratio_to_bound"].note
+    bound = cells["t90_ratio_to_bound"]
+    assert bound.passed is None and "cannot read the rig's parameters" in bound.note
     assert cells["low_adhesion_peak_creepage"].passed
 
 

@@ -116,7 +116,8 @@ def test_named_cases_alone_need_no_grid(tmp_path, built_fmus):
     ({}, "cases", "must not be empty"),
     ({"x": [1]}, "cases.x", "expected a mapping"),
 ], ids=["unknown-key", "unknown-top-level-key", "unknown-input", "unknown-parameter", "unknown-variable",
-        "also-in-the-grid", "same-value-twice", "one-inside-the-other", "no-such-list-entry", "output", "not-inside-a-mapping",
+        "also-in-the-grid", "same-value-twice", "one-inside-the-other", "no-such-list-entry", "output",
+        "not-inside-a-mapping",
         "empty", "not-a-mapping"])
 def test_a_bad_case_name_is_one_line_naming_file_and_key(tmp_path, built_fmus, cases, key, fragment):
     from cosim.problems import ScenarioError
