@@ -234,6 +234,29 @@ class SpeedLoopParams:
         _check_positive(self, *(f.name for f in fields(self)))
 
 
+#: The default loop's bandwidth per sample rate (300 Hz at 10 kHz): the fastest loop
+#: ``speed_loop`` derives at another sample time. A discrete PI on the rig's inertia
+#: has K_p T_s / J = bandwidth x T_s: 0.19 here; at a 1 ms sample the default gains
+#: would give 1.9, a loop that rings to its torque limit.
+BANDWIDTH_PER_RATE = SPEED_LOOP_BANDWIDTH * 1e-4
+
+
+def speed_loop(sample_time: float, T_max: float, inertia: float, bandwidth: float = SPEED_LOOP_BANDWIDTH,
+               K_p: float = 0.0, K_i: float = 0.0) -> "SpeedLoopParams":
+    """The speed PI: K_p and K_i as given, or (both 0) from ``bandwidth``, at most
+    BANDWIDTH_PER_RATE / sample_time, on ``inertia`` (``speed_pi_gains``)."""
+    if bool(K_p) != bool(K_i):
+        raise ParameterError(f"speed loop gains K_p and K_i must both be given or both be 0 (derived), "
+                             f"got K_p={K_p!r}, K_i={K_i!r}")
+    if not K_p:
+        if not (math.isfinite(sample_time) and sample_time > 0):
+            raise ParameterError(f"speed loop sample_time must be > 0 s, got {sample_time!r}")
+        if bandwidth * sample_time > BANDWIDTH_PER_RATE * (1.0 + 1e-12):  # (the default loop exactly)
+            bandwidth = BANDWIDTH_PER_RATE / sample_time
+        K_p, K_i = speed_pi_gains(bandwidth, inertia)
+    return SpeedLoopParams(K_p=K_p, K_i=K_i, T_max=T_max, sample_time=sample_time)
+
+
 @dataclass(frozen=True)
 class PlantParams:
     """Everything physical about the rig: machine, mechanics and contact."""

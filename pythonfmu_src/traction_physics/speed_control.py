@@ -23,16 +23,26 @@ class SpeedController:
     def set_state(self, state) -> None:
         (self.integ,) = (float(x) for x in state)
 
-    def sample(self, omega_ref: float, omega_motor: float, limit: float | None = None) -> float:
+    def unlimited(self, omega_ref: float, omega_motor: float) -> float:
+        """The command this sample would give without any limit [N.m]."""
+        return self.params.K_p * (omega_ref - omega_motor) + self.integ
+
+    def sample(self, omega_ref: float, omega_motor: float, limit=None) -> float:
         """One sample: speed command and measured motor speed [rad/s] -> T_e* [N.m].
 
         ``limit`` [N.m], if given, replaces T_max for this sample (the re-adhesion
-        controller's command saturator); the anti-windup works against it.
+        controller's command saturator): one magnitude, or (braking, driving)
+        magnitudes; the anti-windup works against it.
         """
         p = self.params
-        T_max = p.T_max if limit is None else limit
+        if limit is None:
+            low, high = -p.T_max, p.T_max
+        elif isinstance(limit, tuple):
+            low, high = -limit[0], limit[1]
+        else:
+            low, high = -limit, limit
         error = omega_ref - omega_motor
         unlimited = p.K_p * error + self.integ
-        limited = max(-T_max, min(T_max, unlimited))
+        limited = max(low, min(high, unlimited))
         self.integ += p.K_i * p.sample_time * (error + (limited - unlimited) / p.K_p)
         return limited
