@@ -3,20 +3,24 @@ limiter (Zhao & Liang, Fig. 8 and 9; section 3.1 and 4.1).
 
 It takes what a drive measures: the phase currents and voltages (Clarke-transformed
 here) and the motor speed, and the speed command; it gives the torque command
-T_e_ref. Every ``sample_time`` (its own clock) it
+T_e_ref. Every ``sample_time`` (its own clock) it reads the measurements through an
+optional sensor model (seeded Gaussian noise, then quantisation), then by
+``method``:
 
-1. reads the measurements through an optional sensor model (seeded Gaussian
-   noise, then quantisation),
-2. runs one prediction and correction of the EKF (traction_physics.estimator),
-3. computes the torque limit of eq. 4-1, 4-2 from the estimates
-   (traction_physics.readhesion),
-4. runs the speed PI with that limit (the command saturator) and the torque PI
-   of Fig. 9 on the error to the estimated torque.
+- robust (1, the default, traction_physics.robust_controller): the rotor flux by the
+  current model, the slip by the momentum-coordinate EKF that learns the rig's
+  inertia and the torque's timing, the limit of eq. 4-1, 4-2 at a creepage target
+  read off the creep curve at the current speed with a creepage feedback past it,
+  the speed PI saturated at that limit (docs/estimator.md);
+- paper (0): the published algorithm: one prediction and correction of the EKF of
+  section 3.1 (traction_physics.estimator), the limit of eq. 4-1, 4-2 at the 10 m/s
+  optimum creepage (traction_physics.readhesion), the speed PI with that limit and
+  the torque PI of Fig. 9 on the error to the estimated torque.
 
-With ``readhesion_enabled`` false, steps 3 and 4 reduce to the plain speed PI
-(field-oriented control without re-adhesion control); the estimator still runs.
-The estimator's model parameters (``model_*``) are separate from the plant's, so
-a mismatch can be studied.
+With ``readhesion_enabled`` false the command is the plain speed PI (field-oriented
+control without re-adhesion control); the estimator still runs. The estimator's
+model parameters (``model_*``) are separate from the plant's, so a mismatch can be
+studied.
 """
 import math
 import random
@@ -24,22 +28,28 @@ import random
 from pythonfmu import Boolean, Fmi2Slave, Integer
 
 from fmu_support import FmuShell, SampleClock
+from traction_physics.adhesion_limit import ADHESION_LIMIT, NO_LIMIT, AdhesionLimitParams
 from traction_physics.clarke import abc_to_alpha_beta
 from traction_physics.estimator import EkfTuning, ExtendedKalmanFilter
-from traction_physics.parameters import (ContactParams, MachineParams, ParameterError, RigParams,
-                                         SpeedLoopParams)
+from traction_physics.parameters import (SPEED_LOOP_BANDWIDTH, ContactParams, MachineParams, ParameterError,
+                                         RigParams, SpeedLoopParams, speed_loop)
 from traction_physics.readhesion import ReadhesionParams, TorqueLimit, TorqueTrim
+from traction_physics.robust_controller import RobustController
+from traction_physics.slip_observer import SlipObserverTuning
 from traction_physics.speed_control import SpeedController
 
 _S, _M, _R, _C = SpeedLoopParams(), MachineParams(), RigParams(), ContactParams()
-_E, _A = EkfTuning(), ReadhesionParams()
+_E, _A, _O, _L = EkfTuning(), ReadhesionParams(), SlipObserverTuning(), AdhesionLimitParams()
+PAPER, ROBUST = 0, 1
 
 
 class ReadhesionController(FmuShell, Fmi2Slave):
     description = "Speed loop with EKF-based re-adhesion control for a traction motor (Zhao & Liang)"
     internal_names = ("speed_integrator", "torque_integrator", "torque_last", "sample_index",
                       "started") + tuple(
-        f"ekf_{k}" for k in range(ExtendedKalmanFilter.STATE_SIZE))
+        f"ekf_{k}" for k in range(ExtendedKalmanFilter.STATE_SIZE)) + tuple(
+        f"robust_{k}" for k in range(RobustController.STATE_SIZE)) + tuple(
+        f"last_input_{k}" for k in range(7))
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -61,10 +71,21 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         d("creepage_opt", "output", "1", "Optimum creepage for the estimated friction (Fig. 2, Table 1)", 0.0)
         d("readhesion_active", "output", "1", "True while the re-adhesion limit holds the speed loop's command",
           False, kind=Boolean)
+        d("slip_detected", "output", "1", "True while the estimated creepage exceeds the optimum creepage",
+          False, kind=Boolean)
+        d("mu0_std", "output", "1", "Standard deviation of the friction estimate (its confidence)", 0.0)
+        d("limit_reason", "output", "1", "What limits the torque command: 0 nothing, 1 the drive's T_max, "
+          "2 the adhesion limit (eq. 4-1), 3 the creepage feedback (robust method)", 0, kind=Integer)
+        d("inertia_est", "output", "kg.m2", "Inertia of the rig at the motor as the estimator has learnt it "
+          "(robust method; the model's in the paper method)", _R.J_total)
         d("readhesion_enabled", "parameter", "1", "Re-adhesion control on; off gives plain field-oriented control",
           True, kind=Boolean)
-        d("K_p", "parameter", "N.m.s/rad", "Speed PI proportional gain", _S.K_p)
-        d("K_i", "parameter", "N.m/rad", "Speed PI integral gain", _S.K_i)
+        d("method", "parameter", "1", "1 robust (default): momentum-coordinate EKF, learnt inertia and timing, "
+          "creepage feedback; 0 paper: the published EKF and limiter (docs/estimator.md)", ROBUST, kind=Integer)
+        d("speed_bandwidth", "parameter", "rad/s", "Speed-loop bandwidth the PI gains are derived from when "
+          "K_p and K_i are 0; at most 0.19/sample_time", SPEED_LOOP_BANDWIDTH)
+        d("K_p", "parameter", "N.m.s/rad", "Speed PI proportional gain (0: from speed_bandwidth)", 0.0)
+        d("K_i", "parameter", "N.m/rad", "Speed PI integral gain (0: from speed_bandwidth)", 0.0)
         d("T_max", "parameter", "N.m", "Torque command limit of the drive", _S.T_max)
         d("sample_time", "parameter", "s", "Sample time of speed loop, estimator and limiter", _S.sample_time)
         d("torque_kp", "parameter", "1", "Proportional gain of the torque PI (Fig. 9)", _A.torque_kp)
@@ -114,6 +135,17 @@ class ReadhesionController(FmuShell, Fmi2Slave):
           _E.gate_sigmas)
         d("mu0_start", "parameter", "1", "Friction the estimator assumes before it has seen slip",
           _E.mu0_start)
+        d("q_slip", "parameter", "1", "Robust EKF: process noise variance of the slip velocity per sample "
+          "[(rad/s)^2]", _O.q_slip)
+        d("q_momentum", "parameter", "1", "Robust EKF: process noise variance of the momentum speed per sample "
+          "[(rad/s)^2]; 0: from the sensor model", 0.0)
+        d("mu0_relax_time", "parameter", "s", "Robust EKF: time constant of the friction estimate's return "
+          "to mu0_start while the contact is not saturated", _O.mu0_relax_time)
+        d("force_share", "parameter", "1", "Robust limit: the optimum creepage is where the creep force "
+          "reaches this share of its peak", _L.force_share)
+        d("creepage_cap", "parameter", "1", "Robust limit: largest optimum creepage", _L.creepage_cap)
+        d("response_samples", "parameter", "1", "Robust limit: time constant of the creepage feedback, "
+          "in samples", _L.response_samples)
 
     def _declare_sensor_model(self):
         d = self._declare
@@ -126,7 +158,8 @@ class ReadhesionController(FmuShell, Fmi2Slave):
 
     # ---- set-up ---------------------------------------------------------------------
     def _start(self):
-        speed = SpeedLoopParams(K_p=self.K_p, K_i=self.K_i, T_max=self.T_max, sample_time=self.sample_time)
+        if self.method not in (PAPER, ROBUST):
+            raise ParameterError(f"parameter method must be {PAPER} (paper) or {ROBUST} (robust), got {self.method!r}")
         readhesion = ReadhesionParams(reference_speed=self.reference_speed, torque_kp=self.torque_kp,
                                       torque_ki=self.torque_ki, torque_rate=self.torque_rate,
                                       sample_time=self.sample_time)
@@ -135,6 +168,7 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         model_rig = RigParams(*(getattr(self, f"model_{n}") for n in
                                 ("R_wheel", "R_roller", "gear_ratio", "J_motor", "J_wheel", "J_roller", "F_N")))
         model_contact = ContactParams(*(getattr(self, f"model_{n}") for n in ("G", "a", "b", "C11")))
+        speed = speed_loop(self.sample_time, self.T_max, model_rig.J_total, self.speed_bandwidth, self.K_p, self.K_i)
         self._check_sensor_model()
         r_current = self.r_current or max(self.noise_current**2 + self.quantum_current**2 / 12, 1e-2)
         r_speed = self.r_speed or max(self.noise_speed**2 + self.quantum_speed**2 / 12, 1e-6)
@@ -154,6 +188,23 @@ class ReadhesionController(FmuShell, Fmi2Slave):
                                   self.quantum_current, self.quantum_speed))  # else ideal sensors
         self._started_filter = False
         self.T_e_limit = speed.T_max
+        q_momentum = self.q_momentum or max(self.noise_current**2 * 1e-4, 1e-8)
+        observer = SlipObserverTuning(q_momentum=q_momentum, q_slip=self.q_slip, r_speed=r_speed,
+                                      mu0_start=self.mu0_start, mu0_relax_time=self.mu0_relax_time)
+        limit = AdhesionLimitParams(force_share=self.force_share, creepage_cap=self.creepage_cap,
+                                    response_samples=self.response_samples)
+        self._robust = RobustController(model_machine, model_rig, model_contact, speed, observer, limit)
+        self._last_inputs = None
+        self._initial_outputs(model_rig)
+
+    def _initial_outputs(self, rig: RigParams):
+        """The estimates' values before the first sample: the friction prior, no slip."""
+        self.inertia_est = rig.J_total
+        self.mu0_est, self.mu0_std = self.mu0_start, self._robust.observer.tuning.mu0_std
+        self.omega_roller_est = self.omega_motor * rig.R_wheel / (rig.gear_ratio * rig.R_roller)
+        surface_speed = self.omega_motor * rig.R_wheel / rig.gear_ratio
+        self.creepage_opt = self._robust.limiter.target(surface_speed, self.mu0_start)[0] \
+            if self.method == ROBUST else self._limit.gamma_opt(self.mu0_start)
 
     def _check_sensor_model(self):
         for name in ("noise_current", "noise_voltage", "noise_speed", "quantum_current", "quantum_speed"):
@@ -178,6 +229,9 @@ class ReadhesionController(FmuShell, Fmi2Slave):
     def _sample(self):
         i_abc, u_abc = (self.i_a, self.i_b, self.i_c), (self.u_a, self.u_b, self.u_c)
         omega = self.omega_motor
+        inputs = (omega, *i_abc, *u_abc)
+        fresh = inputs != self._last_inputs  # the same inputs again: the plant did not step
+        self._last_inputs = inputs
         if self._sensor_model:
             m = self._measure
             i_abc = [m(i, self.noise_current, self.quantum_current) for i in i_abc]
@@ -185,6 +239,9 @@ class ReadhesionController(FmuShell, Fmi2Slave):
             omega = m(omega, self.noise_speed, self.quantum_speed)
         i_alpha, i_beta = abc_to_alpha_beta(*i_abc)
         u_alpha, u_beta = abc_to_alpha_beta(*u_abc)
+        if self.method == ROBUST:
+            self._sample_robust(omega, i_alpha, i_beta, u_alpha, u_beta, fresh)
+            return
         ekf = self._ekf
         if not self._started_filter:  # the drive magnetised the machine: steady-state flux L_m i
             ekf.start(i_alpha, i_beta, self._L_m * i_alpha, self._L_m * i_beta, omega)
@@ -195,7 +252,24 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         est = ekf.estimates(i_alpha, i_beta)
         self.T_e_est, self.creepage_est, self.creep_force_est = est.T_e, est.creepage, est.creep_force
         self.mu_est, self.mu0_est, self.omega_roller_est = est.mu, est.mu0, est.omega_roller
+        self.mu0_std = math.sqrt(max(ekf.P.item(7, 7), 0.0))
         self.T_e_ref = self._command(est, omega)
+        self.slip_detected = bool(abs(est.creepage) > self.creepage_opt)
+        self.limit_reason = ADHESION_LIMIT if self.readhesion_active else NO_LIMIT
+
+    def _sample_robust(self, omega, i_alpha, i_beta, u_alpha, u_beta, fresh):
+        decision = self._robust.sample(self.omega_ref, omega, i_alpha, i_beta, u_alpha, u_beta, fresh,
+                                       self.readhesion_enabled)
+        est, limit = decision.estimates, decision.limit
+        self.T_e_ref, self.T_e_est = decision.command, decision.torque
+        self.creepage_est, self.creep_force_est = est.creepage, est.creep_force
+        self.mu_est, self.mu0_est, self.mu0_std, self.omega_roller_est = est.mu, est.mu0, est.mu0_std, est.omega_roller
+        self.inertia_est = est.inertia
+        self.creepage_opt = limit.creepage_target
+        self.T_e_limit = limit.negative if decision.command < 0 else limit.positive
+        self.readhesion_active = decision.limited
+        self.limit_reason = limit.reason
+        self.slip_detected = bool(abs(est.creepage) > limit.creepage_target)
 
     def _command(self, est, omega):
         """Speed PI, saturated at the re-adhesion limit, then the torque PI (Fig. 9)."""
@@ -205,29 +279,36 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         T_limit, _, self.creepage_opt = self._limit.limit(est.mu, est.mu0, est.creepage,
                                                           est.creep_force)  # eq. 4-1, 4-2
         self.T_e_limit = min(T_limit, self.T_max)
-        unlimited = speed.params.K_p * (self.omega_ref - omega) + speed.integ
+        unlimited = speed.unlimited(self.omega_ref, omega)
         command = speed.sample(self.omega_ref, omega, limit=self.T_e_limit)  # command saturator
         self.readhesion_active = bool(abs(unlimited) > self.T_e_limit)
         return self._trim.sample(command, est.T_e, self.T_e_limit)
 
     # ---- FMU state ------------------------------------------------------------------
     def _internal_state(self):
+        last = self._last_inputs if self._last_inputs is not None else (math.nan,) * 7
         return [self._speed.integ, self._trim.integ, self._trim.last, self._clock.next_index,
-                float(self._started_filter), *self._ekf.get_state()]
+                float(self._started_filter), *self._ekf.get_state(), *self._robust.get_state(), *last]
 
     def _internal_state_finite(self):
-        return math.isfinite(self._speed.integ + self._trim.integ + self._trim.last) and self._ekf.is_finite()
+        return (math.isfinite(self._speed.integ + self._trim.integ + self._trim.last) and self._ekf.is_finite()
+                and self._robust.is_finite())
 
     def _restore_internal_state(self, values):
         self._speed.integ, self._trim.integ, self._trim.last = values[0], values[1], values[2]
         self._clock.next_index = int(values[3])
         self._started_filter = bool(values[4])
-        self._ekf.set_state(values[5:])
+        n = 5 + ExtendedKalmanFilter.STATE_SIZE
+        self._ekf.set_state(values[5:n])
+        self._robust.set_state(values[n:n + RobustController.STATE_SIZE])
+        last = tuple(values[n + RobustController.STATE_SIZE:])
+        self._last_inputs = None if math.isnan(last[0]) else last
 
     def _extra_state(self):
         version, internal, gauss_next = self._rng.getstate()
-        return [version, list(internal), gauss_next]
+        return [version, list(internal), gauss_next, self._robust.extras()]
 
     def _restore_extra_state(self, value):
-        version, internal, gauss_next = value
+        version, internal, gauss_next, robust = value
         self._rng.setstate((version, tuple(internal), gauss_next))
+        self._robust.restore_extras(robust)

@@ -51,8 +51,8 @@ class LoadedFmu:
                 self.fmu.setBoolean([self.vr[name]], [bool(value)])
 
     def get(self, *names):
-        return [self.fmu.getReal([self.vr[n]])[0] if self.types[n] == "Real"
-                else self.fmu.getBoolean([self.vr[n]])[0] for n in names]
+        getters = {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger, "Boolean": self.fmu.getBoolean}
+        return [getters[self.types[n]]([self.vr[n]])[0] for n in names]
 
     def step(self, h):
         """One doStep; returns the fmi2Status (0 ok) instead of raising."""

@@ -8,7 +8,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from cosim.fmu_build import FMU_NAMES, FmuSource, build, built_digest, default_source_dir
-from traction_physics.parameters import (ContactParams, FocParams, MachineParams, RigParams,
+from traction_physics.parameters import (ContactParams, FocParams, MachineParams, RigParams, speed_loop,
                                          SpeedLoopParams)
 from scenario_util import copy_fmu_sources
 from traction_physics.polach import TABLE1
@@ -59,8 +59,14 @@ def test_parameter_start_values_are_the_documented_parameter_set(built_fmus):
         assert float(rig[name]) == getattr(dry, name)
     ctrl = _starts(built_fmus["ReadhesionController"])
     s = SpeedLoopParams()
-    for name in ("K_p", "K_i", "T_max", "sample_time"):
+    for name in ("T_max", "sample_time"):
         assert float(ctrl[name]) == getattr(s, name)
+    # K_p, K_i 0: derived from speed_bandwidth on the model's inertia, at the default sample
+    # time the documented gains
+    assert float(ctrl["K_p"]) == float(ctrl["K_i"]) == 0.0
+    derived = speed_loop(float(ctrl["sample_time"]), float(ctrl["T_max"]), r.J_total,
+                         float(ctrl["speed_bandwidth"]))
+    assert (derived.K_p, derived.K_i) == (s.K_p, s.K_i)
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)

@@ -68,7 +68,7 @@ def test_libcosim_runs_the_controller_alone_from_a_libcosim_scenario_as_our_mast
     theirs = run_in_libcosim(tmp_path / "osp", 0.01)
     results = compare_frames(ours, theirs, LIBCOSIM, ["controller.T_e_ref", "controller.*_est",
                                                       "controller.T_e_limit"])
-    assert len(results) == 8
+    assert len(results) == 9  # T_e_ref, T_e_limit and the seven estimates (inertia_est among them)
     assert all(r.passed for r in results), [r for r in results if not r.passed]
     assert ours["controller.T_e_ref"].abs().max() > 100.0  # the case does something
 
