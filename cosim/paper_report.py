@@ -2,9 +2,11 @@
 
 Fig. 2 comes from the Polach model itself; Figs. 4-7 (estimates against truth)
 from the run without re-adhesion control, as in the paper's section 3; Figs.
-10-14 compare the two runs (the study draws them whole; here they are zoomed on
-the first low-adhesion step, where the slip happens). Every number in the
-report is computed from the result tables by ``cosim.metrics``.
+10-14 compare the runs (the study draws them whole; here they are zoomed on the
+first low-adhesion step, where the slip happens): without control, with the
+robust controller and, when given, with the paper's published one. A figure of
+the robust controller's own outputs at that step shows why it acts. Every number
+in the report is computed from the result tables by ``cosim.metrics``.
 """
 from __future__ import annotations
 
@@ -125,13 +127,57 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def write(without: pd.DataFrame, with_control: pd.DataFrame, out_dir: Path) -> Path:
-    """All figures and report.md in ``out_dir``; returns the report's path."""
+def controller_figure(frame: pd.DataFrame, path: Path, zoom: tuple[float, float]) -> Path:
+    """Why the controller acts at a slip: the torque command and its limit with the reason,
+    the creepage (true, estimated, the target), the friction estimate with its standard
+    deviation, over the zoom."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True, constrained_layout=True)
+    near = (frame["time"] >= zoom[0]) & (frame["time"] <= zoom[1])
+    f = frame[near]
+    t = 1000 * (f["time"] - zoom[0])
+    axes[0].plot(t, f["motor.T_e"], label="T_e (motor)")
+    axes[0].plot(t, f["controller.T_e_ref"], label="T_e_ref (command)")
+    axes[0].plot(t, f["controller.T_e_limit"], ls="--", label="T_e_limit")
+    reason = axes[0].twinx()
+    reason.step(t, f["controller.limit_reason"], where="post", color="grey", lw=0.8)
+    reason.set_yticks([0, 1, 2, 3], ["none", "drive", "adhesion", "creepage"])
+    reason.set_ylim(-0.5, 6)
+    axes[0].set_ylabel("torque [N.m]")
+    axes[0].set_title("torque, its limit and what limits it (grey, right axis)")
+    axes[1].plot(t, 100 * f["rig.creepage"], label="true")
+    axes[1].plot(t, 100 * f["controller.creepage_est"], ls="--", label="estimated")
+    axes[1].plot(t, -100 * f["controller.creepage_opt"], ls=":", label="target (driving)")
+    axes[1].fill_between(t, -100 * f["controller.creepage_opt"], 100 * f["controller.creepage_opt"],
+                         color="grey", alpha=0.1)
+    axes[1].set_ylabel("creepage [%]")
+    axes[1].set_title("creepage; shaded where the estimate counts as adhesion, slip_detected outside")
+    axes[2].plot(t, f["rig.mu0"], label="true mu0")
+    axes[2].plot(t, f["controller.mu0_est"], label="estimated mu0")
+    axes[2].fill_between(t, f["controller.mu0_est"] - f["controller.mu0_std"],
+                         f["controller.mu0_est"] + f["controller.mu0_std"], alpha=0.2, label="+- one std")
+    axes[2].set_ylabel("friction coefficient [1]")
+    axes[2].set_xlabel(f"time after {zoom[0]:g} s [ms]")
+    axes[2].set_title("friction estimate and its confidence")
+    for ax in axes:
+        ax.grid(True, lw=0.3)
+        ax.legend(loc="best", fontsize=8)
+    fig.suptitle(f"The robust controller at the speed step at {zoom[0]:g} s (mu0 = 0.06): why it acts")
+    return _save(fig, path)
+
+
+def write(without: pd.DataFrame, with_control: pd.DataFrame, out_dir: Path,
+          published: pd.DataFrame | None = None) -> Path:
+    """All figures and report.md in ``out_dir``; returns the report's path. ``published``:
+    the run with the paper's own algorithm (method 0), if there is one."""
     out_dir = Path(out_dir)
     low_steps = [s for s in metrics.command_steps(without)
                  if (metrics.phase_of(without, s) or (0, 0, 1))[2] == 0.06]
     zoom = (low_steps[0], low_steps[0] + 0.012) if low_steps else (2.5, 2.512)
-    frames = {"without re-adhesion control": without, "with re-adhesion control": with_control}
+    frames = {"without re-adhesion control": without}
+    if published is not None:
+        frames["the paper's controller"] = published
+    frames["robust controller"] = with_control
     figures = [figure_2(out_dir / "fig02-creep-curves.png")]
     for spec in ESTIMATES:
         figures.append(estimate_figure(without, spec, out_dir / f"fig{spec[0]:02d}-estimate-{spec[1].split('.')[1]}.png",
@@ -140,12 +186,15 @@ def write(without: pd.DataFrame, with_control: pd.DataFrame, out_dir: Path) -> P
         figures.append(comparison_zoom(frames, spec, out_dir / f"fig{spec[0]}-zoom-{spec[1].split('.')[1]}.png",
                                        zoom))
     figures.append(creepage_force_plane(frames, out_dir / "fig14-low-phase-plane.png"))
+    if "controller.limit_reason" in with_control:
+        figures.append(controller_figure(with_control, out_dir / "fig15-robust-controller.png",
+                                         (zoom[0], zoom[0] + 0.006)))
     report = out_dir / "report.md"
-    report.write_text(_markdown(without, with_control, figures, out_dir))
+    report.write_text(_markdown(without, with_control, figures, out_dir, published))
     return report
 
 
-def _markdown(without, with_control, figures, out_dir) -> str:
+def _markdown(without, with_control, figures, out_dir, published=None) -> str:
     e = metrics.estimation_errors(without)
     lines = ["# Zhao & Liang reproduced: headline numbers", "",
              "Computed from `results/paper-without-controller.csv` and `results/paper-with-controller.csv` "
@@ -159,21 +208,26 @@ def _markdown(without, with_control, figures, out_dir) -> str:
              "| end of episode [s] | mu0 | true mu | estimated mu | error |", "|---|---|---|---|---|"]
     for t, mu0, mu, est in metrics.mu_at_episode_ends(without):
         lines.append(f"| {t:.4f} | {mu0:g} | {mu:.4f} | {est:.4f} | {100 * (est - mu) / mu:+.1f} % |")
+    runs = {"without control": without}
+    if published is not None:
+        runs["paper's controller"] = published
+    runs["robust controller"] = with_control
     lines += ["", "## Re-adhesion control (section 4)", "",
-              "| friction phase | peak creepage without control | with control |", "|---|---|---|"]
-    for (mu0, peak_wo), (_, peak_w) in zip(metrics.peak_creepage(without), metrics.peak_creepage(with_control)):
-        lines.append(f"| mu0 = {mu0:g} | {100 * peak_wo:.2f} % | {100 * peak_w:.2f} % |")
-    lines += ["", "Roller response to the speed steps in the low phase (mu0 = 0.06):", "",
-              "| step at [s] | t90 without | t90 with | physical bound | mean used adhesion without | with |",
-              "|---|---|---|---|---|---|"]
+              "| friction phase | " + " | ".join(f"peak creepage, {name}" for name in runs) + " |",
+              "|---|" + "---|" * len(runs)]
+    peaks = [metrics.peak_creepage(frame) for frame in runs.values()]
+    for row in zip(*peaks):
+        lines.append(f"| mu0 = {row[0][0]:g} | " + " | ".join(f"{100 * peak:.2f} %" for _, peak in row) + " |")
+    lines += ["", "Roller response to the speed steps in the low phase (mu0 = 0.06), t90 and mean used adhesion:",
+              "", "| step at [s] | physical bound | " + " | ".join(runs) + " |", "|---|---|" + "---|" * len(runs)]
     for s in metrics.command_steps(without):
         phase = metrics.phase_of(without, s)
         if phase is None or phase[2] != 0.06:
             continue
-        a, b = metrics.roller_step_response(without, s), metrics.roller_step_response(with_control, s)
         bound = metrics.fastest_roller_t90(math.pi, 0.06)
-        lines.append(f"| {s:g} | {1000 * a.t90:.2f} ms | {1000 * b.t90:.2f} ms | {1000 * bound:.2f} ms | "
-                     f"{a.mean_adhesion:.4f} | {b.mean_adhesion:.4f} |")
+        cells = [metrics.roller_step_response(frame, s) for frame in runs.values()]
+        lines.append(f"| {s:g} | {1000 * bound:.2f} ms | " + " | ".join(
+            f"{1000 * r.t90:.2f} ms, {r.mean_adhesion:.4f}" for r in cells) + " |")
     lines += ["", "The bound: the roller accelerates at most at 2 R_roller mu0 F_N / J_roller; "
               "the uncontrolled drive already reaches it (docs/paper-results.md).", "", "## Figures", ""]
     for f in figures:

@@ -19,7 +19,7 @@ from typing import Optional
 
 import pandas as pd
 
-from .scorecard_criteria import COLUMNS, CRITERIA, DEFAULT_CONTROL, Criterion, NotEvaluated, settings_for
+from .scorecard_criteria import COLUMNS, CRITERIA, DEFAULT_CONTROL, Criterion, NotEvaluated, Vacuous, settings_for
 from .sweep import Sweep
 from .sweep_runner import NOT_RUN, Outcome
 
@@ -161,6 +161,8 @@ def _cell(criterion: Criterion, settings: dict, on, off, rig) -> Cell:
         return Cell(math.nan, limit, None, rig)
     try:
         value = float(criterion.measure(on, off if criterion.compares else None, rig, settings))
+    except Vacuous as why:
+        return Cell(math.nan, limit, True, str(why))
     except NotEvaluated as why:
         return Cell(math.nan, limit, None, str(why))
     except (ArithmeticError, LookupError, ValueError) as exc:  # a malformed table

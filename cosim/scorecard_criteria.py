@@ -5,8 +5,10 @@ A criterion measures a named case's run with control (``on``), for some against 
 case's run without control (``off``), with ``cosim.metrics``; its settings are its ``limit``
 and the settings of its definition (``mu0_max``, say). The limits are data of the sweep file
 (``scorecard.criteria``, with ``scorecard.cases`` replacing them for a case), never constants
-here; the settings' defaults below are the definitions of docs/robustness.md. A run that has
-nothing to measure (no low-adhesion phase, no slip episode) raises ``NotEvaluated`` with why.
+here; the settings' defaults below are the definitions of docs/robustness.md. A criterion
+that is about every one of something the run has none of (no slip episode, no
+adhesion-limited step) holds: ``Vacuous`` says why; a run with nothing to measure at all (no
+low-adhesion phase, no speed step) raises ``NotEvaluated`` with why.
 """
 from __future__ import annotations
 
@@ -23,6 +25,10 @@ DEFAULT_CONTROL = "controller.readhesion_enabled"
 
 class NotEvaluated(Exception):
     """Why a criterion has no value for a case."""
+
+
+class Vacuous(NotEvaluated):
+    """A criterion over every one of something the run has none of: it holds, and this says why."""
 
 
 @dataclass(frozen=True)
@@ -102,8 +108,10 @@ def _t90_ratio_to_bound(on, off, rig, settings) -> float:
         bound = metrics.fastest_roller_t90_in(on, step, rig)
         if math.isfinite(bound) and bound >= settings["adhesion_limited"] * t_off:
             ratios.append(_ratio(t_on, bound))
-    return _worst(ratios, f"no adhesion-limited step (bound >= {settings['adhesion_limited']:g} x t90 "
-                          f"without control)")
+    if not ratios:
+        raise Vacuous(f"holds: no adhesion-limited step (bound >= {settings['adhesion_limited']:g} x t90 "
+                      f"without control)")
+    return _worst(ratios, "no adhesion-limited step that either run makes 90 % of")
 
 
 def _speed_hold_error(on, off, rig, settings) -> float:
@@ -113,7 +121,7 @@ def _speed_hold_error(on, off, rig, settings) -> float:
 def _friction_estimate_error(on, off, rig, settings) -> float:
     threshold = settings["slip_threshold"]
     if not metrics.slip_episodes(on, threshold):
-        raise NotEvaluated(f"no slip episode (|creepage| > {threshold:g})")
+        raise Vacuous(f"holds: no slip episode (|creepage| > {threshold:g})")
     return metrics.friction_estimate_at_episode_ends(on, threshold)
 
 

@@ -23,7 +23,8 @@ STUDY_SCHEMA = {
         "figures": {"type": "array", "items": {"type": "object"}},
         "report": {"type": "object", "additionalProperties": False, "required": ["kind", "folder"],
                    "properties": {"kind": {"enum": ["paper"]}, "folder": {"type": "string"},
-                                  "without": {"type": "string"}, "with": {"type": "string"}}},
+                                  "without": {"type": "string"}, "with": {"type": "string"},
+                                  "published": {"type": "string"}}},
     },
 }
 
@@ -106,11 +107,13 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
     if report:
         from . import paper_report
 
-        missing = [k for k in ("without", "with") if report.get(k) not in frames]
+        missing = [k for k in ("without", "with", "published")
+                   if (k != "published" or k in report) and report.get(k) not in frames]
         if missing:
             raise InputError(f"{path}: report.{missing[0]}: must name one of the runs "
                              f"({', '.join(frames)})")
         written = paper_report.write(frames[report["without"]], frames[report["with"]],
-                                     (path.parent / report["folder"]).resolve())
+                                     (path.parent / report["folder"]).resolve(),
+                                     frames.get(report.get("published")))
         echo(f"  report {written}")
     return True

@@ -2,7 +2,8 @@ name: paper-with-controller
 description: >
   Zhao & Liang, section 4.2, field-oriented control with the re-adhesion controller: speed command eq. 3-10,
   friction eq. 3-11 with the Table 1 parameters (Polach's reading) switching with it,
-  rotor flux 5 Wb. Re-adhesion control on.
+  rotor flux 5 Wb. Re-adhesion control on, the robust method (the controller's default,
+  docs/estimator.md); paper-method.yaml runs the published algorithm.
 start_time: 0.0
 stop_time: 3.5
 algorithm: gauss-seidel

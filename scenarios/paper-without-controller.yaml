@@ -2,7 +2,8 @@ name: paper-without-controller
 description: >
   Zhao & Liang, section 4.2, plain field-oriented control: speed command eq. 3-10,
   friction eq. 3-11 with the Table 1 parameters (Polach's reading) switching with it,
-  rotor flux 5 Wb. Re-adhesion control off.
+  rotor flux 5 Wb. Re-adhesion control off; the estimator is the paper's EKF (method 0), whose
+  estimates are the section 3 results (Fig. 4 to 7).
 start_time: 0.0
 stop_time: 3.5
 algorithm: gauss-seidel
@@ -12,7 +13,7 @@ fmus:
     path: ../fmus/ReadhesionController.fmu
     build: ReadhesionController
     step: 1.0e-4
-    parameters: {readhesion_enabled: false}
+    parameters: {readhesion_enabled: false, method: 0}
   motor:
     path: ../fmus/TractionMotor.fmu
     build: TractionMotor

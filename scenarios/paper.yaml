@@ -1,9 +1,11 @@
 name: paper
 description: >
-  The main job: the paper scenario (Zhao & Liang, eq. 3-10, 3-11, Table 1) without and
-  with re-adhesion control, and the paper's comparison figures (Fig. 10 to 14).
+  The main job: the paper scenario (Zhao & Liang, eq. 3-10, 3-11, Table 1) without
+  re-adhesion control, with the paper's published controller and with the robust one
+  (the controller FMU's default), and the paper's comparison figures (Fig. 10 to 14).
 runs:
   without controller: paper-without-controller.yaml
+  paper's method: paper-method.yaml
   with controller: paper-with-controller.yaml
 figures:
   - file: ../results/paper/fig10-wheel-speed.png
@@ -35,3 +37,4 @@ report:
   folder: ../results/paper
   without: without controller
   with: with controller
+  published: paper's method

@@ -1,19 +1,17 @@
 """The paper scenario, end to end: estimation (section 3) and re-adhesion control (section 4).
 
-Runs scenarios/paper.yaml once (both scenarios, figures and report) in a scratch
-copy of the project. Targets the project does not meet yet are strict xfails that
-state the measured value: they fail the suite if the behaviour changes either way.
+Runs scenarios/paper.yaml once (its three scenarios: without control, the paper's own
+controller, the robust one; figures and report) in a scratch copy of the project.
+Claims of the paper that cannot hold at the rig's speed are strict xfails that state the
+measured value and the bound: they fail the suite if the behaviour changes either way.
+The robustness of the controller beyond the paper's setting is tests/test_robustness_cases.py.
 """
 import math
-import shutil
-import subprocess
-import sys
 
 import pandas as pd
 import pytest
 
 from cosim import metrics
-from scenario_util import PROJECT
 
 LOW = 0.06
 CAPACITY_LOW = 112.0  # N.m at the motor that mu0 = 0.06 carries without slip (docs/parameters.md)
@@ -23,7 +21,8 @@ CAPACITY_LOW = 112.0  # N.m at the motor that mu0 = 0.06 carries without slip (d
 def paper(paper_study):
     results = paper_study
     return {"without": pd.read_csv(results / "paper-without-controller.csv"),
-            "with": pd.read_csv(results / "paper-with-controller.csv"), "folder": results / "paper"}
+            "with": pd.read_csv(results / "paper-with-controller.csv"),
+            "published": pd.read_csv(results / "paper-method.csv"), "folder": results / "paper"}
 
 
 def low_phase(frame):
@@ -63,25 +62,29 @@ def test_without_control_low_adhesion_creepage_reaches_30_percent(paper):
 
 
 def test_the_drive_asks_for_more_torque_than_low_adhesion_carries(paper):
-    for frame in (paper["without"], paper["with"]):
+    for frame in (paper["without"], paper["with"], paper["published"]):
         part = metrics.in_phase(frame, low_phase(frame))
         assert part["controller.T_e_ref"].abs().max() > 3 * CAPACITY_LOW
 
 
 def test_control_cuts_the_low_phase_peak_creepage_by_at_least_four(paper):
-    peaks = [dict(metrics.peak_creepage(paper[k]))[LOW] for k in ("without", "with")]
-    assert peaks[1] < peaks[0] / 4  # measured 40.1 % -> 7.75 %
+    for key in ("with", "published"):
+        peaks = [dict(metrics.peak_creepage(paper[k]))[LOW] for k in ("without", key)]
+        assert peaks[1] < peaks[0] / 4  # measured 40.1 % -> 5.1 % (robust), 7.75 % (the paper's)
 
 
-@pytest.mark.xfail(strict=True, reason="measured 7.75 %: the limit falls only once the estimator has "
-                                       "learnt mu0 = 0.06 from the slip itself (docs/paper-results.md)")
-def test_with_control_low_phase_peak_creepage_is_at_most_6_percent(paper):
-    assert dict(metrics.peak_creepage(paper["with"]))[LOW] <= 0.06
+def test_with_control_low_phase_peak_creepage_is_at_most_the_papers_5_5_percent(paper):
+    assert dict(metrics.peak_creepage(paper["with"]))[LOW] <= 0.055  # measured 5.1 %
+
+
+def test_the_papers_controller_as_published_holds_the_low_phase_creepage_to_7_75_percent(paper):
+    # the reproduction of the published algorithm (method 0), unchanged by the robust one
+    assert dict(metrics.peak_creepage(paper["published"]))[LOW] == pytest.approx(0.0775, abs=0.001)
 
 
 def test_the_roller_cannot_follow_faster_than_the_creep_force_allows(paper):
     bound = metrics.fastest_roller_t90(math.pi, LOW)
-    for key in ("without", "with"):
+    for key in ("without", "with", "published"):
         for s in low_steps(paper[key]):
             assert metrics.roller_step_response(paper[key], s).t90 >= bound * 0.999
     # the drive without control already comes within 3 % of that bound
@@ -90,7 +93,7 @@ def test_the_roller_cannot_follow_faster_than_the_creep_force_allows(paper):
 
 
 @pytest.mark.xfail(strict=True, reason="the uncontrolled drive is already at the physical bound "
-                                       "(3.6 ms against 3.51 ms); with control 3.7 / 3.8 ms")
+                                       "(3.6 ms against 3.51 ms); with control 3.7 to 4.0 ms")
 def test_with_control_the_roller_reaches_each_low_phase_command_sooner(paper):
     for s in low_steps(paper["with"]):
         assert (metrics.roller_step_response(paper["with"], s).t90
@@ -98,7 +101,7 @@ def test_with_control_the_roller_reaches_each_low_phase_command_sooner(paper):
 
 
 @pytest.mark.xfail(strict=True, reason="at the rig's 0.26 m/s the creep curve is flat past its "
-                                       "optimum: measured 0.0575 without, 0.0574 / 0.0554 with")
+                                       "optimum: measured 0.0575 without, 0.052 to 0.057 with")
 def test_with_control_the_mean_used_adhesion_during_low_phase_accelerations_is_higher(paper):
     for s in low_steps(paper["with"]):
         assert (metrics.roller_step_response(paper["with"], s).mean_adhesion
@@ -108,42 +111,10 @@ def test_with_control_the_mean_used_adhesion_during_low_phase_accelerations_is_h
 def test_report_and_figures_are_written(paper):
     folder = paper["folder"]
     report = (folder / "report.md").read_text()
-    assert "peak creepage without control" in report and "t90" in report
+    assert "peak creepage, without control" in report and "peak creepage, robust controller" in report
+    assert "paper's controller" in report and "t90" in report
     for name in ("fig02-creep-curves.png", "fig04-estimate-T_e_est.png", "fig07-estimate-mu_est.png",
-                 "fig12-zoom-creepage.png", "fig14-low-phase-plane.png", "fig10-wheel-speed.png"):
+                 "fig12-zoom-creepage.png", "fig14-low-phase-plane.png", "fig15-robust-controller.png",
+                 "fig10-wheel-speed.png"):
         assert (folder / name).stat().st_size > 10_000, name
         assert name in report or name.startswith("fig10-wheel")
-
-
-# ---- robustness: the control result under noise and model mismatch (long runs) ----------
-
-NOISE = ["controller.noise_current=0.1", "controller.quantum_current=0.05", "controller.noise_voltage=1.0",
-         "controller.noise_speed=0.01", "controller.quantum_speed=0.001"]
-MISMATCH_UP = ["controller.model_F_N=5500", "controller.model_J_motor=0.0165",
-               "controller.model_J_wheel=0.9845", "controller.model_J_roller=0.9845"]
-
-
-def run_with_control(tmp_path, settings):
-    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
-    out = tmp_path / "run.csv"
-    args = [sys.executable, "-m", "cosim.cli", "run", "--quiet", "--out", str(out),
-            str(tmp_path / "scenarios" / "paper-with-controller.yaml")]
-    for s in settings:
-        args += ["--set", s]
-    assert subprocess.run(args, capture_output=True).returncode == 0
-    return pd.read_csv(out)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("settings", [
-    pytest.param(NOISE, id="measurement-noise", marks=pytest.mark.xfail(
-        strict=True, reason="with measurement noise the estimator loses mu0 in the wet phase "
-                            "(docs/estimator.md)")),
-    pytest.param(MISMATCH_UP, id="normal-force-and-inertia-10-percent-off", marks=pytest.mark.xfail(
-        strict=True, reason="a 10 % error in the assumed inertias moves the force estimate by "
-                            "hundreds of N during hard accelerations (docs/estimator.md)")),
-])
-def test_control_result_holds(tmp_path, settings):
-    frame = run_with_control(tmp_path, settings)
-    assert dict(metrics.peak_creepage(frame))[LOW] <= 0.06
-    assert abs(frame["controller.mu0_est"].iloc[-1] - LOW) <= 0.15 * LOW

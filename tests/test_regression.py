@@ -36,7 +36,7 @@ def test_plant_step_matches_its_reference(built_fmus, tmp_path):
     assert "6 of 6 signals pass" in result.stdout
 
 
-@pytest.mark.parametrize("name", ["paper-without-controller", "paper-with-controller"])
+@pytest.mark.parametrize("name", ["paper-without-controller", "paper-with-controller", "paper-method"])
 def test_paper_scenarios_match_their_references(paper_study, name, tmp_path):
     # the fresh run decimated as the reference was, so both sample the same instants
     _, interval = regenerate.REFERENCES[f"{name}.csv"]

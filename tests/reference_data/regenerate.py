@@ -26,6 +26,7 @@ REFERENCES = {
     "plant-step.csv": ("plant-step.yaml", 1e-4),
     "paper-without-controller.csv": ("paper-without-controller.yaml", 2e-3),
     "paper-with-controller.csv": ("paper-with-controller.yaml", 2e-3),
+    "paper-method.csv": ("paper-method.yaml", 2e-3),
 }
 
 
