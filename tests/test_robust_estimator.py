@@ -213,6 +213,56 @@ def test_at_zero_torque_a_phantom_slip_decays_and_the_friction_returns_to_its_pr
     assert obs.x[2] > 0.3
 
 
+def test_at_idle_torque_a_lasting_speed_offset_moves_the_momentum_speed_not_the_slip():
+    """The torque model got a transient wrong: the speed runs 0.05 rad/s (50 standard
+    deviations of the measurement) above the momentum speed at zero torque. A wheel
+    without torque cannot hold a slip, so the offset is the momentum's: the slip estimate
+    stays near zero instead of growing with every sample."""
+    obs = observer(r_speed=1e-6)
+    for _ in range(300):  # 30 ms at rest: the filter's variances settle
+        obs.predict(0.0, H, 0.0, 0.0)
+        obs.update(6.0)
+    worst = 0.0
+    for _ in range(200):  # 20 ms at zero torque, the speed 0.05 rad/s off
+        obs.predict(0.0, H, 0.0, 0.0)
+        obs.update(6.05)
+        worst = max(worst, abs(obs.estimates().creepage))
+    assert worst < 1e-3  # taken for slip, the offset reads as 4.7 % creepage
+    assert float(obs.x[0]) == pytest.approx(6.05, abs=1e-3)
+
+
+def test_a_driven_miss_is_still_taken_for_slip():
+    """The same offset while the wheel is driven at 300 N.m raises the slip's variance
+    (the friction moved), not the momentum's: the momentum speed keeps its model."""
+    obs = observer(r_speed=1e-6)
+    gain = H * 300.0 / R.J_total
+    obs.predict(gain, H, 0.0, 300.0)
+    before = obs.P.copy()
+    obs._history.clear()  # the gate alone, not the onset test's window
+    obs._correct(float(obs.x[0]) + 0.05)
+    assert obs.P[0, 0] <= before[0, 0]
+
+
+def test_a_refit_keeps_at_least_refit_std_of_its_friction_as_uncertainty(monkeypatch):
+    """Noise-free samples fix the fit's curvature to a few per mille of mu0; the variance the
+    refit starts its replay from is still refit_std of the friction (the samples after it
+    narrow it as far as they can)."""
+    started = []
+    replay = SlipObserver._replay
+
+    def spy(self, window, mu0, variance):
+        started.append((mu0, variance))
+        return replay(self, window, mu0, variance)
+
+    monkeypatch.setattr(SlipObserver, "_replay", spy)
+    obs, truth = observer(), observer()
+    truth.x[2] = 0.06
+    list(simulate(obs, truth, [500.0] * 3))
+    mu0, variance = started[0]
+    assert mu0 == pytest.approx(0.06, rel=0.05)
+    assert math.sqrt(variance) == pytest.approx(obs.tuning.refit_std * mu0, rel=1e-9)
+
+
 def test_the_friction_estimate_holds_for_mu0_hold_before_it_relaxes():
     obs = observer()
     obs.x[2] = 0.06
@@ -309,3 +359,18 @@ def test_plain_control_reports_no_limit():
     ctrl = controller()
     decision = ctrl.sample(2 * math.pi + 1, 2 * math.pi, I_D, 0.0, 0.0, 0.0, fresh=True, enabled=False)
     assert decision.limit.positive == decision.limit.negative == 1000.0 and not decision.limited
+
+
+def test_the_torque_scale_does_not_learn_at_the_drives_own_limit(monkeypatch):
+    """The speed loop asks for T_max and the machine, at its voltage limit, gives 70 % of
+    it: that is the drive's limit, not a scale of the torque estimate (at the adhesion
+    limit the same ratio would be learnt: test_the_torque_scale_learns...)."""
+    ctrl = controller()
+    monkeypatch.setattr(ctrl.flux, "torque", lambda i_alpha, i_beta: 700.0)
+    monkeypatch.setattr(ctrl.flux, "interval_torque", lambda *args: 700.0)
+    omega = 2 * math.pi
+    for _ in range(200):
+        decision = ctrl.sample(omega + 50.0, omega, I_D, 0.0, 0.0, 0.0, fresh=True, enabled=True)
+        omega += H * 700.0 / R.J_total
+    assert decision.command == pytest.approx(1000.0) and decision.limit.reason == DRIVE_LIMIT
+    assert ctrl.scale.value == 1.0

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .adhesion_limit import NO_LIMIT, AdhesionLimit, AdhesionLimitParams, Limit
+from .adhesion_limit import ADHESION_LIMIT, NO_LIMIT, AdhesionLimit, AdhesionLimitParams, Limit
 from .flux_observer import FluxObserver, TorqueScale
 from .parameters import ContactParams, MachineParams, RigParams, SpeedLoopParams
 from .rigid_body import RigidBodyModel, RigidBodyTuning
@@ -105,7 +105,10 @@ class RobustController:
         command = self.speed.sample(omega_ref, omega_motor, limit=(limit.negative, limit.positive))
         self.limited = command != unlimited
         if fresh:  # the learnt inertia is in the scale's torque units: it moves with it
-            self.rigid.rescale(self.scale.observe(torque * self.scale.value, command, self.limited))
+            # held at the adhesion limit only: at the drive's own limit the machine may
+            # give less than the command (its voltage at speed), which is not a scale
+            held = self.limited and limit.reason == ADHESION_LIMIT
+            self.rigid.rescale(self.scale.observe(torque * self.scale.value, command, held))
         return Decision(command, torque, est, limit if self.limited else _unlimited(limit), self.limited)
 
     def get_state(self) -> list[float]:

@@ -96,7 +96,9 @@ class SlipObserverTuning:
     saturation_eps: Polach's epsilon (eq. 2-9) above which the contact counts as
     saturated (3: 75 % of mu F_N), so that mu0 is observable and does not relax;
     innovation_gate: normalised innovation squared beyond which the model missed
-    (9: three standard deviations).
+    (9: three standard deviations);
+    refit_std [1]: the least relative standard deviation a window refit of the friction
+    keeps (its few samples, with noise, fix it less well than their curvature says).
     """
 
     q_momentum: float = 1e-8
@@ -113,13 +115,14 @@ class SlipObserverTuning:
     driven_share: float = 0.5
     saturation_eps: float = 3.0
     innovation_gate: float = 9.0
+    refit_std: float = 0.25
 
     def __post_init__(self):
         if not (math.isfinite(self.momentum_error) and self.momentum_error >= 0):
             raise ParameterError(f"SlipObserverTuning.momentum_error must be >= 0, got {self.momentum_error!r}")
         for name in ("q_momentum", "q_slip", "q_mu0", "r_speed", "mu0_std", "mu0_relax_time", "mu0_hold", "idle_torque",
                      "driven_share",
-                     "saturation_eps", "innovation_gate"):
+                     "saturation_eps", "innovation_gate", "refit_std"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ParameterError(f"SlipObserverTuning.{name} must be > 0, got {value!r}")
@@ -317,8 +320,15 @@ class SlipObserver:
         H, P, x, t = self._H, self.P, self.x, self.tuning
         residual, S_var = self._innovation(omega_motor)
         if residual * residual > t.innovation_gate * S_var:
-            # the slip model missed this sample: raise the slip's variance just enough to explain it
-            P[S, S] += (residual * residual / t.innovation_gate - S_var) / (1.0 - self._rho) ** 2
+            # the model missed this sample: raise a variance just enough to explain it. Driven,
+            # the slip's (the friction moved); idle, the momentum's: a wheel without torque
+            # re-adheres within samples (the creep force), so a lasting miss is the torque
+            # integral's error (a transient the torque model got wrong), not a slip
+            excess = residual * residual / t.innovation_gate - S_var
+            if abs(self._record.torque) < t.idle_torque:
+                P[C, C] += excess
+            else:
+                P[S, S] += excess / (1.0 - self._rho) ** 2
             residual, S_var = self._innovation(omega_motor)
         PHt = P @ H
         K = PHt / S_var  # eq. 3-7
@@ -387,6 +397,10 @@ class SlipObserver:
         step = 0.01 * mu0
         curvature = (cost(mu0 + step) - 2.0 * best + cost(max(mu0 - step, 0.5 * lo))) / (step * step)
         variance = 2.0 / curvature if curvature > 0 else self.tuning.mu0_std ** 2
+        # a fit of a few samples knows its friction no better than its own scatter says
+        # (the residual's reduced chi-square) nor than refit_std of its value: the
+        # samples after it, which the friction must also explain, correct it then
+        variance = max(variance * max(1.0, best / j), (self.tuning.refit_std * mu0) ** 2)
         self._replay(window, mu0, min(variance, self.tuning.mu0_std ** 2))
         return True
 
