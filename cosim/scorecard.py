@@ -26,6 +26,7 @@ from .sweep_runner import NOT_RUN, Outcome
 SCORECARD_CSV = "scorecard.csv"
 SCORECARD_MD = "scorecard.md"
 SCORECARD_PNG = "scorecard.png"
+TRACES = "traces"  # the folder of the failing cases' figures
 #: the rig's instance: the criteria read its columns (rig.*) and these of its parameters
 RIG = "rig"
 RIG_PARAMETERS = ("R_wheel", "gear_ratio", "R_roller", "F_N", "J_roller")
@@ -219,9 +220,10 @@ def markdown_table(card: Scorecard) -> str:
     return "\n".join(lines)
 
 
-def markdown(card: Scorecard, command: str, figure: Optional[str]) -> str:
+def markdown(card: Scorecard, command: str, figure: Optional[str], traces: Optional[dict] = None) -> str:
     notes = [f"- {row.pair.label}, {CRITERIA[key].label}: {cell.note}"
              for row in card.rows for key, cell in row.cells.items() if cell.passed is None]
+    links = [f"- [{label}]({path})" for label, path in (traces or {}).items()]
     return "\n".join([
         f"# {card.name}: scorecard", "",
         f"Made by `{command}`: {card.verdict}.", "",
@@ -232,17 +234,23 @@ def markdown(card: Scorecard, command: str, figure: Optional[str]) -> str:
         markdown_table(card), "",
         *([f"![scorecard]({figure})", ""] if figure else []),
         *(["Not evaluated:", "", *notes, ""] if notes else []),
+        *(["The traces of the failing cases (with control against without, the whole run and around "
+           "the peak creepage):", "", *links, ""] if links else []),
     ])
 
 
 def write_scorecard(card: Scorecard, folder: Path, command: str) -> list[Path]:
-    """scorecard.csv, scorecard.png and scorecard.md in ``folder``; their paths."""
+    """scorecard.csv, scorecard.png, scorecard.md and a trace figure of each failing case
+    (traces/CASE.png) in ``folder``; their paths."""
     from .scorecard_figure import draw_scorecard
+    from .scorecard_traces import draw_failing_cases
     from .sweep_summary import write_exact_csv
 
     folder = Path(folder)
     csv = write_exact_csv(scorecard_table(card), folder / SCORECARD_CSV)
     png = draw_scorecard(card, folder / SCORECARD_PNG)
+    traces = draw_failing_cases(card, folder / TRACES)
     md = folder / SCORECARD_MD
-    md.write_text(markdown(card, command, png.name), encoding="utf-8")
-    return [csv, md, png]
+    relative = {label: path.relative_to(folder).as_posix() for label, path in traces.items()}
+    md.write_text(markdown(card, command, png.name, relative), encoding="utf-8")
+    return [csv, md, png, *traces.values()]

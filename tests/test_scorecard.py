@@ -169,7 +169,7 @@ def test_the_scorecard_is_written_as_csv_markdown_and_a_figure(scored):
     from cosim.scorecard import write_scorecard
 
     sweep, _, card = scored
-    csv, md, png = write_scorecard(card, sweep.folder, "cosim sweep sweep.yaml --workers 2")
+    csv, md, png, *traces = write_scorecard(card, sweep.folder, "cosim sweep sweep.yaml --workers 2")
     table = pd.read_csv(csv, keep_default_na=False)
     assert list(table["case"]) == list(CASES) and list(table["passed"]) == [True, True, False, False]
     assert float(table.loc[0, "low_adhesion_peak_creepage"]) == pytest.approx(0.05)
@@ -182,6 +182,9 @@ def test_the_scorecard_is_written_as_csv_markdown_and_a_figure(scored):
     assert "| broken | n/e | n/e |" in text and "- broken, (a) low-adhesion peak creepage: the run with control" in text
     assert "![scorecard](scorecard.png)" in text
     assert png.stat().st_size > 20_000
+    # a trace figure for the case that fails a criterion; none for the broken one (nothing to draw)
+    assert [path.name for path in traces] == ["slow.png"] and traces[0].stat().st_size > 20_000
+    assert "- [slow](traces/slow.png)" in text
 
 
 @pytest.mark.parametrize("scorecard, key, fragment", [
