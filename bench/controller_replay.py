@@ -11,7 +11,13 @@ recorded one, so the time is that of the same work.
     python bench/controller_replay.py SCENARIO RESULT.csv [--instance controller]
 
 prints the median, mean and 90th percentile of doStep [us] and the largest torque
-command difference [N.m].
+command difference [N.m]. With ``--baseline SCENARIO2 RESULT2.csv`` it replays both,
+alternately for ``--rounds`` rounds in the same process, and prints the ratio of their
+medians (the cost of one controller against the other, on the same machine at the same
+time), e.g. the robust controller against the paper's published algorithm:
+
+    python bench/controller_replay.py scenarios/paper-with-controller.yaml RESULT.csv \
+        --baseline scenarios/paper-method.yaml RESULT_OF_PAPER_METHOD.csv
 """
 from __future__ import annotations
 
@@ -64,15 +70,32 @@ def replay(scenario_path: Path, csv: Path, instance: str = "controller") -> dict
             "max_torque_difference": float(np.max(np.abs(np.array(commands) - recorded)))}
 
 
+def _line(r: dict) -> str:
+    return (f"doStep median {r['median_us']:.1f} us, mean {r['mean_us']:.1f} us, p90 {r['p90_us']:.1f} us "
+            f"over {r['steps']} steps; largest |T_e_ref - recorded| {r['max_torque_difference']:.3g} N.m")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario", type=Path)
     parser.add_argument("csv", type=Path, help="a closed-loop result of SCENARIO")
     parser.add_argument("--instance", default="controller")
+    parser.add_argument("--baseline", nargs=2, type=Path, metavar=("SCENARIO", "CSV"),
+                        help="replay this too and print the ratio of the medians")
+    parser.add_argument("--rounds", type=int, default=3, help="alternate replays per scenario (with --baseline)")
     args = parser.parse_args()
-    r = replay(args.scenario, args.csv, args.instance)
-    print(f"doStep median {r['median_us']:.1f} us, mean {r['mean_us']:.1f} us, p90 {r['p90_us']:.1f} us "
-          f"over {r['steps']} steps; largest |T_e_ref - recorded| {r['max_torque_difference']:.3g} N.m")
+    if args.baseline is None:
+        print(_line(replay(args.scenario, args.csv, args.instance)))
+        return
+    subject, baseline = [], []
+    for _ in range(args.rounds):  # alternately, so that both see the machine's same load
+        baseline.append(replay(*args.baseline, args.instance))
+        subject.append(replay(args.scenario, args.csv, args.instance))
+    for name, runs in (("baseline", baseline), ("subject", subject)):
+        best = min(runs, key=lambda r: r["median_us"])
+        print(f"{name:8s} ({runs[0]['steps']} steps, best of {len(runs)}): {_line(best)}")
+    ratio = min(r["median_us"] for r in subject) / min(r["median_us"] for r in baseline)
+    print(f"subject / baseline doStep median: {ratio:.2f}")
 
 
 if __name__ == "__main__":

@@ -32,3 +32,24 @@ def test_benchmark_script_reports_every_figure_for_a_short_run(tmp_path):
     # the replay through fmpy reproduces the recorded torque command (same work timed)
     assert data["controller_steps"]["steps"] == 500
     assert data["controller_steps"]["max_torque_difference"] < 1e-6
+
+
+def test_the_controller_replay_compares_two_controllers_in_one_process(tmp_path):
+    """The robust controller against the paper's published one, the ratio of their doStep medians."""
+    csvs = {}
+    for name in ("paper-with-controller", "paper-method"):
+        csvs[name] = tmp_path / f"{name}.csv"
+        run = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(PROJECT / "scenarios" / f"{name}.yaml"),
+                              "--stop-time", "0.05", "--out", str(csvs[name]), "--quiet"],
+                             capture_output=True, text=True, cwd=tmp_path, timeout=600)
+        assert run.returncode == 0, run.stderr
+    done = subprocess.run([sys.executable, str(PROJECT / "bench" / "controller_replay.py"),
+                           str(PROJECT / "scenarios" / "paper-with-controller.yaml"), str(csvs["paper-with-controller"]),
+                           "--baseline", str(PROJECT / "scenarios" / "paper-method.yaml"), str(csvs["paper-method"]),
+                           "--rounds", "1"], capture_output=True, text=True, cwd=PROJECT, timeout=600)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith("baseline (500 steps, best of 1): doStep median")
+    assert lines[1].startswith("subject  (500 steps, best of 1): doStep median")
+    assert all("largest |T_e_ref - recorded| 0 N.m" in line for line in lines[:2])  # the same work replayed
+    assert float(lines[2].split(":")[1]) > 0
