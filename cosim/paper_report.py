@@ -229,7 +229,12 @@ def _markdown(without, with_control, figures, out_dir, published=None) -> str:
         lines.append(f"| {s:g} | {1000 * bound:.2f} ms | " + " | ".join(
             f"{1000 * r.t90:.2f} ms, {r.mean_adhesion:.4f}" for r in cells) + " |")
     lines += ["", "The bound: the roller accelerates at most at 2 R_roller mu0 F_N / J_roller; "
-              "the uncontrolled drive already reaches it (docs/paper-results.md).", "", "## Figures", ""]
+              "the uncontrolled drive already reaches it (docs/paper-results.md).", "",
+              "## Robustness", "",
+              "The robust controller across noise, model error, other couplings, rates and friction "
+              "schedules: `cosim sweep scenarios/robustness.yaml --workers 2` writes its scorecard to "
+              "`results/robustness/scorecard.md` (docs/robustness.md; the latest in docs/paper-results.md).",
+              "", "## Figures", ""]
     for f in figures:
         rel = Path(f).relative_to(out_dir)
         lines.append(f"![{rel.stem}]({rel})")
