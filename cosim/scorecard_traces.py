@@ -1,7 +1,9 @@
 """The traces of a scorecard's failing cases: for each case that fails a criterion, its run with
-control against its run without, over the whole run and zoomed on the peak creepage with
-control: creepage, motor torque (and the controller's limit), friction (true and estimated)
-and motor speed (and its command), as far as the results have these columns."""
+control against its run without, over the whole run and zoomed where it fails: on the peak
+creepage at low adhesion if criterion (a) fails, else where the motor speed with control
+departs most from the speed without (a slower step, a cut torque); creepage, motor torque
+(and the controller's limit), friction (true and estimated) and motor speed (and its
+command), as far as the results have these columns."""
 from __future__ import annotations
 
 import math
@@ -17,7 +19,8 @@ PANELS = (
     ("mu0", "rig.mu0", None, ("controller.mu0_est",)),
     ("omega_motor [rad/s]", "rig.omega_motor", "rig.omega_motor", ("controller.omega_ref",)),
 )
-ZOOM = 0.015  # s either side of the peak creepage with control
+ZOOM = 0.015  # s either side of the zoom's centre
+LOW_ADHESION = 0.15  # mu0 at most this: where criterion (a) looks for the peak creepage
 
 
 def _read(csv: Path) -> pd.DataFrame | None:
@@ -39,6 +42,21 @@ def _failed(row) -> str:
                      if c.passed is False)
 
 
+def _centre(row, on: pd.DataFrame, off: pd.DataFrame | None) -> tuple[float, str]:
+    """Where to zoom: (time, what is there)."""
+    time = on["time"].to_numpy()
+    if row.cells.get("low_adhesion_peak_creepage") is not None and \
+            row.cells["low_adhesion_peak_creepage"].passed is False:
+        creepage = on["rig.creepage"].abs()
+        if "rig.mu0" in on:
+            creepage = creepage.where(on["rig.mu0"] <= LOW_ADHESION, 0.0)
+        return float(time[int(creepage.to_numpy().argmax())]), "the low-adhesion peak creepage"
+    if off is not None and "rig.omega_motor" in on and "rig.omega_motor" in off and len(off) == len(on):
+        gap = (on["rig.omega_motor"] - off["rig.omega_motor"].to_numpy()).abs().to_numpy()
+        return float(time[int(gap.argmax())]), "the largest speed difference with and without control"
+    return float(time[int(on["rig.creepage"].abs().to_numpy().argmax())]), "the peak creepage"
+
+
 def draw_case(row, path: Path) -> Path | None:
     """One failing case's figure at ``path``; None if its runs' results cannot be read."""
     from .plotting import _pyplot
@@ -47,10 +65,10 @@ def draw_case(row, path: Path) -> Path | None:
     off = _read(row.pair.off.csv) if row.pair.off else None
     if on is None or "rig.creepage" not in on:
         return None
-    peak_at = float(on["time"].iloc[int(on["rig.creepage"].abs().to_numpy().argmax())])
+    centre, what = _centre(row, on, off)
     plt = _pyplot()
     fig, axes = plt.subplots(len(PANELS), 2, figsize=(12, 2.1 * len(PANELS)), sharex="col", constrained_layout=True)
-    for col, window in enumerate(((-math.inf, math.inf), (peak_at - ZOOM, peak_at + ZOOM))):
+    for col, window in enumerate(((-math.inf, math.inf), (centre - ZOOM, centre + ZOOM))):
         for ax, (label, column, off_column, extra) in zip(axes[:, col], PANELS):
             scale = 100.0 if column == "rig.creepage" else 1.0
             for frame, name, style in ((off, "without control", {"color": "0.6"}), (on, "with control", {})):
@@ -67,8 +85,7 @@ def draw_case(row, path: Path) -> Path | None:
             ax.tick_params(labelsize=7)
             if col == 0:
                 ax.legend(fontsize=6, loc="upper left")
-        axes[-1, col].set_xlabel("time [s]" + ("" if col == 0 else f" (around the peak creepage, {peak_at:.4f} s)"),
-                                 fontsize=8)
+        axes[-1, col].set_xlabel("time [s]" + ("" if col == 0 else f" (around {what}, {centre:.4f} s)"), fontsize=8)
     fig.suptitle(f"{row.pair.label}: fails {_failed(row)}", fontsize=10)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
