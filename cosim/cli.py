@@ -124,8 +124,12 @@ def reference(out, stop_time, output_interval, reading, method, rtol, plot):
 @click.option("--source", type=click.Path(file_okay=False, exists=True, path_type=Path),
               default=None, help="Folder with the FMU sources (default: the installed pythonfmu_src).")
 @click.option("--force", is_flag=True, help="Rebuild even when up to date.")
-def build(names, out, source, force):
+@click.option("--native", is_flag=True,
+              help="Build the native (C) plant FMUs into OUT/native/ instead (docs/native.md).")
+def build(names, out, source, force, native):
     """Build the FMUs (all three, or the NAMES given), rebuilding only what changed."""
+    if native:
+        return _build_native(names, out, source, force)
     from .fmu_build import FMU_NAMES, build_all, built_digest
 
     unknown = [n for n in names if n not in FMU_NAMES]
@@ -134,6 +138,17 @@ def build(names, out, source, force):
     for path, rebuilt in build_all(out, names or FMU_NAMES, source, force):
         state = "built" if rebuilt else "up to date"
         click.echo(f"{path}  {state}  (sources sha256:{built_digest(path)})")
+
+
+def _build_native(names, out, source, force):
+    from .native_build import NATIVE_FMU_NAMES, build_all_native, built_native_digest
+
+    unknown = [n for n in names if n not in NATIVE_FMU_NAMES]
+    if unknown:
+        raise InputError(f"{unknown[0]!r} has no native build: expected one of {', '.join(NATIVE_FMU_NAMES)}")
+    for path, rebuilt in build_all_native(out / "native", names or NATIVE_FMU_NAMES, source, force):
+        state = "built" if rebuilt else "up to date"
+        click.echo(f"{path}  {state}  (native, sources sha256:{built_native_digest(path)})")
 
 
 def _parse_assignments(values, option: str) -> dict[str, str]:
@@ -146,7 +161,7 @@ def _parse_assignments(values, option: str) -> dict[str, str]:
     return result
 
 
-def _overrides(set_values, stop_time, steps, out):
+def _overrides(set_values, stop_time, steps, out, native_plant=False):
     from .scenario import Overrides
 
     step_values = {}
@@ -156,7 +171,7 @@ def _overrides(set_values, stop_time, steps, out):
         except ValueError:
             raise InputError(f"--step {name}={value}: expected a number of seconds") from None
     return Overrides(set=_parse_assignments(set_values, "--set"), stop_time=stop_time,
-                     steps=step_values, out=out)
+                     steps=step_values, out=out, native_plant=native_plant)
 
 
 def _echo_warnings(warnings) -> None:
@@ -177,13 +192,19 @@ def _echo_warnings(warnings) -> None:
               help="Stop the run after this many wall-clock seconds.")
 @click.option("--force", is_flag=True, help="Overwrite an output file that is not a cosim result.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet):
+@click.option("--native-plant", is_flag=True,
+              help="Run the motor and the rig as their native (C) builds, fmus/native/; the result "
+                   "CSV's name gains -native-plant (docs/native.md).")
+def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant):
     """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
     from .study import is_study, run_study
 
-    overrides = _overrides(set_values, stop_time, steps, out)
+    overrides = _overrides(set_values, stop_time, steps, out, native_plant)
     progress = False if quiet else None
     if is_study(scenario):
+        if native_plant:
+            raise InputError(f"{scenario}: --native-plant runs one scenario, not a study; for example "
+                             f"cosim run scenarios/paper-with-controller.yaml --native-plant")
         result = run_study(scenario, overrides, force=force, progress=progress, timeout=timeout,
                            echo=click.echo, warn=_echo_warnings)
         sys.exit(0 if result else 1)

@@ -88,14 +88,15 @@ class FmuSource:
         return h.hexdigest()[:HASH_LENGTH]
 
 
-def built_digest(fmu: Path) -> str | None:
-    """The source hash recorded in a built FMU's modelDescription, or None."""
+def built_digest(fmu: Path, marker: str = "+src.") -> str | None:
+    """The source hash recorded in a built FMU's modelDescription (its version after
+    ``marker``), or None."""
     try:
         with zipfile.ZipFile(fmu) as archive:
             root = ElementTree.fromstring(archive.read("modelDescription.xml"))
     except (OSError, KeyError, zipfile.BadZipFile, ElementTree.ParseError):
         return None
-    _, _, digest = root.get("version", "").partition("+src.")
+    _, _, digest = root.get("version", "").partition(marker)
     return digest or None
 
 

@@ -100,6 +100,12 @@ class Scenario:
         return self.stop_ns / NS
 
 
+#: The folder name that makes a project FMU's path choose its native (C) build
+NATIVE_FOLDER = "native"
+#: The project FMUs that --native-plant replaces by their native builds
+NATIVE_PLANT = ("TractionMotor", "RollerRig")
+
+
 @dataclass
 class Overrides:
     """What the command line changes: --set, --stop-time, --step, --out; and, for a sweep's
@@ -110,6 +116,7 @@ class Overrides:
     steps: dict[str, float] = field(default_factory=dict)
     out: Optional[Path] = None
     fmus: dict[str, Path] = field(default_factory=dict)
+    native_plant: bool = False  # --native-plant: the motor and the rig from fmus/native/ (docs/native.md)
 
 
 # ---- reading --------------------------------------------------------------------
@@ -213,6 +220,8 @@ class _Resolver:
             where = f"fmus.{name}.path"
             replaced = self.overrides.fmus.get(name)
             path = Path(replaced).resolve() if replaced else (self.base_dir / spec["path"]).resolve()
+            if self.overrides.native_plant and not replaced and spec.get("build") in NATIVE_PLANT:
+                path = path.parent / NATIVE_FOLDER / path.name
             if spec.get("build") and not replaced:
                 if not self._build(name, spec["build"], path):
                     continue
@@ -232,6 +241,15 @@ class _Resolver:
             self.problem(f"fmus.{name}.path", f"a project FMU built from {fmu_name} must be named "
                          f"{fmu_name}.fmu, got {path.name}")
             return False
+        if path.parent.name == NATIVE_FOLDER:  # the path chooses the build: fmus/native/ is the C one
+            from .native_build import NATIVE_FMU_NAMES, build_native
+
+            if fmu_name not in NATIVE_FMU_NAMES:
+                self.problem(f"fmus.{name}.path", f"{fmu_name} has no native build (native builds: "
+                             f"{', '.join(NATIVE_FMU_NAMES)}); use ../fmus/{fmu_name}.fmu")
+                return False
+            build_native(fmu_name, path.parent)
+            return True
         build(fmu_name, path.parent)
         return True
 
@@ -504,6 +522,8 @@ class _Resolver:
             csv = Path(self.overrides.out).resolve()
         else:
             csv = (self.base_dir / spec.get("csv", f"../results/{self.path.stem}.csv")).resolve()
+            if self.overrides.native_plant:
+                csv = csv.with_name(f"{csv.stem}-native-plant.csv")
         interval = spec.get("interval")
         interval_ns = to_ns(interval) if interval is not None else base_ns
         if interval is not None and (interval_ns is None or (base_ns and interval_ns % base_ns)):

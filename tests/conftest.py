@@ -2,6 +2,7 @@ import pytest
 
 from cosim import pythonfmu_exit
 from cosim.fmu_build import FMU_NAMES, build_all
+from cosim.native_build import NATIVE_FMU_NAMES
 
 # FMUs are loaded into this process too (fmpy.simulate_fmu): release pythonfmu's
 # global state before the C exit handlers free it twice (cosim/pythonfmu_exit.py)
@@ -44,3 +45,40 @@ def paper_study(tmp_path_factory):
                              str(root / "scenarios" / "paper.yaml")], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     return root / "results"
+
+
+class PlantBuild(dict):
+    """name -> FMU path of one build of the plant (``kind``: python or native); the
+    controller is the Python one in both (its native build is issue 16's)."""
+
+    def __init__(self, kind, paths):
+        super().__init__(paths)
+        self.kind = kind
+
+    def __getitem__(self, name):
+        if self.kind == "native" and name not in NATIVE_FMU_NAMES:
+            pytest.skip(f"{name} has no native build")
+        return super().__getitem__(name)
+
+
+@pytest.fixture(scope="session")
+def native_fmus(tmp_path_factory):
+    """The native (C) motor and rig built from the working tree into a session folder."""
+    from cosim.errors import InputError
+    from cosim.native_build import build_all_native, find_compiler
+
+    try:
+        find_compiler()
+    except InputError as exc:
+        pytest.skip(str(exc))
+    out = tmp_path_factory.mktemp("native")
+    return {path.stem: path for path, _ in build_all_native(out)}
+
+
+@pytest.fixture(scope="session", params=["python", "native"])
+def plant_fmus(request, built_fmus):
+    """The FMU-level tests run on both builds of the plant: the native one must pass them as the Python one does."""
+    if request.param == "python":
+        return PlantBuild("python", built_fmus)
+    native = request.getfixturevalue("native_fmus")
+    return PlantBuild("native", {**built_fmus, **native})

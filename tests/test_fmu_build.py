@@ -15,13 +15,13 @@ from traction_physics.polach import TABLE1
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
-def test_fmpy_validation_reports_no_problem(built_fmus, name):
-    assert validate_fmu(str(built_fmus[name])) == []
+def test_fmpy_validation_reports_no_problem(plant_fmus, name):
+    assert validate_fmu(str(plant_fmus[name])) == []
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
-def test_every_variable_has_a_description_and_every_real_a_unit(built_fmus, name):
-    md = read_model_description(built_fmus[name])
+def test_every_variable_has_a_description_and_every_real_a_unit(plant_fmus, name):
+    md = read_model_description(plant_fmus[name])
     units = {u.name for u in md.unitDefinitions}
     for v in md.modelVariables:
         assert v.description, v.name
@@ -29,8 +29,8 @@ def test_every_variable_has_a_description_and_every_real_a_unit(built_fmus, name
             assert v.unit in units, v.name
 
 
-def test_units_are_si_with_base_unit_exponents(built_fmus):
-    md = read_model_description(built_fmus["TractionMotor"])
+def test_units_are_si_with_base_unit_exponents(plant_fmus):
+    md = read_model_description(plant_fmus["TractionMotor"])
     base = {u.name: u.baseUnit for u in md.unitDefinitions}
     assert (base["V"].kg, base["V"].m, base["V"].s, base["V"].A) == (1, 2, -3, -1)
     unit = {v.name: v.unit for v in md.modelVariables}
@@ -41,15 +41,15 @@ def _starts(path):
     return {v.name: v.start for v in read_model_description(path).modelVariables}
 
 
-def test_parameter_start_values_are_the_documented_parameter_set(built_fmus):
-    motor = _starts(built_fmus["TractionMotor"])
+def test_parameter_start_values_are_the_documented_parameter_set(plant_fmus):
+    motor = _starts(plant_fmus["TractionMotor"])
     m, f = MachineParams(), FocParams()
     for name in ("L_m", "L_s", "L_r", "R_s", "R_r"):
         assert float(motor[name]) == getattr(m, name)
     assert int(motor["pole_pairs"]) == m.pole_pairs
     for name in ("psi_r_ref", "current_bandwidth", "sample_time", "U_max", "I_max"):
         assert float(motor[name]) == getattr(f, name)
-    rig = _starts(built_fmus["RollerRig"])
+    rig = _starts(plant_fmus["RollerRig"])
     r, c, dry = RigParams(), ContactParams(), TABLE1["dry"]
     for name in ("R_wheel", "R_roller", "gear_ratio", "J_motor", "J_wheel", "J_roller", "F_N"):
         assert float(rig[name]) == getattr(r, name)
@@ -57,7 +57,7 @@ def test_parameter_start_values_are_the_documented_parameter_set(built_fmus):
         assert float(rig[name]) == getattr(c, name)
     for name in ("mu0", "A", "B", "k_A", "k_S"):
         assert float(rig[name]) == getattr(dry, name)
-    ctrl = _starts(built_fmus["ReadhesionController"])
+    ctrl = _starts(plant_fmus["ReadhesionController"])
     s = SpeedLoopParams()
     for name in ("T_max", "sample_time"):
         assert float(ctrl[name]) == getattr(s, name)
@@ -70,8 +70,8 @@ def test_parameter_start_values_are_the_documented_parameter_set(built_fmus):
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
-def test_outputs_have_no_direct_feedthrough_and_are_initial_unknowns(built_fmus, name):
-    md = read_model_description(built_fmus[name])
+def test_outputs_have_no_direct_feedthrough_and_are_initial_unknowns(plant_fmus, name):
+    md = read_model_description(plant_fmus[name])
     outputs = [v for v in md.modelVariables if v.causality == "output"]
     assert [u.variable for u in md.outputs] == outputs
     assert all(u.dependencies == [] for u in md.outputs)

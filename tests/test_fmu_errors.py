@@ -17,8 +17,8 @@ def _first_error(fmu):
     ("ReadhesionController", {"omega_ref": 1e308, "omega_motor": -1e308},
      "step from t=0.0003 s failed: ParameterError: PolachCondition.mu0 must be finite"),
 ])
-def test_non_finite_state_gives_an_error_status_and_a_log_message(built_fmus, name, inputs, fragment):
-    fmu = LoadedFmu(built_fmus[name], instance_name="dut")
+def test_non_finite_state_gives_an_error_status_and_a_log_message(plant_fmus, name, inputs, fragment):
+    fmu = LoadedFmu(plant_fmus[name], instance_name="dut")
     try:
         for _ in range(3):
             assert fmu.step(1e-4) == 0
@@ -40,8 +40,8 @@ def test_non_finite_state_gives_an_error_status_and_a_log_message(built_fmus, na
     ({"F_N": 0.0}, "RigParams.F_N must be > 0"),
     ({"step_size": 0.0}, "parameter step_size must be > 0 s"),
 ])
-def test_meaningless_parameters_fail_naming_the_parameter(built_fmus, parameters, fragment):
-    fmu = LoadedFmu(built_fmus["RollerRig"], instance_name="rig", parameters=parameters)
+def test_meaningless_parameters_fail_naming_the_parameter(plant_fmus, parameters, fragment):
+    fmu = LoadedFmu(plant_fmus["RollerRig"], instance_name="rig", parameters=parameters)
     try:
         # logged at error level during initialisation, then the first step fails
         assert f"rig: initialisation failed: {fragment}" in _first_error(fmu)
@@ -51,8 +51,8 @@ def test_meaningless_parameters_fail_naming_the_parameter(built_fmus, parameters
         fmu.close()  # freeing the instance after a failure must be safe
 
 
-def test_friction_input_out_of_range_fails_the_step_naming_it(built_fmus):
-    fmu = LoadedFmu(built_fmus["RollerRig"], instance_name="rig")
+def test_friction_input_out_of_range_fails_the_step_naming_it(plant_fmus):
+    fmu = LoadedFmu(plant_fmus["RollerRig"], instance_name="rig")
     try:
         fmu.set(mu0=-0.1)
         assert fmu.step(1e-4) == DISCARD

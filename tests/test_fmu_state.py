@@ -26,8 +26,8 @@ def run(fmu, name, k0, n):
 
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
-def test_restored_state_reproduces_the_steps_bit_for_bit(built_fmus, name):
-    fmu = LoadedFmu(built_fmus[name])
+def test_restored_state_reproduces_the_steps_bit_for_bit(plant_fmus, name):
+    fmu = LoadedFmu(plant_fmus[name])
     try:
         run(fmu, name, 0, 20)
         saved, saved_time = fmu.fmu.getFMUstate(), fmu.time
@@ -44,8 +44,8 @@ def test_restored_state_reproduces_the_steps_bit_for_bit(built_fmus, name):
 
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
-def test_serialised_state_restores_bit_for_bit(built_fmus, name):
-    fmu = LoadedFmu(built_fmus[name])
+def test_serialised_state_restores_bit_for_bit(plant_fmus, name):
+    fmu = LoadedFmu(plant_fmus[name])
     try:
         run(fmu, name, 0, 15)
         state = fmu.fmu.getFMUstate()
@@ -62,8 +62,8 @@ def test_serialised_state_restores_bit_for_bit(built_fmus, name):
 
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
-def test_reset_returns_to_the_initial_state(built_fmus, name):
-    fmu = LoadedFmu(built_fmus[name])
+def test_reset_returns_to_the_initial_state(plant_fmus, name):
+    fmu = LoadedFmu(plant_fmus[name])
     try:
         first = run(fmu, name, 0, 25)
         fmu.fmu.reset()

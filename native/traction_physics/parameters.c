@@ -1,0 +1,87 @@
+#include "parameters.h"
+
+#include <math.h>
+
+#define TP_PI 3.141592653589793
+
+/* _check: "<Class>.<name> must be <expected>, got <repr>" */
+static int fail(tp_error* err, const char* cls, const char* name, double value, const char* expected)
+{
+    char text[40];
+    return tp_fail(err, "ParameterError", "%s.%s must be %s, got %s", cls, name, expected,
+                   tp_repr(value, text, sizeof text));
+}
+
+static int check_finite(tp_error* err, const char* cls, const char* const* names, const double* values, int n)
+{
+    for (int k = 0; k < n; ++k)
+        if (!isfinite(values[k])) return fail(err, cls, names[k], values[k], "finite");
+    return 0;
+}
+
+static int check_positive(tp_error* err, const char* cls, const char* const* names, const double* values, int n)
+{
+    for (int k = 0; k < n; ++k)
+        if (!(values[k] > 0)) return fail(err, cls, names[k], values[k], "> 0");
+    return 0;
+}
+
+int tp_machine_check(const MachineParams* p, tp_error* err)
+{
+    static const char* const names[] = {"L_m", "L_s", "L_r", "R_s", "R_r", "pole_pairs"};
+    const double values[] = {p->L_m, p->L_s, p->L_r, p->R_s, p->R_r, (double)p->pole_pairs};
+    if (check_finite(err, "MachineParams", names, values, 6)) return -1;
+    if (check_positive(err, "MachineParams", names, values, 6)) return -1;
+    if (!(p->L_m < fmin(p->L_s, p->L_r)))
+        return fail(err, "MachineParams", "L_m", p->L_m, "smaller than L_s and L_r (positive leakage)");
+    return 0;
+}
+
+int tp_rig_check(const RigParams* p, tp_error* err)
+{
+    static const char* const names[] = {"R_wheel", "R_roller", "gear_ratio", "J_motor", "J_wheel", "J_roller", "F_N"};
+    const double values[] = {p->R_wheel, p->R_roller, p->gear_ratio, p->J_motor, p->J_wheel, p->J_roller, p->F_N};
+    if (check_finite(err, "RigParams", names, values, 7)) return -1;
+    return check_positive(err, "RigParams", names, values, 7);
+}
+
+int tp_contact_check(const ContactParams* p, tp_error* err)
+{
+    static const char* const names[] = {"G", "a", "b", "C11", "creep_speed_floor"};
+    const double values[] = {p->G, p->a, p->b, p->C11, p->creep_speed_floor};
+    if (check_finite(err, "ContactParams", names, values, 5)) return -1;
+    return check_positive(err, "ContactParams", names, values, 5);
+}
+
+int tp_polach_condition_check(const PolachCondition* p, tp_error* err)
+{
+    static const char* const names[] = {"mu0", "A", "B", "k_A", "k_S"};
+    const double values[] = {p->mu0, p->A, p->B, p->k_A, p->k_S};
+    const char* cls = "PolachCondition";
+    if (check_finite(err, cls, names, values, 5)) return -1;
+    if (!(p->mu0 > 0)) return fail(err, cls, "mu0", p->mu0, "> 0");
+    if (!(p->k_S > 0)) return fail(err, cls, "k_S", p->k_S, "> 0");
+    if (!(0.0 <= p->A && p->A <= 1.0)) return fail(err, cls, "A", p->A, "between 0 and 1 (mu_inf / mu0)");
+    if (!(p->B >= 0.0)) return fail(err, cls, "B", p->B, ">= 0 s/m");
+    if (!(p->k_S <= p->k_A && p->k_A <= 1.0)) return fail(err, cls, "k_A", p->k_A, "between k_S and 1 (k_S <= k_A <= 1)");
+    return 0;
+}
+
+int tp_foc_check(const FocParams* p, tp_error* err)
+{
+    static const char* const names[] = {"psi_r_ref", "current_bandwidth", "sample_time", "U_max", "I_max"};
+    const double values[] = {p->psi_r_ref, p->current_bandwidth, p->sample_time, p->U_max, p->I_max};
+    if (check_finite(err, "FocParams", names, values, 5)) return -1;
+    return check_positive(err, "FocParams", names, values, 5);
+}
+
+double tp_machine_sigma(const MachineParams* p) { return 1.0 - pow(p->L_m, 2) / (p->L_s * p->L_r); }
+double tp_machine_tau_r(const MachineParams* p) { return p->L_r / p->R_r; }
+double tp_machine_R_sigma(const MachineParams* p) { return p->R_s + p->R_r * pow(p->L_m / p->L_r, 2); }
+double tp_machine_torque_constant(const MachineParams* p) { return 1.5 * p->pole_pairs * p->L_m / p->L_r; }
+
+double tp_rig_J_eqv(const RigParams* p) { return p->J_motor + p->J_wheel / pow(p->gear_ratio, 2); }
+double tp_rig_M_wheel(const RigParams* p) { return pow(p->gear_ratio, 2) * tp_rig_J_eqv(p) / pow(p->R_wheel, 2); }
+double tp_rig_M_roller(const RigParams* p) { return p->J_roller / pow(p->R_roller, 2); }
+
+double tp_contact_stiffness(const ContactParams* p) { return p->G * TP_PI * p->a * p->b * p->C11 / 4.0; }

@@ -1,0 +1,53 @@
+/* Physical parameters of the rig and the traction motor: parameters.py, struct for
+ * dataclass, with the same checks (tp_*_check, the ParameterError messages) and the
+ * same derived quantities (functions for properties). All units SI. */
+#ifndef TRACTION_PHYSICS_PARAMETERS_H
+#define TRACTION_PHYSICS_PARAMETERS_H
+
+#include "errors.h"
+
+/* Induction machine, T-equivalent circuit referred to the stator (paper 3.2). */
+typedef struct {
+    double L_m, L_s, L_r; /* [H] */
+    double R_s, R_r;      /* [ohm] */
+    int pole_pairs;
+} MachineParams;
+
+/* Wheelset-roller rig mechanics (paper 3.2, Fig. 1). */
+typedef struct {
+    double R_wheel, R_roller, gear_ratio, J_motor, J_wheel, J_roller, F_N;
+} RigParams;
+
+/* Elastic contact of wheel on roller (eq. 2-9). */
+typedef struct {
+    double G, a, b, C11, creep_speed_floor;
+} ContactParams;
+
+/* One friction condition in Polach's notation: mu = mu0 ((1 - A) exp(-B w) + A). */
+typedef struct {
+    double mu0, A, B, k_A, k_S;
+} PolachCondition;
+
+/* Indirect field-oriented current control and inverter (paper ref. [12]). */
+typedef struct {
+    double psi_r_ref, current_bandwidth, sample_time, U_max, I_max;
+} FocParams;
+
+int tp_machine_check(const MachineParams* p, tp_error* err);
+int tp_rig_check(const RigParams* p, tp_error* err);
+int tp_contact_check(const ContactParams* p, tp_error* err);
+int tp_polach_condition_check(const PolachCondition* p, tp_error* err);
+int tp_foc_check(const FocParams* p, tp_error* err);
+
+double tp_machine_sigma(const MachineParams* p);           /* 1 - L_m^2 / (L_s L_r) */
+double tp_machine_tau_r(const MachineParams* p);           /* L_r / R_r */
+double tp_machine_R_sigma(const MachineParams* p);         /* R_s + R_r (L_m/L_r)^2 */
+double tp_machine_torque_constant(const MachineParams* p); /* 3/2 n_p L_m / L_r */
+
+double tp_rig_J_eqv(const RigParams* p);    /* J_motor + J_wheel / i^2 */
+double tp_rig_M_wheel(const RigParams* p);  /* i^2 J_eqv / R_wheel^2 */
+double tp_rig_M_roller(const RigParams* p); /* J_roller / R_roller^2 */
+
+double tp_contact_stiffness(const ContactParams* p); /* k_c = G pi a b C11 / 4 */
+
+#endif

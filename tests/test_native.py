@@ -1,0 +1,267 @@
+"""The native (C) motor and rig: software-in-the-loop twins of the Python models.
+
+Back-to-back with the Python FMUs on the paper scenario; the same model description;
+no Python in the binary; in a plain C host, in libcosim and under the sanitizers; a
+source FMU that fmpy rebuilds; the build's errors. The FMU-level tests of both
+builds are the shared ones (``plant_fmus`` in conftest.py).
+"""
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from fmpy import read_model_description
+
+import fmpy
+from cosim.errors import InputError
+from cosim.native_build import NATIVE_FMU_NAMES, build_native, built_native_digest, native_source_dir
+from cosim.run import run_scenario
+from cosim.scenario import load_scenario
+from fmu_util import LoadedFmu
+from scenario_util import PROJECT, plant_step_document, write_scenario
+
+H = 1e-4
+#: what a step of each model is driven with in the hosts below (the plant-step case's values)
+DRIVE = {
+    "TractionMotor": {"T_e_ref": 250.0, "omega_motor": 6.283185307179586},
+    "RollerRig": {"T_e": 300.0, "T_e_mean": 300.0, "T_e_start": 300.0, "mu0": 0.06, "B": 0.2},
+}
+OUTPUT = {"TractionMotor": "T_e", "RollerRig": "creepage"}
+
+
+def _cosim(*args, **kwargs):
+    return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True,
+                          **kwargs)
+
+
+def _worst_relative_difference(a: pd.DataFrame, b: pd.DataFrame) -> tuple[float, str]:
+    """The largest |a - b| of any column over that column's range in a, and its name."""
+    assert list(a.columns) == list(b.columns) and len(a) == len(b)
+    worst = (0.0, "")
+    for column in a.columns:
+        x, y = a[column].to_numpy(float), b[column].to_numpy(float)
+        span = np.ptp(x) or max(abs(x).max(), 1.0)
+        worst = max(worst, (float(np.max(np.abs(x - y)) / span), column))
+    return worst
+
+
+def test_paper_scenario_on_the_native_plant_matches_the_python_plant_within_1e_9_of_range(paper_study):
+    root = paper_study.parent
+    result = _cosim("run", root / "scenarios" / "paper-with-controller.yaml", "--native-plant", "--quiet")
+    assert result.returncode == 0, result.stderr
+    python = pd.read_csv(paper_study / "paper-with-controller.csv")
+    native = pd.read_csv(paper_study / "paper-with-controller-native-plant.csv")
+    worst, column = _worst_relative_difference(python, native)
+    # measured: 5.6e-13 of range in motor.psi_r (libm's hypot against Python's math.hypot,
+    # one rounding), every other signal bit for bit (docs/native.md)
+    assert worst <= 1e-9, (column, worst)
+    identical = [c for c in python.columns if python[c].equals(native[c])]
+    assert len(identical) >= len(python.columns) - 1, set(python.columns) - set(identical)
+    assert native["rig.creepage"].abs().max() > 0.04  # the run went through the slip episodes
+
+
+@pytest.mark.parametrize("name", NATIVE_FMU_NAMES)
+def test_native_fmu_declares_the_python_fmus_variables(built_fmus, native_fmus, name):
+    python, native = read_model_description(built_fmus[name]), read_model_description(native_fmus[name])
+
+    def table(md):
+        return [(v.name, v.valueReference, v.type, v.causality, v.variability, v.unit, v.description, v.start)
+                for v in md.modelVariables]
+
+    assert table(native) == table(python)
+    assert native.coSimulation.modelIdentifier == python.coSimulation.modelIdentifier == name
+    assert native.guid != python.guid
+    assert [u.name for u in native.unitDefinitions] == [u.name for u in python.unitDefinitions]
+    assert native.version.endswith(f"+native.{built_native_digest(native_fmus[name])}")
+    sources = native.buildConfigurations[0].sourceFileSets[0].sourceFiles
+    physics = "traction_physics/mechanics.c" if name == "RollerRig" else "traction_physics/machine.c"
+    assert f"{name}.c" in sources and "fmu_shell.c" in sources and physics in sources
+    with zipfile.ZipFile(native_fmus[name]) as archive:
+        names = archive.namelist()
+    assert all(f"sources/{f}" in names for f in sources) and f"binaries/linux64/{name}.so" in names
+
+
+@pytest.mark.parametrize("name", NATIVE_FMU_NAMES)
+def test_native_library_links_nothing_of_python(native_fmus, name, tmp_path):
+    if shutil.which("readelf") is None:
+        pytest.skip("needs readelf")
+    with zipfile.ZipFile(native_fmus[name]) as archive:
+        library = Path(archive.extract(f"binaries/linux64/{name}.so", tmp_path))
+    dynamic = subprocess.run(["readelf", "-d", str(library)], capture_output=True, text=True, check=True).stdout
+    needed = [line.split("[")[1].rstrip("]") for line in dynamic.splitlines() if "(NEEDED)" in line]
+    assert needed and all(lib.startswith(("libm.so", "libc.so")) for lib in needed), needed
+    symbols = subprocess.run(["readelf", "--dyn-syms", "-W", str(library)], capture_output=True, text=True,
+                             check=True).stdout
+    exported = {line.split()[-1] for line in symbols.splitlines() if " GLOBAL " in line and " UND " not in line}
+    assert "fmi2DoStep" in exported and "fmi2Instantiate" in exported
+    assert not any(s.startswith("tp_") for s in exported), "the physics is internal to the library"
+    assert not any("Py" in s for s in symbols.split())
+
+
+# ---- in a host that is not Python ----------------------------------------------------
+
+def _compile_host(folder: Path, flags=()) -> Path:
+    headers = Path(fmpy.__file__).parent / "c-code"
+    host = folder / "host"
+    subprocess.run(["gcc", "-std=c11", "-Wall", "-Werror", *flags, "-o", str(host),
+                    str(PROJECT / "tests" / "c_host" / "host.c"), f"-I{headers}", "-ldl"], check=True)
+    return host
+
+
+def _host_args(host, fmu_dir: Path, name: str, md, steps: int, output=None, inputs=None):
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    output_vr = vr[OUTPUT[name]] if output is None else output
+    drive = inputs or DRIVE[name]
+    return [str(host), str(fmu_dir / "binaries" / "linux64" / f"{name}.so"), (fmu_dir / "resources").as_uri(),
+            md.guid, str(steps), repr(H), str(output_vr), *(f"{vr[n]}={v!r}" for n, v in drive.items())]
+
+
+#: a host's environment with nothing of Python: no LD_PRELOAD, no PYTHONPATH, no Python on the PATH
+BARE_ENV = {"PATH": "/nonexistent", "LANG": "C"}
+
+
+@pytest.mark.parametrize("name", NATIVE_FMU_NAMES)
+def test_a_c_program_runs_the_native_fmu_with_no_python_anywhere(native_fmus, name, tmp_path):
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    host = _compile_host(tmp_path)
+    md = read_model_description(native_fmus[name])
+    with zipfile.ZipFile(native_fmus[name]) as archive:
+        archive.extractall(tmp_path / "fmu")
+    result = subprocess.run(_host_args(host, tmp_path / "fmu", name, md, 30), capture_output=True, text=True,
+                            env=BARE_ENV)
+    assert result.returncode == 0, result.stderr
+    from_c = [float(line) for line in result.stdout.split()]
+    loaded = LoadedFmu(native_fmus[name], inputs=DRIVE[name])
+    from_fmpy = []
+    for k in range(30):
+        loaded.set(**DRIVE[name])
+        loaded.time = k * H  # the communication points as the host computes them (not summed)
+        assert loaded.step(H) == 0
+        from_fmpy.append(loaded.get(OUTPUT[name])[0])
+    loaded.close()
+    assert from_c == from_fmpy and from_c[0] != from_c[-1]
+
+
+def test_native_fmus_pass_their_c_host_runs_under_address_and_undefined_behaviour_sanitizers(tmp_path):
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    flags = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined")
+    host = _compile_host(tmp_path, flags)
+    env = {**BARE_ENV, "ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "print_stacktrace=1"}
+    for name in NATIVE_FMU_NAMES:
+        fmu, _ = build_native(name, tmp_path / "sanitized", extra_flags=flags)
+        md = read_model_description(fmu)
+        folder = tmp_path / f"{name}-fmu"
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(folder)
+        runs = [  # a normal run; a non-finite input (the failure path); an unknown value reference
+            (_host_args(host, folder, name, md, 200), 0),
+            (_host_args(host, folder, name, md, 5, inputs={**DRIVE[name], next(iter(DRIVE[name])): float("nan")}), 1),
+            (_host_args(host, folder, name, md, 5, output=9999), 1),
+        ]
+        for args, expected in runs:
+            result = subprocess.run(args, capture_output=True, text=True, env=env)
+            assert result.returncode == expected, (name, args[-3:], result.stderr)
+            assert "Sanitizer" not in result.stderr and "runtime error" not in result.stderr, result.stderr
+
+
+def test_libcosim_runs_the_native_plant_as_our_master_does(native_fmus, tmp_path):
+    """The plant alone (motor, rig; torque command an input), exported and run by libcosim
+    in a process whose environment has no LD_PRELOAD and no PYTHONPATH."""
+    pytest.importorskip("libcosimpy")
+    doc = plant_step_document(native_fmus | {"ReadhesionController": None}, algorithm="jacobi", stop_time=0.01)
+    doc["fmus"] = {k: v for k, v in doc["fmus"].items() if k != "controller"}
+    doc["order"] = ["motor", "rig"]
+    doc["connections"] = [c for c in doc["connections"] if "controller" not in str(c)]
+    doc["connections"][-1] = {"from": "rig.omega_motor", "to": "motor.omega_motor"}
+    doc["inputs"] = {k: v for k, v in doc["inputs"].items() if not k.startswith("controller")}
+    doc["inputs"]["motor.T_e_ref"] = {"steps": [[0.0, 0.0], [0.002, 400.0]]}
+    doc["output"] = {"interval": H, "variables": ["rig.omega_*", "rig.creepage", "motor.T_e"]}
+    path = write_scenario(tmp_path, doc)
+    ours = run_scenario(path, progress=False).csv
+    from cosim.export import export_osp
+
+    export_osp(load_scenario(path), tmp_path / "osp")
+    script = (f"import sys; sys.path.insert(0, {str(PROJECT / 'tests')!r}); "
+              f"from test_third_party import run_in_libcosim; from pathlib import Path; "
+              f"run_in_libcosim(Path({str(tmp_path / 'osp')!r}), 0.01).to_csv({str(tmp_path / 'lc.csv')!r}, "
+              f"index=False)")
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH")}
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env)
+    assert result.returncode == 0, result.stderr
+    compared = _cosim("compare", ours, tmp_path / "lc.csv", "--rel-tolerance", "1e-4", "--abs-tolerance", "1e-5",
+                      "--signals", "rig.*", "--signals", "motor.T_e")
+    assert compared.returncode == 0, compared.stdout
+    assert pd.read_csv(ours)["motor.T_e"].max() > 300.0  # the torque step went through
+
+
+# ---- the source FMU and the build ------------------------------------------------------
+
+def test_fmpy_rebuilds_the_binary_from_the_sources_inside_the_fmu(native_fmus, tmp_path):
+    if shutil.which("cmake") is None:
+        pytest.skip("needs cmake")
+    from fmpy.build import build_platform_binary
+
+    name = "RollerRig"
+    folder = tmp_path / "unzipped"
+    with zipfile.ZipFile(native_fmus[name]) as archive:
+        archive.extractall(folder)
+    shutil.rmtree(folder / "binaries")  # a source FMU: what a user on another platform starts from
+    (tmp_path / "build").mkdir()
+    build_platform_binary(folder, build_dir=tmp_path / "build")
+    assert (folder / "binaries" / "linux64" / f"{name}.so").is_file()
+    rebuilt = LoadedFmu(native_fmus[name], inputs=DRIVE[name], unzip_dir=str(folder))
+    shipped = LoadedFmu(native_fmus[name], inputs=DRIVE[name])
+    try:
+        for _ in range(20):
+            assert rebuilt.step(H) == 0 and shipped.step(H) == 0
+        assert rebuilt.get(*rebuilt.outputs()) == shipped.get(*shipped.outputs())
+    finally:
+        rebuilt.close()
+        shipped.close()
+
+
+def test_native_build_skips_up_to_date_fmus_and_rebuilds_when_a_c_source_changes(tmp_path):
+    native = tmp_path / "native"
+    shutil.copytree(native_source_dir(), native, ignore=shutil.ignore_patterns("__pycache__"))
+    first, built = build_native("RollerRig", tmp_path / "out", native_dir=native)
+    assert built
+    assert build_native("RollerRig", tmp_path / "out", native_dir=native) == (first, False)
+    polach = native / "traction_physics" / "polach.c"
+    polach.write_text(polach.read_text() + "\n/* changed */\n")
+    _, rebuilt = build_native("RollerRig", tmp_path / "out", native_dir=native)
+    assert rebuilt and built_native_digest(first) != ""
+
+
+def test_no_c_compiler_is_a_one_line_error_naming_the_fix(tmp_path):
+    env = {**os.environ, "PATH": str(tmp_path), "CC": ""}
+    result = subprocess.run([sys.executable, "-m", "cosim.cli", "build", "--native", "--out", str(tmp_path)],
+                            capture_output=True, text=True, env=env)
+    assert result.returncode != 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no C compiler found" in lines[0] and "apt install gcc" in lines[0], result.stderr
+    assert not list(tmp_path.glob("native/*.fmu"))
+
+
+def test_the_controller_has_no_native_build_yet(tmp_path):
+    result = _cosim("build", "--native", "ReadhesionController", "--out", tmp_path)
+    assert result.returncode != 0 and "'ReadhesionController' has no native build" in result.stderr
+    with pytest.raises(InputError, match="has no native build"):
+        build_native("ReadhesionController", tmp_path)
+
+
+def test_native_plant_option_names_its_results_and_refuses_a_study(tmp_path):
+    result = _cosim("run", PROJECT / "scenarios" / "paper.yaml", "--native-plant")
+    assert result.returncode != 0 and "--native-plant runs one scenario" in result.stderr
+    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
+    loaded = load_scenario(tmp_path / "scenarios" / "plant-step.yaml",
+                           __import__("cosim.scenario", fromlist=["Overrides"]).Overrides(native_plant=True))
+    assert loaded.fmus["motor"].path.parent.name == "native" and loaded.fmus["rig"].path.parent.name == "native"
+    assert loaded.fmus["controller"].path.parent.name == "fmus"
+    assert loaded.output.csv.name == "plant-step-native-plant.csv"

@@ -1,0 +1,72 @@
+"""The C physics' arithmetic against Python's, function by function: the complex
+operations of cplx.h (CPython's algorithms) and repr(float) of errors.c, compiled
+into a small library of their own and called through ctypes."""
+import cmath
+import ctypes
+import math
+import random
+import shutil
+import subprocess
+
+import pytest
+
+from cosim.native_build import native_source_dir
+
+WRAPPER = r"""
+#include "traction_physics/cplx.h"
+#include "traction_physics/errors.h"
+#define BINARY(name) void name##_(const double* a, const double* b, double* r) { \
+    cplx z = cplx_##name(cplx_of(a[0], a[1]), cplx_of(b[0], b[1])); r[0] = z.re; r[1] = z.im; }
+#define UNARY(name) void name##_(const double* a, double* r) { \
+    cplx z = cplx_##name(cplx_of(a[0], a[1])); r[0] = z.re; r[1] = z.im; }
+BINARY(mul) BINARY(div) UNARY(exp) UNARY(sqrt)
+const char* repr_(double x, char* buf, size_t n) { return tp_repr(x, buf, n); }
+"""
+
+
+@pytest.fixture(scope="module")
+def arithmetic(tmp_path_factory):
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    folder = tmp_path_factory.mktemp("arith")
+    (folder / "wrapper.c").write_text(WRAPPER)
+    library = folder / "arith.so"
+    source = native_source_dir()
+    subprocess.run(["gcc", "-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra",
+                    "-Werror", f"-I{source}", str(folder / "wrapper.c"), str(source / "traction_physics" / "errors.c"),
+                    "-o", str(library), "-lm"], check=True)
+    return ctypes.CDLL(str(library))
+
+
+def _samples(n=4000):
+    rng = random.Random(20261216)
+    values = [0.0, -0.0, 1.0, -1.0, 1e-300, 3.7e5, -2.2e-3, 6.06e1]
+    values += [rng.uniform(-1, 1) * 10.0 ** rng.randint(-8, 8) for _ in range(n)]
+    return values
+
+
+def test_complex_operations_round_as_cpythons(arithmetic):
+    values = _samples()
+    pairs = list(zip(values[::2], values[1::2]))
+    out = (ctypes.c_double * 2)()
+    for k, (a, b) in enumerate(zip(pairs, pairs[1:] + pairs[:1])):
+        za, zb = complex(*a), complex(*b)
+        ca, cb = (ctypes.c_double * 2)(*a), (ctypes.c_double * 2)(*b)
+        arithmetic.mul_(ca, cb, out)
+        assert complex(out[0], out[1]) == za * zb, (za, zb)
+        if zb != 0:
+            arithmetic.div_(ca, cb, out)
+            assert complex(out[0], out[1]) == za / zb, (za, zb)
+        arithmetic.sqrt_(ca, out)
+        assert complex(out[0], out[1]) == cmath.sqrt(za), za
+        if abs(za.real) < 700:
+            arithmetic.exp_(ca, out)
+            assert complex(out[0], out[1]) == cmath.exp(za), za
+
+
+def test_repr_writes_floats_as_python_does(arithmetic):
+    arithmetic.repr_.restype = ctypes.c_char_p
+    buffer = ctypes.create_string_buffer(40)
+    specials = [math.nan, math.inf, -math.inf, 1e16, 1e-5, 1e-4, 123456789012345.0, 1e22, 5e-324, 0.1, 2.0]
+    for x in specials + _samples(3000):
+        assert arithmetic.repr_(ctypes.c_double(x), buffer, 40).decode() == repr(x), x
