@@ -4,7 +4,8 @@ One invocation runs, side by side on the same FMUs (one ``cosim build``), steps 
 time, each engine in its own process (so each has its own peak memory and none warms
 another's caches):
 
-- this master, Gauss-Seidel (the scenarios' algorithm), Jacobi, and Gauss-Seidel with
+- this master, Gauss-Seidel (the scenarios' algorithm), the same on the native (C) motor
+  and rig with the Python controller (``native-plant``, docs/native.md), Jacobi, and Gauss-Seidel with
   the controller in a process of its own (``parallel``: it steps while the master steps
   motor and rig, and its command reaches the motor one step later), with its CSV written
   as always: wall and CPU time of the loop, real-time factor, the share of wall time
@@ -24,7 +25,8 @@ same round, CPU time beside wall time: the machines are shared, and CPU time mov
 less with the load. ``--rounds N`` repeats the engines in turn and reports medians.
 
     python bench/benchmark.py [--stop-time 3.5] [--rounds 1] [--long-stop-time 60]
-                              [--engines ours,jacobi,parallel,libcosim,cofmupy,reference] [--out DIR]
+                              [--engines ours,native-plant,jacobi,parallel,libcosim,cofmupy,reference]
+                              [--out DIR]
 
 writes ``benchmark.json`` (every record) and ``benchmark.md`` (the tables) into DIR
 (default ``results/bench``) and prints the tables.
@@ -54,10 +56,11 @@ BENCH = Path(__file__).resolve().parent
 PROJECT = BENCH.parent
 SCENARIOS = {"with controller": PROJECT / "scenarios" / "paper-with-controller.yaml",
              "without controller": PROJECT / "scenarios" / "paper-without-controller.yaml"}
-ENGINES = ("ours", "jacobi", "parallel", "libcosim", "cofmupy", "reference")
+ENGINES = ("ours", "native-plant", "jacobi", "parallel", "libcosim", "cofmupy", "reference")
 OWN_PROCESS = ("controller",)  # the engine "parallel": these instances in processes of their own
 TARGETS = {"real_time_factor": 1.0, "master_share": 0.15, "controller_median_us": 50.0,
-           "long_run_memory_growth": 0.20}
+           "long_run_memory_growth": 0.20, "native_plant_real_time_factor": 1.1, "native_plant_master_us": 10.0}
+BASE_STEP = 1e-4  # [s] the paper scenarios' communication step: a run's steps are its stop time over it
 
 
 def _environment() -> dict:
@@ -80,12 +83,13 @@ def measured(command: list[str], cwd: Path) -> tuple[str, float, str]:
 
 
 def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm: Optional[str],
-         own_process: tuple = ()) -> dict:
-    """This master (``cosim run``) on a copy of ``scenario``: the record, from its metadata."""
+         own_process: tuple = (), native_plant: bool = False) -> dict:
+    """This master (``cosim run``) on a copy of ``scenario``: the record, from its metadata.
+    ``native_plant``: the motor and the rig are their native (C) builds (docs/native.md)."""
     copy = retarget(scenario, work, fmu_dir, algorithm, own_process)
     csv = copy.with_suffix(".csv")
     _, peak, _ = measured([sys.executable, "-m", "cosim.cli", "run", str(copy), "--stop-time", repr(stop_time),
-                           "--out", str(csv), "--quiet"], work)
+                           "--out", str(csv), "--quiet", *(["--native-plant"] if native_plant else [])], work)
     meta = json.loads(csv.with_suffix(".meta.json").read_text())
     if meta["status"] != "completed":
         raise RuntimeError(f"run {meta['status']}: {meta.get('message', '')}")
@@ -95,7 +99,11 @@ def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm:
     engine = "this master, " + (algorithm or "gauss-seidel")
     if own_process:
         engine += f", {' and '.join(own_process)} in its own process"
-    return {"engine": engine, "wall_time": wall,
+    if native_plant:
+        engine += ", native motor and rig"
+    steps = round(stop_time / BASE_STEP)
+    return {"engine": engine, "wall_time": wall, "master_us_per_step": wall * master / steps * 1e6,
+            "controller_doStep_time": meta["fmu_seconds"].get("controller", {}).get("doStep", 0.0),
             "cpu_time": meta["run_cpu_time"], "simulated": stop_time, "real_time_factor": stop_time / wall,
             "setup_time": meta["wall_time"] - wall, "peak_rss_mib": peak, "doStep_share": do_step,
             "exchange_share": exchange, "master_share": master,
@@ -121,6 +129,8 @@ def one_run(engine: str, label: str, stop_time: float, fmu_dir: Path, work: Path
     work.mkdir(parents=True, exist_ok=True)
     if engine == "ours":
         return ours(scenario, stop_time, fmu_dir, work, None)
+    if engine == "native-plant":
+        return ours(scenario, stop_time, fmu_dir, work, None, native_plant=True)
     if engine == "jacobi":
         return ours(scenario, stop_time, fmu_dir, work, "jacobi")
     if engine == "parallel":
@@ -218,6 +228,28 @@ def long_run(stop_time: float, fmu_dir: Path, out: Path) -> dict:
     return record
 
 
+def native_plant_verdicts(records: list[dict]) -> list[str]:
+    """The native plant with the Python controller: real-time factor, the master's own time
+    per step, and the bound the controller's doStep alone sets on the real-time factor."""
+    lines = []
+    for label in SCENARIOS:
+        runs = completed(records, "native-plant", label)
+        if not runs:
+            continue
+        rtf = _median([r["real_time_factor"] for r in runs])
+        master = _median([r["master_us_per_step"] for r in runs])
+        python = completed(records, "ours", label)
+        bound = _median([r["simulated"] / r["controller_doStep_time"] for r in runs if r["controller_doStep_time"]])
+        lines.append(f"- native plant, Python controller, {label}: real-time factor {rtf:.2f} (target >= "
+                     f"{TARGETS['native_plant_real_time_factor']:g}; all-Python "
+                     f"{_median([r['real_time_factor'] for r in python]):.2f}); the controller's doStep alone "
+                     f"allows at most {bound:.2f}")
+        lines.append(f"- native plant, {label}: the master's own time per step {master:.1f} us (target <= "
+                     f"{TARGETS['native_plant_master_us']:g} us; all-Python "
+                     f"{_median([r['master_us_per_step'] for r in python]):.1f} us)")
+    return lines
+
+
 def verdicts(records: list[dict], steps: Optional[dict], long: Optional[dict]) -> list[str]:
     with_ctrl = completed(records, "ours", "with controller")
     lines = []
@@ -235,6 +267,7 @@ def verdicts(records: list[dict], steps: Optional[dict], long: Optional[dict]) -
         lines.append(f"- master's own share of wall time, with controller: {master:.1%} "
                      f"(target <= {TARGETS['master_share']:.0%}); with get/set: "
                      f"{master + _median([r['exchange_share'] for r in with_ctrl]):.1%}")
+    lines += native_plant_verdicts(records)
     for engine in ("libcosim", "cofmupy"):
         for label in SCENARIOS:
             cpu_ratio = ratios(records, engine, label, "cpu_time")
@@ -269,8 +302,12 @@ def main() -> None:
         parser.error(f"--engines: expected 'ours' and any of {', '.join(ENGINES)}, got {args.engines!r}")
     from cosim.scenario import load_scenario
 
+    from cosim.scenario import Overrides
+
     for scenario in SCENARIOS.values():
         load_scenario(scenario)  # builds the FMUs into fmus/ if missing or stale: no run times a build
+        if "native-plant" in engines:
+            load_scenario(scenario, Overrides(native_plant=True))  # and the native ones into fmus/native/
     fmu_dir = PROJECT / "fmus"
     started = time.perf_counter()
     records = run_rounds(engines, args.rounds, args.stop_time, fmu_dir, args.out)

@@ -82,6 +82,7 @@ class Node:
     previous: list[float] = field(default_factory=list)
     tick: int = 0
     last_inputs: list[float] = field(default_factory=list)
+    step_size: float = 0.0  # [s] its communication step (ticks base steps), set by the Algorithm
     step_seconds: float = 0.0  # wall-clock time inside the simulator's step
     exchange_seconds: float = 0.0  # and inside its input writes and output reads
     wait_seconds: float = 0.0  # a concurrent node: the master's time starting and awaiting it
@@ -92,12 +93,10 @@ class Node:
         """Does the simulator step in a process of its own (begin_step / end_step)?"""
         return getattr(self.sim, "concurrent", False)
 
-    def plan(self) -> list:
-        """(producer node, output slot, signal source) per input slot, None where not used:
-        the sources resolved once for the loop."""
+    def plan(self) -> "InputPlan":
+        """The sources resolved once for the loop (``InputPlan``)."""
         if self._plan is None:
-            self._plan = [(s.node, s.slot, None) if isinstance(s, FromOutput) else (None, 0, s)
-                          for s in self.sources]
+            self._plan = InputPlan(self.sources)
         return self._plan
 
     def start(self, outputs: list[float], inputs: list[float]) -> None:
@@ -112,6 +111,38 @@ class Node:
         return self.current[slot] if self.tick <= k else self.previous[slot]
 
 
+class _HeldSignal:
+    """A signal that is constant over intervals (``interval(t)``: value, from, to), evaluated
+    again only when t leaves the interval of its last value."""
+
+    def __init__(self, signal):
+        self._interval = signal.interval
+        self._low = self._high = math.nan
+
+    def __call__(self, t: float) -> float:
+        if not self._low <= t < self._high:
+            self._value, self._low, self._high = self._interval(t)
+        return self._value
+
+
+class InputPlan:
+    """A node's input slots by kind, for the loop: constant signals baked into a template
+    list, signals of time (piecewise constant ones held over their intervals), and links
+    (slot, producer node, output slot)."""
+
+    def __init__(self, sources: list):
+        self.template = [0.0] * len(sources)
+        self.signals, self.links = [], []
+        for slot, source in enumerate(sources):
+            if isinstance(source, FromOutput):
+                self.links.append((slot, source.node, source.slot))
+            elif getattr(source.signal, "is_constant", False) is True:
+                self.template[slot] = source.signal(0.0)
+            else:
+                held = _HeldSignal(source.signal) if hasattr(source.signal, "interval") else source.signal
+                self.signals.append((slot, held))
+
+
 class Algorithm:
     """Advances every node from tick k to k + 1 (of the base step)."""
 
@@ -123,34 +154,51 @@ class Algorithm:
         self.start_ns = start_ns
         self._period: Optional[int] = None  # _due's cache, made at the first step
         self._due_at: dict = {}
+        for node in nodes:
+            node.step_size = node.ticks * base_ns / 1e9  # [s] its communication step
 
     def time(self, k: int) -> float:
         """Tick k in seconds, computed from integer nanoseconds: the grid never drifts."""
         return (self.start_ns + k * self.base_ns) / 1e9
 
     def inputs(self, node: Node, k: int, t: float) -> list[float]:
-        newest = self.newest_outputs
-        values = [source.signal(t) if producer is None
-                  else producer.current[slot] if newest or producer.tick <= k else producer.previous[slot]
-                  for producer, slot, source in node.plan()]
-        for slot, value in node.override.items():
-            values[slot] = value
-        for slot, value in node.bias.items():
-            values[slot] += value
+        plan = node.plan()
+        values = plan.template.copy()
+        if self.newest_outputs:
+            for slot, producer, output in plan.links:
+                values[slot] = producer.current[output]
+        else:
+            for slot, producer, output in plan.links:
+                values[slot] = producer.current[output] if producer.tick <= k else producer.previous[output]
+        for slot, signal in plan.signals:
+            values[slot] = signal(t)
+        if node.override:
+            for slot, value in node.override.items():
+                values[slot] = value
+        if node.bias:
+            for slot, value in node.bias.items():
+                values[slot] += value
         return values
 
     def _advance(self, node: Node, values: list[float], k: int, t: float) -> None:
         clock = perf_counter
+        sim = node.sim
         started = clock()
-        node.sim.write_inputs(values)
+        sim.write_inputs(values)
         stepping = clock()
-        node.sim.step(t, node.ticks * self.base_ns / 1e9)
+        sim.step(t, node.step_size)
         stepped = clock()
-        outputs = node.sim.read_outputs()
+        outputs = sim.read_outputs()
         done = clock()
         node.step_seconds += stepped - stepping
         node.exchange_seconds += (stepping - started) + (done - stepped)
-        self._stepped(node, outputs, values, k)
+        # self._stepped(node, outputs, values, k), written out: this is the loop's hottest line
+        node.previous = node.current
+        node.current = outputs
+        node.last_inputs = values
+        node.tick = k + node.ticks
+        if not math.isfinite(sum(outputs)):
+            self._check_finite(node)
 
     def _begin(self, node: Node, values: list[float], t: float) -> None:
         """Start a concurrent node's step (it returns at once)."""
@@ -171,10 +219,14 @@ class Algorithm:
         node.last_inputs = values
         node.tick = k + node.ticks
         if not math.isfinite(sum(node.current)):  # one check for all: NaN and inf propagate
-            if not all(math.isfinite(v) for v in node.current):  # (huge finite values can sum to inf)
-                raise NonFiniteOutput(node.sim, node.current, self.time(node.tick))
+            self._check_finite(node)
 
-    def step(self, k: int, meanwhile: Optional[Callable[[], None]] = None) -> None:
+    def _check_finite(self, node: Node) -> None:
+        """NonFiniteOutput if an output is NaN or infinite (huge finite values can sum to inf)."""
+        if not all(math.isfinite(v) for v in node.current):
+            raise NonFiniteOutput(node.sim, node.current, self.time(node.tick))
+
+    def step(self, k: int, meanwhile: Optional[Callable[[int], None]] = None) -> None:
         """Advance the due nodes from tick k; call ``meanwhile`` (the master's work on the
         outputs as of tick k, such as recording a row) before any output changes.
 
@@ -184,14 +236,20 @@ class Algorithm:
         it steps, by the algorithm's rule (``newest_outputs``: under Jacobi those are the
         outputs as of tick k whether or not their producer has stepped since); a
         concurrent node's new outputs reach the others from the next tick on."""
-        t = self.time(k)
+        t = (self.start_ns + k * self.base_ns) / 1e9  # self.time(k)
         remote, local = self._due(k)
+        if not remote:  # the common case: every node in this process
+            if meanwhile is not None:  # no output has changed yet
+                meanwhile(k)
+            for node in local:
+                self._advance(node, self.inputs(node, k, t), k, t)
+            return
         concurrent = [(node, self.inputs(node, k, t)) for node in remote]
         for node, inputs in concurrent:
             self._begin(node, inputs, t)
         try:
             if meanwhile is not None:  # no output has changed yet
-                meanwhile()
+                meanwhile(k)
             for node in local:
                 self._advance(node, self.inputs(node, k, t), k, t)
         except BaseException:  # the started steps end before the first error is reported
@@ -209,6 +267,10 @@ class Algorithm:
         k of one residue modulo the steps' least common multiple, so kept per residue."""
         if self._period is None:
             self._period = math.lcm(*(node.ticks for node in self.nodes)) if self.nodes else 1
+        if self._period == 1:  # single rate: every node due at every tick
+            due = self._due_at.get(0)
+            if due is not None:
+                return due
         residue = k % self._period
         due = self._due_at.get(residue)
         if due is None:

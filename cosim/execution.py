@@ -73,6 +73,10 @@ def time_shares(wall_time: float, fmu_seconds: dict) -> tuple[dict, float, float
     return do_step, exchange, 1 - in_master / wall_time
 
 
+#: Ticks between two looks at the stop signal and the wall-clock deadline
+CHECK_EVERY = 16
+
+
 class StopRequested(Exception):
     """The run was asked to stop (SIGINT or SIGTERM, see ``interrupts``); raised between steps."""
 
@@ -173,6 +177,11 @@ class Execution:
         return constants
 
     # ---- manipulator: scenario events --------------------------------------------
+    def _events_due(self, k: int) -> bool:
+        """Is a scenario event due at tick k (one comparison when none is)?"""
+        return self._next_event < len(self._events) and \
+            self._events[self._next_event].time <= self.algorithm.time(k) + 1e-9
+
     def _apply_events(self, k: int) -> None:
         t = self.algorithm.time(k)
         while self._next_event < len(self._events) and self._events[self._next_event].time <= t + 1e-9:
@@ -236,24 +245,31 @@ class Execution:
         status, message = "completed", ""
         deadline = None if timeout is None else started + timeout
 
+        recorders = [o for o in observers if getattr(o, "wants_rows", True)]
+
         def record(k: int) -> None:  # the row of tick k, from the outputs as of k
             nonlocal rows
-            self._emit(observers, k, row(k))
+            self._emit(recorders, k, row(k))
             rows += 1
+        step, time_of = self.algorithm.step, self.algorithm.time
+        # the stop signal and the deadline are looked at every CHECK_EVERY ticks (a few ms)
+        watch = stop is not None or deadline is not None
         try:
             for k in range(n_ticks):
-                self._apply_events(k)
+                if self._events_due(k):
+                    self._apply_events(k)
                 on_grid = k % out_every == 0
-                end = self._end_requested(stop, deadline, timeout, k)
-                if end is not None:  # the row of this tick still goes out
-                    if on_grid:
-                        record(k)
-                    raise end
+                if watch and k % CHECK_EVERY == 0:
+                    end = self._end_requested(stop, deadline, timeout, k)
+                    if end is not None:  # the row of this tick still goes out
+                        if on_grid:
+                            record(k)
+                        raise end
                 # the row is recorded while FMUs in their own processes step (cosim.remote)
-                self.algorithm.step(k, (lambda: record(k)) if on_grid else None)
+                step(k, record if on_grid else None)
                 if k % progress_every == 0:
                     for o in observers:
-                        o.on_progress(self.algorithm.time(k))
+                        o.on_progress(time_of(k))
             else:
                 k = n_ticks
                 record(k)

@@ -81,6 +81,7 @@ class CsvRecorder:
         self.inline = inline
         self.rows = 0
         self._values = array.array("d")
+        self._chunk_size = CHUNK_ROWS * (len(self.columns) + 1)  # doubles sent at once
         self._sink: Optional[subprocess.Popen] = None
         self._stream = None
 
@@ -105,10 +106,11 @@ class CsvRecorder:
         self._stream.write(header)
 
     def on_row(self, time: float, values) -> None:
-        self._values.append(time)
-        self._values.extend(values)  # floats (VariableBatch, signals)
+        chunk = self._values
+        chunk.append(time)
+        chunk.extend(values)  # floats (VariableBatch, signals)
         self.rows += 1
-        if len(self._values) >= CHUNK_ROWS * (len(self.columns) + 1):
+        if len(chunk) >= self._chunk_size:
             self._flush()
 
     def on_progress(self, time: float) -> None:
@@ -172,6 +174,8 @@ class ProgressBar:
         self._bar = tqdm(total=stop - start, desc=label, unit="s", file=sys.stderr,
                          disable=None if enabled is None else not enabled,
                          bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s sim [{elapsed}<{remaining}]")
+
+    wants_rows = False  # (the master sends it no rows: Execution._emit)
 
     def on_row(self, time, values) -> None:
         pass

@@ -52,6 +52,14 @@ class PiecewiseConstant:
         k = bisect.bisect_right(self.times, t + TIME_TOLERANCE) - 1
         return self.values[max(k, 0)]
 
+    def interval(self, t: float) -> tuple[Any, float, float]:
+        """(value at t, first t with that value, first t after with another): the interval
+        of times over which ``self(t)`` is this value (left-closed, as ``__call__``)."""
+        k = bisect.bisect_right(self.times, t + TIME_TOLERANCE) - 1
+        low = self.times[k] - TIME_TOLERANCE if k >= 0 else -math.inf
+        high = self.times[k + 1] - TIME_TOLERANCE if k + 1 < len(self.times) else math.inf
+        return self.values[max(k, 0)], low, high
+
     def breakpoints(self, t_start: float, t_stop: float) -> list[float]:
         """The change times strictly inside (t_start, t_stop)."""
         return [t for t in self.times[1:]

@@ -32,6 +32,7 @@ def _check_increasing(times: Sequence[float], what: str, strictly: bool = True) 
 @dataclass(frozen=True)
 class Constant:
     value: float
+    is_constant = True  # (the master sets it once: cosim.algorithm.InputPlan)
 
     def __post_init__(self):
         object.__setattr__(self, "value", float(self.value))  # a float, as the CSV needs

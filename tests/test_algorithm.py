@@ -108,3 +108,22 @@ def test_override_replaces_and_bias_adds():
     nb.override[0] = -1.0
     alg.step(1)
     assert [inputs for _, _, inputs in b.calls] == [[5.0 + 1e-4], [4.0]]
+
+
+def test_each_kind_of_signal_reaches_the_input_at_its_time():
+    """The input plan bakes a constant in once, holds steps over their intervals and evaluates
+    a ramp every step: each input as its signal gives it at the step's start."""
+    from cosim.signals import Constant, Ramp, Steps
+
+    sink = Recorder("sink")
+    node = Node(sink, 1)
+    signals = [Constant(2.5), Steps((0.0, 3e-4), (1.0, 7.0)), Ramp(1e-4, 4e-4, 0.0, 4.0)]
+    node.sources += [FromSignal(s) for s in signals]
+    node.start([0.0], [0.0] * 3)
+    algorithm = GaussSeidel([node], base_ns=100_000)
+    for k in range(7):
+        algorithm.step(k)
+    for time, _, inputs in sink.calls:
+        assert inputs == [s(time) for s in signals], time
+    assert [inputs[1] for _, _, inputs in sink.calls] == [1.0, 1.0, 1.0, 7.0, 7.0, 7.0, 7.0]
+    assert len({inputs[2] for _, _, inputs in sink.calls}) == 5  # 0 until 1e-4 s, then up every step to 4

@@ -13,14 +13,17 @@ PROJECT = Path(__file__).resolve().parent.parent
 def test_benchmark_script_reports_every_figure_for_a_short_run(tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(PROJECT), str(PROJECT / "bench")])}
     done = subprocess.run([sys.executable, str(PROJECT / "bench" / "benchmark.py"), "--stop-time", "0.05",
-                           "--engines", "ours,jacobi,parallel", "--long-stop-time", "0.1", "--out", str(tmp_path)],
+                           "--engines", "ours,native-plant,jacobi,parallel", "--long-stop-time", "0.1", "--out", str(tmp_path)],
                           capture_output=True, text=True, env=env, cwd=tmp_path, timeout=600)
     assert done.returncode == 0, done.stderr
     report = (tmp_path / "benchmark.md").read_text()
     for line in ("| with controller | this master, gauss-seidel |", "| without controller | this master, jacobi |",
                  "| with controller | this master, gauss-seidel, controller in its own process |",
                  "the controller in its own process: ",
-                 "real-time factor, with controller", "controller doStep: median", "peak memory:"):
+                 "real-time factor, with controller", "controller doStep: median", "peak memory:",
+                 "| with controller | this master, gauss-seidel, native motor and rig |",
+                 "native plant, Python controller, with controller: real-time factor",
+                 "native plant, without controller: the master's own time per step"):
         assert line in report
     data = json.loads((tmp_path / "benchmark.json").read_text())
     ours = [r for r in data["records"] if r["key"] == "ours"]

@@ -265,3 +265,69 @@ def test_native_plant_option_names_its_results_and_refuses_a_study(tmp_path):
     assert loaded.fmus["motor"].path.parent.name == "native" and loaded.fmus["rig"].path.parent.name == "native"
     assert loaded.fmus["controller"].path.parent.name == "fmus"
     assert loaded.output.csv.name == "plant-step-native-plant.csv"
+
+
+# ---- an FMI citizen on its own ----------------------------------------------------------
+
+def _error_messages(fmu):
+    return [text for status, text in fmu.messages if status >= 3]
+
+
+@pytest.mark.parametrize("name", NATIVE_FMU_NAMES)
+def test_a_bad_value_reference_or_type_is_an_error_naming_it_not_a_crash(native_fmus, name):
+    from fmpy.fmi1 import FMICallException
+
+    fmu = LoadedFmu(native_fmus[name], instance_name="dut")
+    try:
+        with pytest.raises(FMICallException):
+            fmu.fmu.getReal([9999])
+        assert "no variable has value reference 9999" in _error_messages(fmu)[-1]
+        integer = next(v for v in fmu.md.modelVariables if v.type in ("Integer", "Boolean"))
+        with pytest.raises(FMICallException):
+            fmu.fmu.getReal([integer.valueReference])
+        assert f"variable {integer.name}" in _error_messages(fmu)[-1] and "not Real" in _error_messages(fmu)[-1]
+        assert fmu.step(H) == 0  # the instance still works
+    finally:
+        fmu.close()  # and frees cleanly
+
+
+def test_calls_in_the_wrong_state_are_errors_and_the_rules_are_named(native_fmus):
+    from fmpy.fmi1 import FMICallException
+
+    fmu = LoadedFmu(native_fmus["RollerRig"], instance_name="dut")
+    try:
+        with pytest.raises(FMICallException):  # a fixed parameter after initialisation
+            fmu.set(F_N=1.0)
+        assert "parameter F_N is fixed; it cannot be set after initialisation" in _error_messages(fmu)[-1]
+        with pytest.raises(FMICallException):  # an output, ever
+            fmu.set(creepage=0.5)
+        assert "creepage is an output" in _error_messages(fmu)[-1]
+        with pytest.raises(FMICallException):
+            fmu.fmu.enterInitializationMode()
+        assert "fmi2EnterInitializationMode is not allowed in step mode" in _error_messages(fmu)[-1]
+        fmu.set(mu0=0.3)  # an input may be set in step mode
+        assert fmu.step(H) == 0
+        fmu.fmu.terminate()
+        assert fmu.step(H) == 3  # fmi2Error: doStep after fmi2Terminate
+        assert "fmi2DoStep is not allowed in terminated" in _error_messages(fmu)[-1]
+    finally:
+        fmu.fmu.fmi2FreeInstance(fmu.fmu.component)
+        fmu.fmu.freeLibrary()
+
+
+def test_a_wrong_guid_is_refused_with_a_message(native_fmus, tmp_path):
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(native_fmus["TractionMotor"])
+    messages = []
+    fmu = FMU2Slave(guid="{not-this-build}", unzipDirectory=extract(native_fmus["TractionMotor"], tmp_path),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="dut")
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, inst, status, cat, msg: messages.append(msg.decode()))
+    with pytest.raises(Exception):
+        fmu.instantiate(callbacks=callbacks)
+    assert any("GUID {not-this-build} does not match this binary's" in m for m in messages), messages
+    fmu.freeLibrary()
