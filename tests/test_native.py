@@ -331,3 +331,34 @@ def test_a_wrong_guid_is_refused_with_a_message(native_fmus, tmp_path):
         fmu.instantiate(callbacks=callbacks)
     assert any("GUID {not-this-build} does not match this binary's" in m for m in messages), messages
     fmu.freeLibrary()
+
+
+@pytest.mark.parametrize("name", NATIVE_FMU_NAMES)
+def test_any_input_gives_a_step_or_a_named_failure_never_a_crash(native_fmus, name):
+    """Property: whatever real inputs a host sets (huge, tiny, negative, NaN, infinite), a
+    doStep is fmi2OK or fmi2Discard with an error message; the instance resets cleanly."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    fmu = LoadedFmu(native_fmus[name], instance_name="dut")
+    inputs = [v.name for v in fmu.md.modelVariables if v.causality == "input"]
+    values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -0.0, 1e-300, 1e300]))
+
+    @settings(max_examples=150, deadline=None)
+    @given(st.lists(st.fixed_dictionaries({n: values for n in inputs}), min_size=1, max_size=3))
+    def steps(drives):
+        fmu.fmu.reset()
+        fmu.messages.clear()
+        fmu.initialise()
+        for drive in drives:
+            fmu.set(**drive)
+            status = fmu.step(H)
+            assert status in (0, 2), status
+            if status == 2:
+                assert any(s == 3 and m.startswith("dut: ") for s, m in fmu.messages), fmu.messages
+                return
+
+    try:
+        steps()
+    finally:
+        fmu.close()
