@@ -47,6 +47,11 @@ class _Group(click.Group):
             _fail("interrupted", 1)
         sys.exit(result if isinstance(result, int) else 0)
 
+    def list_commands(self, ctx):
+        """In the order of the work (COMMAND_SUMMARIES), then any other."""
+        ordered = [name for name in COMMAND_SUMMARIES if name in self.commands]
+        return ordered + sorted(set(self.commands) - set(ordered))
+
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
@@ -67,7 +72,7 @@ class _Group(click.Group):
                   f"and please report it)", 1)
 
 
-@click.group(cls=_Group)
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="cosim")
 def main():
     """Co-simulation of a railway wheelset roller rig with re-adhesion control."""
@@ -199,8 +204,13 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
     """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
     from .study import is_study, run_study
 
+    from .sweep import is_sweep
+
     overrides = _overrides(set_values, stop_time, steps, out, native_plant)
     progress = False if quiet else None
+    if is_sweep(scenario):
+        raise InputError(f"{scenario}: this is a sweep (it names a scenario and the values to run it with): "
+                         f"run it with cosim sweep {scenario}")
     if is_study(scenario):
         if native_plant:
             raise InputError(f"{scenario}: --native-plant runs one scenario, not a study; for example "
@@ -444,6 +454,23 @@ def libcosim_csv(log_dir, out):
     write_csv_atomically(frame, out)
     click.echo(f"wrote {out} ({len(frame)} rows, {len(frame.columns) - 1} signals)")
 
+
+#: ``cosim --help``: one line a command (at most 62 characters: whole in 80 columns), in the
+#: order of the work
+COMMAND_SUMMARIES = {
+    "run": "Run a scenario or a study: results, figures, a summary.",
+    "sweep": "Run a scenario over a grid, samples or named cases.",
+    "validate": "Check a scenario, study or sweep file without running it.",
+    "compare": "Compare two result CSVs signal by signal in a tube.",
+    "plot": "Plot columns of a result CSV against time.",
+    "reference": "Run the monolithic reference (the ground truth).",
+    "build": "Build the FMUs (--native: the C plant); only what changed.",
+    "info": "List an FMU's variables with causality, type, unit, start.",
+    "export": "Export a scenario for libcosim (OSP system structure).",
+    "libcosim-csv": "Merge libcosim's CSV logs into one result table.",
+}
+for _name, _summary in COMMAND_SUMMARIES.items():
+    main.commands[_name].short_help = _summary
 
 if __name__ == "__main__":
     main()

@@ -73,12 +73,20 @@ def _funnel(x_ref, y_ref, x_test, y_test, tol: Tolerances, workdir: Path):
     return errors, bounds
 
 
+def _inside_pointwise(y_ref: np.ndarray, y_test: np.ndarray, tol: Tolerances) -> bool:
+    """On one time grid: is every test value within the tube's half-height of the reference
+    value at the same time, max(absolute, relative x the reference's range)?"""
+    half_height = max(tol.absolute, tol.relative * float(np.ptp(y_ref)))
+    return bool(np.all(np.abs(y_test - y_ref) <= half_height))
+
+
 def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
                    patterns: Sequence[str] = ("*",), keep_tubes: bool = False):
     """One SignalResult per reference column matching ``patterns`` (and the tubes if asked)."""
     columns = [c for c in reference.columns if c != "time" and any(fnmatch.fnmatchcase(c, p) for p in patterns)]
     x_ref, x_test = reference["time"].to_numpy(float), test["time"].to_numpy(float)
     span_ok = math.isclose(x_ref[0], x_test[0], abs_tol=1e-9) and math.isclose(x_ref[-1], x_test[-1], abs_tol=1e-9)
+    same_grid = len(x_ref) == len(x_test) and bool(np.array_equal(x_ref, x_test))
     results, tubes = [], {}
     with tempfile.TemporaryDirectory(prefix="cosim-compare-") as tmp:
         for k, name in enumerate(columns):
@@ -96,7 +104,16 @@ def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
                 results.append(SignalResult(name, False, math.inf, math.nan, math.inf,
                                             "not a finite number in every row"))
                 continue
+            if same_grid and _inside_pointwise(y_ref, y_test, tol) and not keep_tubes:
+                # every test point inside the rectangle of the reference point at its own time: inside
+                # the tube, exactly (pyfunnel's tube, built in floating point, can miss it by rounding
+                # at tolerances near the signal's resolution)
+                results.append(SignalResult(name, True, 0.0, float(x_ref[0]),
+                                            float(np.max(np.abs(y_test - y_ref)))))
+                continue
             errors, bounds = _funnel(x_ref, y_ref, x_test, y_test, tol, Path(tmp) / str(k))
+            if same_grid and _inside_pointwise(y_ref, y_test, tol):  # (the tube is drawn, the verdict exact)
+                errors = errors.assign(y=0.0)
             excess = errors["y"].abs().to_numpy()
             worst = int(np.argmax(excess))
             difference = float(np.max(np.abs(y_test - np.interp(x_test, x_ref, y_ref))))

@@ -15,6 +15,7 @@ from __future__ import annotations
 import fnmatch
 import json
 import math
+import re
 import zipfile
 from dataclasses import dataclass, field
 from importlib import resources
@@ -121,6 +122,23 @@ class Overrides:
 
 # ---- reading --------------------------------------------------------------------
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2's numbers: ``1e-4`` and ``1E-4`` are floats.
+
+    PyYAML follows YAML 1.1, whose float needs a dot (``1.0e-4``), so ``1e-4`` would be
+    the string '1e-4'; an engineer writes it without one. The resolvers are copied, not
+    shared, so PyYAML's own SafeLoader is left as it is.
+    """
+
+
+_Loader.yaml_implicit_resolvers = {first: list(resolvers)
+                                   for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
 def read_document(path: Path) -> dict:
     """Parse a YAML file safely (no code executes); InputError naming the file otherwise."""
     path = Path(path)
@@ -131,7 +149,7 @@ def read_document(path: Path) -> dict:
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read the file ({exc})") from None
     try:
-        document = yaml.safe_load(text)
+        document = yaml.load(text, Loader=_Loader)  # safe: no tag constructs an object
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f":{mark.line + 1}:{mark.column + 1}" if mark else ""

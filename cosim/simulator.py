@@ -182,13 +182,21 @@ class VariableBatch:
     def read(self) -> list[float]:
         if self._single:
             b = self._batches[0]
-            b.function(b.component, b.vrs, b.n, b.values)
+            status = b.function(b.component, b.vrs, b.n, b.values)
+            if status > 1:  # (fmi2Warning passes)
+                self._refused("getting", status)
             return b.values[:]
         values = []
         for b in self._batches:
-            b.function(b.component, b.vrs, b.n, b.values)
+            status = b.function(b.component, b.vrs, b.n, b.values)
+            if status > 1:
+                self._refused("getting", status)
             values += b.values
         return list(map(float, self._in_order(values))) if len(values) > 1 else [float(values[0])]
+
+    def _refused(self, what: str, status: int) -> None:
+        raise RunError(f"{self._sim.name}: {what} {', '.join(self.names)} returned "
+                       f"{STATUS_NAMES.get(status, status)}{self._sim._last_error()}")
 
     def write(self, values: Sequence[float]) -> None:
         if self._single:
@@ -202,6 +210,5 @@ class VariableBatch:
                     b.values[i] = values[p]
                 status = max(status, b.function(b.component, b.vrs, b.n, b.values))
         if status > 1:
-            raise RunError(f"{self._sim.name}: setting {', '.join(self.names)} returned "
-                           f"{STATUS_NAMES.get(status, status)}{self._sim._last_error()}")
+            self._refused("setting", status)
 

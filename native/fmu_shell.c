@@ -263,8 +263,8 @@ fmi2Status fmi2Reset(fmi2Component c)
 }
 
 /* ---- get and set ----------------------------------------------------------------- */
-#define GETTERS (MODE_BIT(MODE_INITIALIZATION) | MODE_BIT(MODE_STEP) | MODE_BIT(MODE_TERMINATED) | \
-                 MODE_BIT(MODE_INSTANTIATED))
+/* FMI 2.0, 4.2.4: get from initialisation on (not while only instantiated), set before and in step mode */
+#define GETTERS (MODE_BIT(MODE_INITIALIZATION) | MODE_BIT(MODE_STEP) | MODE_BIT(MODE_TERMINATED))
 #define SETTERS (MODE_BIT(MODE_INSTANTIATED) | MODE_BIT(MODE_INITIALIZATION) | MODE_BIT(MODE_STEP))
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])

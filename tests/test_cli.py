@@ -180,3 +180,16 @@ def test_an_internal_error_is_one_line_exit_1_or_a_traceback_on_request(built_fm
     assert capsys.readouterr().err.splitlines() == [
         "cosim: error: internal error: ValueError: a bug of ours (set COSIM_DEBUG=1 for the traceback, "
         "and please report it)"]
+
+
+def test_help_lists_every_command_whole_in_the_order_of_the_work_and_h_is_help():
+    from cosim.cli import COMMAND_SUMMARIES, main
+
+    short, long = cosim("-h"), cosim("--help")
+    assert short.returncode == 0 and short.stdout == long.stdout
+    listed = [line.split()[0] for line in short.stdout.split("Commands:")[1].splitlines() if line.strip()]
+    assert listed == list(COMMAND_SUMMARIES)  # in the order of the work, not alphabetical
+    assert set(listed) == set(main.commands)
+    for name, summary in COMMAND_SUMMARIES.items():
+        assert summary in short.stdout  # whole, not cut mid-phrase
+    assert cosim("run", "-h").returncode == 0

@@ -92,3 +92,23 @@ def test_bad_input_is_exit_code_2(reference, tmp_path):
         (tmp_path / "badtime.csv").write_text(f"time,a\n{bad_time.replace(chr(10), ',1' + chr(10))},1\n")
         code, out = compare(reference, tmp_path / "badtime.csv")
         assert code == 2 and "the time column must be finite numbers that do not decrease" in out, bad_time
+
+
+def test_a_file_compared_with_itself_passes_at_the_tightest_tolerance(paper_study):
+    """A result is inside its own tube at any tolerance: at rel 1e-9 and abs 1e-12, pyfunnel's
+    tube, built in floating point, missed 4 of the paper result's signals by up to 1.6e-9
+    (rig.omega_roller, v_wheel, v_roller, V; largest difference 0)."""
+    paper = paper_study / "paper-with-controller.csv"
+    code, out = compare(paper, paper, "--rel-tolerance", "1e-9", "--abs-tolerance", "1e-12")
+    assert code == 0, [line for line in out.splitlines() if line.startswith("FAIL")]
+    assert "FAIL" not in out
+
+
+def test_one_point_outside_by_less_than_the_grid_resolution_still_fails(reference, tmp_path):
+    """The exact path on one time grid still fails a point just outside the tube."""
+    ref = pd.read_csv(reference)
+    wave = ref["wave"].to_numpy().copy()
+    wave[300] += 2.1e-3  # the half-height is max(1e-3, 1e-3 x 2) = 2e-3
+    code, out = compare(reference, write(tmp_path / "one.csv", ref["time"], step=ref["step"], wave=wave),
+                        "--rel-tolerance", "1e-3", "--abs-tolerance", "1e-3")
+    assert code == 1 and "FAIL  wave" in out and "PASS  step" in out

@@ -142,3 +142,27 @@ def test_a_signal_during_the_run_stops_it_at_a_step_and_keeps_every_row(fmu_fold
     assert 0.01 < meta["time_reached"] < 10.0
     assert_incomplete_result(tmp_path, "interrupted", meta["time_reached"])
     assert meta["close_problems"] == []  # every FMU terminated and freed
+
+
+def test_a_refused_read_of_outputs_is_an_error_not_stale_values(native_fmus, tmp_path):
+    """fmi2GetReal's status is checked: an FMU that refuses the read (here the native rig,
+    read after fmi2Reset, when FMI 2.0 allows no get) stops the run naming the variables and
+    the status."""
+    from fmpy import extract, read_model_description
+
+    from cosim.errors import RunError
+    from cosim.simulator import Simulator
+
+    path = native_fmus["RollerRig"]
+    sim = Simulator("rig", read_model_description(path), extract(path, tmp_path / "rig"))
+    try:
+        sim.setup(0.0)
+        sim.exit_initialization()
+        batch = sim.batch(["omega_motor", "creepage"], getter=True)
+        assert batch.read()[0] == pytest.approx(2 * 3.141592653589793)
+        sim._fmu.reset()
+        with pytest.raises(RunError, match=r"rig: getting omega_motor, creepage returned error"):
+            batch.read()
+    finally:
+        sim._fmu.fmi2FreeInstance(sim._fmu.component)
+        sim._fmu.freeLibrary()

@@ -137,3 +137,28 @@ def test_a_zip_that_is_not_an_fmu_is_refused(built_fmus, tmp_path):
     doc["fmus"]["motor"]["path"] = str(fake)
     code, err = validate(write_scenario(tmp_path, doc))
     assert code == 2 and "is not an FMU (no modelDescription.xml)" in err
+
+
+@pytest.mark.parametrize("written", ["1e-4", "1E-4", "1.0e-4", "+1e-04"])
+def test_exponent_numbers_are_numbers_as_an_engineer_writes_them(built_fmus, tmp_path, written):
+    """YAML 1.1 (PyYAML) reads 1e-4 as a string; a scenario reads it as YAML 1.2 does, a number."""
+    from cosim.scenario import Overrides, load_scenario
+
+    text = write_scenario(tmp_path, plant_step_document(built_fmus)).read_text()
+    text = text.replace("step: 0.0001", f"step: {written}")
+    assert f"step: {written}" in text
+    path = tmp_path / "exponent.yaml"
+    path.write_text(text)
+    scenario = load_scenario(path, Overrides())
+    assert {fmu.step_ns for fmu in scenario.fmus.values()} == {100_000}
+    import yaml  # and PyYAML's own loader is left as it was
+    assert yaml.safe_load("a: 1e-4") == {"a": "1e-4"}
+
+
+def test_running_a_sweep_file_says_it_is_a_sweep(tmp_path):
+    from scenario_util import PROJECT
+
+    result = CliRunner().invoke(main, ["run", str(PROJECT / "scenarios" / "robustness.yaml")])
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "this is a sweep" in lines[0] and "cosim sweep" in lines[0], result.output
