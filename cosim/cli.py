@@ -63,6 +63,10 @@ class _Group(click.Group):
             _fail(f"run failed: {exc}", 1)
         except KeyboardInterrupt:
             _fail("interrupted", 1)
+        except BrokenPipeError:  # cosim ... | head -1: the reader left before cosim finished writing
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())  # (nothing more to flush into the closed pipe at exit)
+            _fail("standard output was closed before cosim finished writing to it (broken pipe)", 2)
         except (click.exceptions.ClickException, click.exceptions.Exit, click.Abort):
             raise  # usage errors: main() turns them into one line
         except Exception as exc:  # a bug of ours: still one line, the traceback on request

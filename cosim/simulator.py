@@ -13,9 +13,11 @@ from operator import itemgetter
 from typing import Sequence
 
 import fmpy
+from ctypes import POINTER, c_size_t
+
 from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
-                       fmi2Integer, fmi2Real, fmi2ValueReference)
+                       fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference)
 
 from . import pythonfmu_exit
 from .errors import RunError
@@ -44,6 +46,21 @@ def variables_of(model_description) -> dict[str, Variable]:
             for v in model_description.modelVariables}
 
 
+def bound_function(fmu: FMU2Slave, name: str):
+    """The FMU's C function ``name`` (fmi2Get*/fmi2Set* or fmi2DoStep) with its FMI 2.0
+    signature, straight from the loaded library: the per-step calls skip fmpy's logging
+    wrapper and use no private fmpy name. ``dll[name]`` gives a function object of our own,
+    so fmpy's bindings are left as they are."""
+    function = fmu.dll[name]
+    if name == "fmi2DoStep":
+        function.argtypes = [fmi2Component, fmi2Real, fmi2Real, fmi2Boolean]
+    else:
+        kind = _Batch._CTYPES[name[len("fmi2Get"):]]
+        function.argtypes = [fmi2Component, POINTER(fmi2ValueReference), c_size_t, POINTER(kind)]
+    function.restype = fmi2Status
+    return function
+
+
 class _Batch:
     """A fixed list of variables of one type, read or written in one FMI call."""
 
@@ -54,7 +71,7 @@ class _Batch:
         self.vrs = (fmi2ValueReference * self.n)(*vrs)
         self.values = (self._CTYPES[kind] * self.n)()
         name = f"fmi2{'Get' if getter else 'Set'}{kind}"
-        self.function = fmu._functions[name]
+        self.function = bound_function(fmu, name)
         self.component = fmu.component
         self.kind = kind
 
@@ -77,7 +94,7 @@ class Simulator:
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
         self._callbacks = callbacks  # the FMU keeps pointers into this struct
         self._instantiated = False
-        self._do_step = self._fmu._functions["fmi2DoStep"]
+        self._do_step = bound_function(self._fmu, "fmi2DoStep")
         pythonfmu_exit.register()
         try:
             self._fmu.instantiate(callbacks=callbacks, loggingOn=True)

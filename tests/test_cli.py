@@ -193,3 +193,19 @@ def test_help_lists_every_command_whole_in_the_order_of_the_work_and_h_is_help()
     for name, summary in COMMAND_SUMMARIES.items():
         assert summary in short.stdout  # whole, not cut mid-phrase
     assert cosim("run", "-h").returncode == 0
+
+
+def test_output_closed_early_is_a_one_line_error_not_an_internal_one(built_fmus):
+    """cosim info FMU | head -1: the reader has gone; cosim says so in one line, no traceback."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # the reader left before cosim wrote: the first write breaks the pipe
+    try:
+        process = subprocess.run([sys.executable, "-m", "cosim.cli", "info", str(built_fmus["ReadhesionController"])],
+                                 stdout=write_end, stderr=subprocess.PIPE, timeout=60)
+    finally:
+        os.close(write_end)
+    lines = process.stderr.decode().strip().splitlines()
+    assert process.returncode == 2, process.stderr
+    assert len(lines) == 1 and "broken pipe" in lines[0] and "report" not in lines[0], lines

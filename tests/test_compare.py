@@ -112,3 +112,28 @@ def test_one_point_outside_by_less_than_the_grid_resolution_still_fails(referenc
     code, out = compare(reference, write(tmp_path / "one.csv", ref["time"], step=ref["step"], wave=wave),
                         "--rel-tolerance", "1e-3", "--abs-tolerance", "1e-3")
     assert code == 1 and "FAIL  wave" in out and "PASS  step" in out
+
+
+def test_libcosim_logs_keep_instance_names_with_underscores(tmp_path):
+    from cosim.compare import read_libcosim_logs
+
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    pd.DataFrame({"Time": [0.0, 0.1], "StepCount": [0, 1], "omega_roller": [1.0, 2.0]}).to_csv(
+        logs / "my_rig_20261216_141708_358271.csv", index=False)
+    pd.DataFrame({"Time": [0.0, 0.1], "StepCount": [0, 1], "T_e": [3.0, 4.0]}).to_csv(
+        logs / "motor_20261216_141708_358272.csv", index=False)
+    merged = read_libcosim_logs(logs)
+    assert list(merged.columns) == ["time", "motor.T_e", "my_rig.omega_roller"]
+
+
+@pytest.mark.parametrize("content", [b"\x00\xff\xfe binary", b"a,b\n1,2\n", b""])
+def test_a_bad_libcosim_log_is_a_one_line_input_error(tmp_path, content):
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "rig_20261216_141708_358271.csv").write_bytes(content)
+    result = CliRunner().invoke(main, ["libcosim-csv", str(logs), "--out", str(tmp_path / "out.csv")])
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "rig_20261216_141708_358271.csv" in lines[0] and "report" not in lines[0], lines
+    assert not (tmp_path / "out.csv").exists()

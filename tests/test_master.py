@@ -134,3 +134,15 @@ def test_fmu_error_at_a_known_time_keeps_every_row_and_marks_the_run_incomplete(
     assert meta["time_reached"] == pytest.approx(0.0105) and meta["rows"] == 106
     assert not summary.csv.with_name(summary.csv.name + ".part").exists()
     assert sorted(closed) == ["controller", "motor", "rig"]  # every FMU freed on the error path
+
+
+def test_the_master_uses_no_private_fmpy_name():
+    """fmpy's private attributes change between releases (``_functions`` is not in fmpy 0.3.20,
+    the declared minimum): the per-step calls are bound from the FMU's library itself."""
+    import re
+    from pathlib import Path
+
+    sources = Path(__file__).resolve().parent.parent / "cosim"
+    private = re.compile(r"\b(?:_fmu|fmu)\._(?!fmu\b)[a-z]\w*")
+    found = [f"{p.name}: {m.group(0)}" for p in sources.glob("*.py") for m in private.finditer(p.read_text())]
+    assert found == []
