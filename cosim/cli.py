@@ -204,7 +204,9 @@ def _echo_warnings(warnings) -> None:
 @click.option("--native-plant", is_flag=True,
               help="Run the motor and the rig as their native (C) builds, fmus/native/; the result "
                    "CSV's name gains -native-plant (docs/native.md).")
-def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant):
+@click.option("--profile", is_flag=True,
+              help="Also say where the wall time went: each FMU's doStep, get/set, the master.")
+def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant, profile):
     """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
     from .study import is_study, run_study
 
@@ -220,39 +222,17 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
             raise InputError(f"{scenario}: --native-plant runs one scenario, not a study; for example "
                              f"cosim run scenarios/paper-with-controller.yaml --native-plant")
         result = run_study(scenario, overrides, force=force, progress=progress, timeout=timeout,
-                           echo=click.echo, warn=_echo_warnings)
+                           echo=click.echo, warn=_echo_warnings, profile=profile)
         sys.exit(0 if result else 1)
     from .run import run_scenario
     from .scenario import load_scenario
+    from .summary import print_run_summary
 
     loaded = load_scenario(scenario, overrides)
     _echo_warnings(loaded.warnings)
     summary = run_scenario(scenario, force=force, progress=progress, timeout=timeout, scenario=loaded)
-    _print_summary(summary)
+    print_run_summary(summary, click.echo, profile=profile)
     sys.exit(0 if summary.status.completed else 1)
-
-
-def _print_summary(summary) -> None:
-    from .execution import time_shares
-    from .reference_report import key_figures_of_file
-
-    s = summary.status
-    click.echo(f"{summary.scenario.name}: {s.status} at t={s.time_reached:.6g} s; "
-               f"{s.rows} rows in {summary.csv}")
-    click.echo(f"  wall time {s.wall_time:.2f} s, real-time factor {summary.real_time_factor:.2f}")
-    if s.wall_time > 0 and s.fmu_seconds:
-        do_step, exchange, master = time_shares(s.wall_time, s.fmu_seconds)
-        own = {name for name, seconds in s.fmu_seconds.items() if "wait" in seconds}  # cosim.remote
-        shares = ", ".join(f"{name} {share:.0%}{' (own process)' if name in own else ''}"
-                           for name, share in do_step.items())
-        click.echo(f"  time in doStep: {shares}; get/set {exchange:.0%}; master {master:.0%}")
-    if not s.completed:
-        click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
-        return
-    for line in key_figures_of_file(summary.csv):
-        click.echo(f"  {line}")
-    for figure in summary.figures:
-        click.echo(f"  figure {figure}")
 
 
 @main.command()

@@ -240,7 +240,7 @@ class _Resolver:
             path = Path(replaced).resolve() if replaced else (self.base_dir / spec["path"]).resolve()
             if self.overrides.native_plant and not replaced and spec.get("build") in NATIVE_PLANT:
                 path = path.parent / NATIVE_FOLDER / path.name
-            if spec.get("build") and not replaced:
+            if spec.get("build") and not replaced and self.build:
                 if not self._build(name, spec["build"], path):
                     continue
             md = self._model_description(where, str(replaced or spec["path"]), path)

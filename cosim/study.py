@@ -69,14 +69,14 @@ def validate_study(path: Path) -> list[list[str]]:
 
 
 def run_study(path: Path, overrides, force: bool, progress: Optional[bool], timeout: Optional[float],
-              echo: Callable[[str], None], warn: Callable[[list], None]) -> bool:
+              echo: Callable[[str], None], warn: Callable[[list], None], profile: bool = False) -> bool:
     """Run every scenario of the study, then draw its figures; True if all completed."""
     import pandas as pd
 
-    from .cli import _print_summary
     from .plotting import draw
     from .run import run_scenario
     from .scenario import load_scenario
+    from .summary import print_run_summary
 
     path = Path(path)
     document = _load(path)
@@ -93,7 +93,7 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
     for label, scenario in scenarios.items():
         summary = run_scenario(scenario.path, force=force, progress=progress, timeout=timeout,
                                scenario=scenario)
-        _print_summary(summary)
+        print_run_summary(summary, echo, profile=profile)
         ok = ok and summary.status.completed
         if summary.status.completed:
             frames[label] = pd.read_csv(summary.csv)

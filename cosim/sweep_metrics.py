@@ -46,6 +46,11 @@ def axis_label(name: str) -> str:
     return f"{label}{f', friction phase {phase.group(1)}' if phase else ''} [{unit}]"
 
 
+def unit_of(name: str) -> str:
+    """The unit a figure is drawn and tabulated in ('%', 'ms', 'N.m', '1')."""
+    return FIGURES["peak_creepage" if _PHASE_PATTERN.match(name) else name][1]
+
+
 def drawing_scale(name: str) -> float:
     return FIGURES["peak_creepage" if _PHASE_PATTERN.match(name) else name][2]
 

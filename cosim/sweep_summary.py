@@ -17,7 +17,7 @@ import pandas as pd
 
 from .csvio import write_csv_atomically
 from .sweep import CASE_NAME, Sweep
-from .sweep_metrics import FIGURES, axis_label, drawing_scale, figure_order
+from .sweep_metrics import FIGURES, axis_label, drawing_scale, figure_order, is_figure, unit_of
 from .sweep_runner import Outcome
 
 SUMMARY_CSV = "summary.csv"
@@ -53,11 +53,17 @@ def write_summary(frame: pd.DataFrame, folder: Path) -> Path:
 
 
 def format_table(frame: pd.DataFrame) -> str:
-    """The table for a terminal: no message column, no all-empty figure column, 4 significant digits."""
+    """The table for a terminal: no message column, no all-empty figure column, every figure in
+    the unit the figure draws it in and named with it ('peak_creepage [%]', 'wall_time [s]'),
+    4 significant digits."""
     shown = frame.drop(columns=["message"])
     empty = [c for c in shown.columns if c not in ("case", "status") and shown[c].isna().all()]
-    return shown.drop(columns=empty).to_string(index=False, na_rep="-",
-                                               float_format=lambda v: f"{v:.4g}")
+    shown = shown.drop(columns=empty)
+    for name in [c for c in shown.columns if is_figure(c)]:
+        shown[name] = shown[name] * drawing_scale(name)
+    shown = shown.rename(columns={**{c: f"{c} [{unit_of(c)}]" for c in shown.columns if is_figure(c)},
+                                  "wall_time": "wall_time [s]"})
+    return shown.to_string(index=False, na_rep="-", float_format=lambda v: f"{v:.4g}")
 
 
 def _x_label(sweep: Sweep, name: str) -> str:

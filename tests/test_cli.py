@@ -209,3 +209,22 @@ def test_output_closed_early_is_a_one_line_error_not_an_internal_one(built_fmus)
     lines = process.stderr.decode().strip().splitlines()
     assert process.returncode == 2, process.stderr
     assert len(lines) == 1 and "broken pipe" in lines[0] and "report" not in lines[0], lines
+
+
+def test_the_summary_says_what_the_real_time_factor_is_and_profiles_only_when_asked(built_fmus, tmp_path):
+    plain = cosim("run", "--quiet", str(_scenario(built_fmus, tmp_path)))
+    assert plain.returncode == 0, plain.stderr
+    assert "simulated seconds per wall-clock second" in plain.stdout
+    assert "doStep" not in plain.stdout
+    profiled = cosim("run", "--quiet", "--force", "--profile", str(_scenario(built_fmus, tmp_path)))
+    assert profiled.returncode == 0, profiled.stderr
+    assert "wall time in doStep: controller" in profiled.stdout and "in the master" in profiled.stdout
+
+
+def test_a_study_does_not_import_the_command_line():
+    """No import loop: cosim.study and cosim.cli both use cosim.summary (cli -> study -> cli before)."""
+    import ast
+
+    tree = ast.parse((PROJECT / "cosim" / "study.py").read_text())
+    imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert "cli" not in imported and "summary" in imported

@@ -162,3 +162,16 @@ def test_running_a_sweep_file_says_it_is_a_sweep(tmp_path):
     assert result.exit_code == 2
     lines = result.output.strip().splitlines()
     assert len(lines) == 1 and "this is a sweep" in lines[0] and "cosim sweep" in lines[0], result.output
+
+
+def test_loading_without_build_builds_nothing(tmp_path):
+    """load_scenario(build=False) only reads: a project FMU that is missing is a problem, not a build."""
+    import shutil
+
+    from cosim.scenario import ScenarioError, load_scenario
+    from scenario_util import PROJECT
+
+    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
+    with pytest.raises(ScenarioError, match="FMU file ../fmus/RollerRig.fmu not found"):
+        load_scenario(tmp_path / "scenarios" / "plant-step.yaml", build=False)
+    assert not (tmp_path / "fmus").exists()

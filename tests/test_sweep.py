@@ -209,3 +209,14 @@ def test_random_samples_are_numpys_draws_for_the_seed_with_every_grid_combinatio
     assert case.document["fmus"]["controller"]["parameters"]["noise_seed"] == case.values["controller.noise_seed"]
     assert case.document["output"]["csv"] == "result.csv"
     assert sweep.figure["x"] == "controller.readhesion_enabled" and sweep.figure["group"] is None
+
+
+def test_the_terminal_table_names_the_unit_of_every_figure_and_draws_it_in_that_unit(grid_sweep):
+    _, out, result = grid_sweep
+    assert result.returncode == 0, result.stderr
+    for header in ("peak_creepage [%]", "wall_time [s]", "t90 [ms]"):
+        assert header in result.stdout, result.stdout
+    summary = _summary(out)
+    first = summary.iloc[0]
+    # the CSV keeps recorded units (creepage [1]); the table shows them as drawn (creepage [%])
+    assert f"{first['peak_creepage'] * 100:.4g}" in result.stdout
