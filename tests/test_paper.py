@@ -92,16 +92,18 @@ def test_the_roller_cannot_follow_faster_than_the_creep_force_allows(paper):
         assert metrics.roller_step_response(paper["without"], s).t90 <= 1.03 * bound
 
 
-@pytest.mark.xfail(strict=True, reason="the uncontrolled drive is already at the physical bound "
-                                       "(3.6 ms against 3.51 ms); with control 3.7 to 4.0 ms")
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="the uncontrolled drive is already at the physical bound (3.6 ms against 3.51 ms); "
+                          "with control 3.7 to 4.0 ms")
 def test_with_control_the_roller_reaches_each_low_phase_command_sooner(paper):
     for s in low_steps(paper["with"]):
         assert (metrics.roller_step_response(paper["with"], s).t90
                 < metrics.roller_step_response(paper["without"], s).t90)
 
 
-@pytest.mark.xfail(strict=True, reason="at the rig's 0.26 m/s the creep curve is flat past its "
-                                       "optimum: measured 0.0575 without, 0.052 to 0.057 with")
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="at the rig's 0.26 m/s the creep curve is flat past its optimum: measured 0.0575 "
+                          "without, 0.052 to 0.057 with")
 def test_with_control_the_mean_used_adhesion_during_low_phase_accelerations_is_higher(paper):
     for s in low_steps(paper["with"]):
         assert (metrics.roller_step_response(paper["with"], s).mean_adhesion

@@ -84,7 +84,8 @@ def _cases(names):
     for case in names:
         for criterion in CRITERIA:
             reason = KNOWN.get((case, criterion))
-            marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+            # raises=AssertionError: only the criterion failing is the expected failure, a crash is not
+            marks = [pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason)] if reason else []
             params.append(pytest.param(case, criterion, marks=marks, id=f"{case}-{criterion}"))
     return params
 
