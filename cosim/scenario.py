@@ -629,6 +629,56 @@ def derive_order(names: list[str], connections: list[Connection]) -> list[str]:
     return order
 
 
+#: What a resolution step may raise when it meets a part of the document the schema refused
+_MALFORMED = (KeyError, TypeError, AttributeError, ValueError, IndexError, ArithmeticError)
+#: The top-level keys each resolution step reads: a step runs after schema problems only where
+#: none of them has one (else its findings would be consequences of those, not problems of their own)
+_STEP_READS = {
+    "load_fmus": {"fmus"},
+    "times": {"fmus", "start_time", "stop_time", "base_step"},
+    "connections": {"fmus", "connections"},
+    "inputs": {"fmus", "inputs"},
+    "parameters": {"fmus"},
+    "events": {"fmus", "events", "start_time", "stop_time", "base_step"},
+    "output": {"fmus", "output", "start_time", "stop_time", "base_step"},
+    "check_drivers": {"fmus", "connections", "inputs"},
+    "order": {"fmus", "order", "algorithm", "connections"},
+}
+
+
+def _later_problems(document: dict, path: Path, overrides: Overrides, build: bool) -> list[str]:
+    """After schema problems, the problems the resolution still finds in the parts the schema
+    accepted, so that every independent problem is reported at once: a step runs only where
+    every key it reads passed the schema, and is left out where it meets a malformed part."""
+    import jsonschema
+
+    broken = {str(e.absolute_path[0]) if e.absolute_path else "" for e in
+              jsonschema.Draft202012Validator(_schema()).iter_errors(document)}
+    if "" in broken:  # a problem of the whole document (a missing required key, an unknown one)
+        return []
+    r = _Resolver(document, path, overrides, build)
+
+    def attempt(step: str, *args, default=None):
+        if _STEP_READS[step] & broken:
+            return default
+        try:
+            return getattr(r, step)(*args)
+        except _MALFORMED:
+            return default
+
+    loaded = attempt("load_fmus", default={})
+    times = attempt("times", loaded)
+    connections = attempt("connections", loaded, default=[])
+    inputs = attempt("inputs", loaded, default=[])
+    attempt("parameters", loaded)
+    if times is not None:
+        attempt("events", loaded, times[0], times[1])
+        attempt("output", loaded, times[2])
+    attempt("check_drivers", connections, inputs, loaded)
+    attempt("order", connections)
+    return r.problems
+
+
 def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool = True) -> Scenario:
     """Read, check and resolve a scenario; ScenarioError lists every problem found."""
     path = Path(path)
@@ -636,7 +686,8 @@ def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool
     document = read_document(path)
     problems = schema_problems(document, path)
     if problems:
-        raise ScenarioError(problems)
+        raise ScenarioError(problems + [p for p in _later_problems(document, path, overrides, build)
+                                        if p not in problems])
     r = _Resolver(document, path, overrides, build)
     for name in overrides.steps:
         if name not in document["fmus"]:

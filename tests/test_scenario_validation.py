@@ -175,3 +175,16 @@ def test_loading_without_build_builds_nothing(tmp_path):
     with pytest.raises(ScenarioError, match="FMU file ../fmus/RollerRig.fmu not found"):
         load_scenario(tmp_path / "scenarios" / "plant-step.yaml", build=False)
     assert not (tmp_path / "fmus").exists()
+
+
+def test_a_schema_error_does_not_hide_the_problems_after_it(built_fmus, tmp_path):
+    """A key of the wrong type (the schema's) and a connection to a variable that does not exist
+    (the resolution's) in one file: both are reported at once."""
+    doc = plant_step_document(built_fmus)
+    doc["description"] = 42  # the schema wants a string
+    _connect(doc, "motor.T_ee", "rig.T_e_start")
+    code, err = validate(write_scenario(tmp_path, doc))
+    assert code == 2
+    assert "description" in err and "T_ee" in err, err
+    lines = err.strip().splitlines()
+    assert all(line.startswith("cosim: error: ") for line in lines) and len(lines) == len(set(lines))
