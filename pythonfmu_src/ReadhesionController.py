@@ -27,7 +27,7 @@ import random
 
 from pythonfmu import Boolean, Fmi2Slave, Integer
 
-from fmu_support import FmuShell, SampleClock
+from fmu_support import VARIANCE_UNITS, FmuShell, SampleClock
 from traction_physics.adhesion_limit import ADHESION_LIMIT, NO_LIMIT, AdhesionLimitParams
 from traction_physics.clarke import abc_to_alpha_beta
 from traction_physics.estimator import EkfTuning, ExtendedKalmanFilter
@@ -45,6 +45,7 @@ PAPER, ROBUST = 0, 1
 
 class ReadhesionController(FmuShell, Fmi2Slave):
     description = "Speed loop with EKF-based re-adhesion control for a traction motor (Zhao & Liang)"
+    initial_inputs = ("omega_motor",)  # the roller speed estimate before the first sample
     internal_names = ("speed_integrator", "torque_integrator", "torque_last", "sample_index",
                       "started") + tuple(
         f"ekf_{k}" for k in range(ExtendedKalmanFilter.STATE_SIZE)) + tuple(
@@ -121,13 +122,14 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         for k, (name, unit) in enumerate(zip(names, units)):
             if k in (1, 3):
                 continue  # one value for both axes
-            d(f"q_{name}", "parameter", "1", f"EKF process noise variance per sample, {name} [{unit}^2]",
+            variance, written = VARIANCE_UNITS[unit]
+            d(f"q_{name}", "parameter", variance, f"EKF process noise variance per sample, {name} [{written}]",
               _E.q[k])
-        d("r_current", "parameter", "1", "EKF measurement noise variance of the currents [A^2]; 0: from the "
+        d("r_current", "parameter", "A2", "EKF measurement noise variance of the currents [A^2]; 0: from the "
           "sensor model, at least 1e-2", 0.0)
-        d("r_speed", "parameter", "1", "EKF measurement noise variance of the speed [(rad/s)^2]; 0: from "
+        d("r_speed", "parameter", "rad2/s2", "EKF measurement noise variance of the speed [(rad/s)^2]; 0: from "
           "the sensor model, at least 1e-6", 0.0)
-        d("r_creep_law", "parameter", "1", "EKF variance of the creep-law pseudo-measurement [N^2]",
+        d("r_creep_law", "parameter", "N2", "EKF variance of the creep-law pseudo-measurement [N^2]",
           _E.r_creep_law)
         d("saturation_gate", "parameter", "1", "Polach epsilon above which the creep law may move mu0",
           _E.saturation_gate)
@@ -135,9 +137,9 @@ class ReadhesionController(FmuShell, Fmi2Slave):
           _E.gate_sigmas)
         d("mu0_start", "parameter", "1", "Friction the estimator assumes before it has seen slip",
           _E.mu0_start)
-        d("q_slip", "parameter", "1", "Robust EKF: process noise variance of the slip velocity per sample "
+        d("q_slip", "parameter", "rad2/s2", "Robust EKF: process noise variance of the slip velocity per sample "
           "[(rad/s)^2]", _O.q_slip)
-        d("q_momentum", "parameter", "1", "Robust EKF: process noise variance of the momentum speed per sample "
+        d("q_momentum", "parameter", "rad2/s2", "Robust EKF: process noise variance of the momentum speed per sample "
           "[(rad/s)^2]; 0: from the sensor model", 0.0)
         d("mu0_relax_time", "parameter", "s", "Robust EKF: time constant of the friction estimate's return "
           "to mu0_start while the contact is not saturated", _O.mu0_relax_time)

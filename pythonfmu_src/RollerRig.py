@@ -29,6 +29,7 @@ DEFAULT_STEP_SIZE = 5e-5
 class RollerRig(FmuShell, Fmi2Slave):
     description = "Single wheelset on a roller rig with Polach creep forces (Zhao & Liang rig)"
     internal_names = ("omega_motor", "omega_roller")
+    initial_inputs = ("mu0", "k_A", "k_S", "A", "B")  # the creep force at the start state
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

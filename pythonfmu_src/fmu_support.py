@@ -17,6 +17,7 @@ from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Causality, Fmi2Variability, Real
+from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from traction_physics import __version__ as PHYSICS_VERSION
@@ -46,7 +47,16 @@ UNITS = {
     "Wb": {"kg": 1, "m": 2, "s": -2, "A": -1},
     "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
     "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
+    # variances (the EKF's tuning): the square of the unit of their quantity
+    "A2": {"A": 2},
+    "Wb2": {"kg": 2, "m": 4, "s": -4, "A": -2},
+    "rad2/s2": {"rad": 2, "s": -2},
+    "N2": {"kg": 2, "m": 2, "s": -4},
 }
+
+#: The unit of a variance of a quantity in ``unit``, and how a description writes it
+VARIANCE_UNITS = {"A": ("A2", "A^2"), "Wb": ("Wb2", "Wb^2"), "rad/s": ("rad2/s2", "(rad/s)^2"),
+                  "N": ("N2", "N^2"), "1": ("1", "1")}
 
 _CAUSALITY = {
     "input": Fmi2Causality.input,
@@ -78,7 +88,14 @@ class FmuShell:
     """
 
     description = ""
+    author = "readhesion-cosim developers"
+    license = "MIT"  # (the project's, pyproject.toml)
+    #: the paper scenario's span and communication step (Zhao & Liang, section 4.2)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.5, step_size=1e-4)
     internal_names: tuple = ()
+    #: the inputs the outputs at the end of initialisation are computed from (with the
+    #: parameters): the InitialUnknowns' dependencies, so a host sees no algebraic loop
+    initial_inputs: tuple = ()
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -122,22 +139,41 @@ class FmuShell:
         key = tuple(vrs)
         getter = self._real_getters.get(key)
         if getter is None:
-            getter = self._real_getters[key] = _values_getter(self._real_names(key))
+            names = self._real_names(key, "fmi2GetReal")
+            if names is None:  # a value reference that is no Real of ours: NaN, and the failure latched
+                return [float(getattr(self, self.vars[vr].local_name)) if self._is_real(vr) else math.nan
+                        for vr in key]
+            getter = self._real_getters[key] = _values_getter(names)
         return list(map(float, getter(self)))
 
     def set_real(self, vrs, values):
         key = tuple(vrs)
         names = self._real_setters.get(key)
         if names is None:
-            names = self._real_setters[key] = self._real_names(key)
+            names = self._real_names(key, "fmi2SetReal")
+            if names is None:  # set the Reals, refuse the rest (logged, latched)
+                for vr, value in zip(key, values):
+                    if self._is_real(vr):
+                        setattr(self, self.vars[vr].local_name, value)
+                return
+            self._real_setters[key] = names
         for name, value in zip(names, values):
             setattr(self, name, value)
 
-    def _real_names(self, vrs) -> tuple:
-        for vr in vrs:
-            if not isinstance(self.vars[vr], Real):
-                raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
-        return tuple(self.vars[vr].local_name for vr in vrs)
+    def _is_real(self, vr) -> bool:
+        return isinstance(self.vars.get(vr), Real)
+
+    def _real_names(self, vrs, call: str):
+        """The names of the Real variables ``vrs``, or None after logging (at error level, and
+        latching the failure for the next doStep) each that is not one. pythonfmu turns an
+        exception here into fmi2Fatal, after which freeing the instance crashes the host
+        (docs/fmus.md), so a wrong value reference is reported this way instead."""
+        wrong = [vr for vr in vrs if not self._is_real(vr)]
+        for vr in wrong:
+            variable = self.vars.get(vr)
+            self._fail(f"{call}: no variable has value reference {vr}" if variable is None else
+                       f"{call}: variable {variable.name} (value reference {vr}) is not of type Real")
+        return None if wrong else tuple(self.vars[vr].local_name for vr in vrs)
 
     # ---- modelDescription -------------------------------------------------------
     def to_xml(self, model_options=dict()):
@@ -147,7 +183,7 @@ class FmuShell:
         root.set("description", f"{type(self).description} (built from sources sha256:{SOURCE_HASH})")
         self._add_unit_definitions(root)
         variables = root.find("ModelVariables")
-        outputs = []
+        outputs, knowns = [], []
         for index, node in enumerate(variables.findall("ScalarVariable"), start=1):
             name = node.get("name")
             unit = self._units.get(name)
@@ -158,11 +194,16 @@ class FmuShell:
                     real.set("start", repr(float(getattr(self, name))))
             if node.get("causality") == "output":
                 outputs.append(index)
-        self._rewrite_model_structure(root, outputs)
+            elif node.get("causality") == "parameter" or name in self.initial_inputs:
+                knowns.append(index)
+        self._rewrite_model_structure(root, outputs, knowns)
         return root
 
     def _add_unit_definitions(self, root: Element) -> None:
-        used = sorted(set(self._units.values()))
+        """A UnitDefinition for every unit a Real variable carries (Integer and Boolean
+        variables carry none in FMI 2.0, so their "1" defines nothing)."""
+        reals = {node.get("name") for node in root.iter("ScalarVariable") if node.find("Real") is not None}
+        used = sorted({unit for name, unit in self._units.items() if name in reals})
         node = Element("UnitDefinitions")
         for unit in used:
             unit_node = SubElement(node, "Unit", {"name": unit})
@@ -172,8 +213,9 @@ class FmuShell:
         root.insert(position, node)
 
     @staticmethod
-    def _rewrite_model_structure(root: Element, outputs: list[int]) -> None:
-        """Outputs depend on no input (no direct feedthrough); all are initial unknowns."""
+    def _rewrite_model_structure(root: Element, outputs: list[int], knowns: list[int]) -> None:
+        """Outputs depend on no input (no direct feedthrough); all are initial unknowns, computed
+        from the parameters and the ``initial_inputs`` (their indices: ``knowns``)."""
         old = root.find("ModelStructure")
         if old is not None:
             root.remove(old)
@@ -181,9 +223,10 @@ class FmuShell:
         if outputs:
             out_node = SubElement(structure, "Outputs")
             init_node = SubElement(structure, "InitialUnknowns")
+            initial = " ".join(map(str, knowns))
             for index in outputs:
                 SubElement(out_node, "Unknown", {"index": str(index), "dependencies": ""})
-                SubElement(init_node, "Unknown", {"index": str(index)})
+                SubElement(init_node, "Unknown", {"index": str(index), "dependencies": initial})
 
     # ---- lifecycle ---------------------------------------------------------------
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):

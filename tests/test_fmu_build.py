@@ -76,6 +76,13 @@ def test_outputs_have_no_direct_feedthrough_and_are_initial_unknowns(plant_fmus,
     assert [u.variable for u in md.outputs] == outputs
     assert all(u.dependencies == [] for u in md.outputs)
     assert {u.variable.name for u in md.initialUnknowns} == {v.name for v in outputs}
+    # the initial outputs come from the parameters and the few inputs the shell says (no
+    # dependency on all knowns, which a container reads as an algebraic loop at initialisation)
+    parameters = {v.name for v in md.modelVariables if v.causality == "parameter"}
+    initial_inputs = {"TractionMotor": set(), "RollerRig": {"mu0", "k_A", "k_S", "A", "B"},
+                      "ReadhesionController": {"omega_motor"}}[name]
+    for unknown in md.initialUnknowns:
+        assert {v.name for v in unknown.dependencies} == parameters | initial_inputs, unknown.variable.name
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
@@ -136,3 +143,29 @@ def test_every_variable_is_documented_in_docs_fmus_md(built_fmus, name):
     section = text.split(f"### {name}\n", 1)[1].split("\n### ", 1)[0]
     for v in read_model_description(built_fmus[name]).modelVariables:
         assert f"| `{v.name}` |" in section, f"{name}.{v.name} missing from docs/fmus.md"
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_the_model_description_names_author_license_and_a_default_experiment(plant_fmus, name):
+    md = read_model_description(plant_fmus[name])
+    assert md.author and md.license == "MIT"
+    experiment = md.defaultExperiment
+    assert (experiment.startTime, experiment.stopTime, experiment.stepSize) == ("0.0", "3.5", "0.0001")
+
+
+def test_variances_have_the_unit_of_their_quantity_squared(built_fmus):
+    md = read_model_description(built_fmus["ReadhesionController"])
+    unit = {v.name: v.unit for v in md.modelVariables}
+    assert (unit["q_current"], unit["r_current"], unit["q_flux"], unit["q_force"]) == ("A2", "A2", "Wb2", "N2")
+    assert unit["q_speed"] == unit["r_speed"] == unit["q_slip"] == "rad2/s2"
+    base = {u.name: u.baseUnit for u in md.unitDefinitions}
+    assert (base["rad2/s2"].rad, base["rad2/s2"].s) == (2, -2)
+    described = {v.name: v.description for v in md.modelVariables}
+    assert "[(rad/s)^2]" in described["q_speed"] and "rad/s^2" not in described["q_speed"]
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_every_unit_defined_is_used_by_a_real_variable(plant_fmus, name):
+    md = read_model_description(plant_fmus[name])
+    used = {v.unit for v in md.modelVariables if v.type == "Real"}
+    assert {u.name for u in md.unitDefinitions} == used

@@ -59,3 +59,21 @@ def test_friction_input_out_of_range_fails_the_step_naming_it(plant_fmus):
         assert "PolachCondition.mu0 must be > 0" in _first_error(fmu)
     finally:
         fmu.close()
+
+
+@pytest.mark.parametrize("name", ["TractionMotor", "RollerRig", "ReadhesionController"])
+def test_a_wrong_value_reference_is_logged_and_fails_the_next_step_without_crashing(built_fmus, name):
+    """pythonfmu has no error status for fmi2GetReal: the slave logs the wrong reference at error
+    level, gives NaN for it, and the next doStep reports the failure; freeing is safe (before,
+    a KeyError became fmi2Fatal and freeing the instance crashed the host)."""
+    fmu = LoadedFmu(built_fmus[name], instance_name="dut")
+    try:
+        assert fmu.step(1e-4) == 0
+        values = fmu.fmu.getReal([9999, fmu.vr[fmu.outputs()[0]]])
+        assert values[0] != values[0] and values[1] == values[1]  # NaN for the wrong one only
+        assert "dut: fmi2GetReal: no variable has value reference 9999" in _first_error(fmu)
+        fmu.fmu.setReal([9999], [1.0])  # refused the same way, never fatal
+        assert fmu.step(1e-4) == DISCARD
+        assert "refusing to step" in fmu.messages[-1][1] and "9999" in fmu.messages[-1][1]
+    finally:
+        fmu.close()
