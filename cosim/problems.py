@@ -75,7 +75,7 @@ def schema_problem(error) -> str:
         return f"{where}: expected a [time, value] pair, got {_describe(error.instance)}"
     if kind in ("minProperties", "maxProperties") and "steps" in error.schema.get("properties", {}):
         return (f"{where}: a signal has exactly one of value, steps, ramp, table, csv; "
-                f"got {', '.join(error.instance) or 'none'}")
+                f"got {', '.join(map(str, error.instance)) or 'none'}")
     if kind == "minProperties":
         return f"{where}: must not be empty"
     if kind == "uniqueItems":

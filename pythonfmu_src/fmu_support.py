@@ -16,7 +16,7 @@ import math
 from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Fmi2Causality, Fmi2Variability, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
@@ -108,6 +108,8 @@ class FmuShell:
         self._start_time = 0.0
         self._real_getters: dict = {}
         self._real_setters: dict = {}
+        self._fixed: set[str] = set()  # parameters that may not change after initialisation
+        self._initialised = self._terminated = False  # past fmi2ExitInitializationMode, fmi2Terminate
         # the inputs' and outputs' values as one tuple, made at exit of initialisation
         self._input_values = self._output_values = _values_getter(())
 
@@ -120,6 +122,8 @@ class FmuShell:
         kwargs = {"causality": _CAUSALITY[causality], "description": description}
         if causality == "parameter":
             kwargs["variability"] = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
+            if not tunable:
+                self._fixed.add(name)
         elif kind is Real:
             kwargs["variability"] = Fmi2Variability.continuous
         else:
@@ -151,14 +155,46 @@ class FmuShell:
         names = self._real_setters.get(key)
         if names is None:
             names = self._real_names(key, "fmi2SetReal")
-            if names is None:  # set the Reals, refuse the rest (logged, latched)
+            if names is None or self._refused(names, "fmi2SetReal"):  # set the rest (logged, latched)
                 for vr, value in zip(key, values):
-                    if self._is_real(vr):
+                    if self._is_real(vr) and not self._refusal(self.vars[vr].local_name, "fmi2SetReal"):
                         setattr(self, self.vars[vr].local_name, value)
                 return
             self._real_setters[key] = names
         for name, value in zip(names, values):
             setattr(self, name, value)
+
+    def set_integer(self, vrs, values):
+        self._set_checked(vrs, values, Integer, "fmi2SetInteger", int)
+
+    def set_boolean(self, vrs, values):
+        self._set_checked(vrs, values, Boolean, "fmi2SetBoolean", bool)
+
+    def _set_checked(self, vrs, values, kind, call: str, cast) -> None:
+        """Set the variables of ``kind`` that may be set now; log and latch the others."""
+        for vr, value in zip(vrs, values):
+            variable = self.vars.get(vr)
+            if not isinstance(variable, kind):
+                self._fail(f"{call}: no variable has value reference {vr}" if variable is None else
+                           f"{call}: variable {variable.name} (value reference {vr}) is not of type "
+                           f"{kind.__name__}")
+            elif not self._refused((variable.local_name,), call):
+                setattr(self, variable.local_name, cast(value))
+
+    def _refusal(self, name: str, call: str):
+        """Why ``name`` may not be set now (FMI 2.0, 4.2.4), or None."""
+        if name in self._outputs:
+            return f"{call}: {name} is an output; it cannot be set"
+        if self._initialised and name in self._fixed:
+            return f"{call}: parameter {name} is fixed; it cannot be set after initialisation"
+        return None
+
+    def _refused(self, names, call: str) -> bool:
+        """Log and latch each of ``names`` that may not be set now; whether any was."""
+        reasons = [reason for reason in (self._refusal(name, call) for name in names) if reason]
+        for reason in reasons:
+            self._fail(reason)
+        return bool(reasons)
 
     def _is_real(self, vr) -> bool:
         return isinstance(self.vars.get(vr), Real)
@@ -237,6 +273,8 @@ class FmuShell:
     # instance, which corrupts the interpreter (docs/fmus.md). Failures are logged at
     # error level and latched instead; the next doStep reports them.
     def exit_initialization_mode(self):
+        self._initialised = True
+        self._real_setters.clear()  # the lists of references set from now on are checked again
         try:
             self._input_values = _values_getter(tuple(self._inputs))
             self._output_values = _values_getter(tuple(self._outputs))
@@ -246,7 +284,14 @@ class FmuShell:
         except Exception as exc:  # noqa: BLE001 - see above
             self._fail(f"initialisation failed: {exc}")
 
+    def terminate(self):
+        self._terminated = True
+
     def do_step(self, current_time, step_size):
+        if self._terminated:
+            self.log(f"{self.instance_name}: fmi2DoStep is not allowed after fmi2Terminate "
+                     f"(t={current_time:.9g} s)", Fmi2Status.error)
+            return False
         if self._failed:
             self.log(f"{self.instance_name}: refusing to step at t={current_time:.9g} s after "
                      f"an earlier failure: {self._failure}", Fmi2Status.error)

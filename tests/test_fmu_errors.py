@@ -77,3 +77,35 @@ def test_a_wrong_value_reference_is_logged_and_fails_the_next_step_without_crash
         assert "refusing to step" in fmu.messages[-1][1] and "9999" in fmu.messages[-1][1]
     finally:
         fmu.close()
+
+
+def test_calls_in_the_wrong_state_are_logged_refused_and_fail_the_next_step(built_fmus):
+    """FMI 2.0, 4.2.4, as far as a pythonfmu slave can (its C layer has no error status for a set):
+    a fixed parameter after initialisation, an output, a step after fmi2Terminate are refused,
+    logged at error level naming the variable and the rule, and the next doStep says so."""
+    fmu = LoadedFmu(built_fmus["ReadhesionController"], instance_name="dut")
+    try:
+        limit = fmu.get("T_max")[0]
+        fmu.set(T_max=5.0)  # a fixed parameter in step mode: before, it took effect (T_e_ref clamped to 5)
+        assert fmu.get("T_max")[0] == limit
+        assert "dut: fmi2SetReal: parameter T_max is fixed; it cannot be set after initialisation" in \
+            _first_error(fmu)
+        assert fmu.step(1e-4) == DISCARD and "T_max is fixed" in fmu.messages[-1][1]
+    finally:
+        fmu.close()
+    rig = LoadedFmu(built_fmus["RollerRig"], instance_name="dut")
+    try:
+        rig.set(mu0=0.3)  # an input in step mode: fine
+        assert rig.step(1e-4) == 0
+        rig.set(creepage=0.5)
+        assert "dut: fmi2SetReal: creepage is an output; it cannot be set" in _first_error(rig)
+        rig.set(torque_profile=1)  # a fixed Integer parameter
+        assert any("parameter torque_profile is fixed" in m for s, m in rig.messages if s == ERROR_LOG)
+        rig.fmu.terminate()
+        assert rig.step(1e-4) == DISCARD
+        assert "fmi2DoStep is not allowed after fmi2Terminate" in rig.messages[-1][1]
+    finally:
+        rig.fmu.fmi2FreeInstance(rig.fmu.component)
+        from cosim import pythonfmu_exit
+        pythonfmu_exit.release(rig.fmu.dll)
+        rig.fmu.freeLibrary()

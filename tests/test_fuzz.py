@@ -129,3 +129,15 @@ def test_compare_of_arbitrary_text_gives_results_or_an_input_error(reference, te
                                                                ["t", "a", "b", "c"], ["time", "b", "a", "x"]]))
 def test_compare_of_arbitrary_numeric_tables_gives_results_or_an_input_error(reference, test, header):
     assert_compares_or_input_error(table_text(reference, ["time", "a", "b", "c"]), table_text(test, header))
+
+
+def test_a_signal_with_keys_that_are_not_names_is_an_input_error(valid_document, tmp_path):
+    """Found by the search above (CI, 2026-12-16): a signal mapping whose keys are not strings
+    ({'': None, 0.0: None}) made the problem's own wording fail (TypeError)."""
+    document = copy.deepcopy(valid_document)
+    document["output"]["csv"] = str(tmp_path / "out.csv")
+    document["inputs"]["rig.mu0"] = {"": None, 0.0: None}
+    with pytest.raises(InputError, match=r"inputs\.rig\.mu0: a signal has exactly one of value"):
+        path = tmp_path / "keys.yaml"
+        path.write_text(yaml.safe_dump(document))
+        load_scenario(path, build=False)
