@@ -34,6 +34,18 @@ DRIVE = {
 OUTPUT = {"TractionMotor": "T_e", "RollerRig": "creepage"}
 
 
+def _has_compiler() -> bool:
+    from cosim.native_build import find_compiler
+
+    try:
+        return bool(find_compiler())
+    except InputError:
+        return False
+
+
+needs_compiler = pytest.mark.skipif(not _has_compiler(), reason="needs a C compiler")
+
+
 def _cosim(*args, **kwargs):
     return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True,
                           **kwargs)
@@ -50,6 +62,7 @@ def _worst_relative_difference(a: pd.DataFrame, b: pd.DataFrame) -> tuple[float,
     return worst
 
 
+@needs_compiler
 def test_paper_scenario_on_the_native_plant_matches_the_python_plant_within_1e_9_of_range(paper_study):
     root = paper_study.parent
     result = _cosim("run", root / "scenarios" / "paper-with-controller.yaml", "--native-plant", "--quiet")
@@ -148,6 +161,7 @@ def test_a_c_program_runs_the_native_fmu_with_no_python_anywhere(native_fmus, na
     assert from_c == from_fmpy and from_c[0] != from_c[-1]
 
 
+@needs_compiler
 def test_native_fmus_pass_their_c_host_runs_under_address_and_undefined_behaviour_sanitizers(tmp_path):
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")
@@ -227,6 +241,7 @@ def test_fmpy_rebuilds_the_binary_from_the_sources_inside_the_fmu(native_fmus, t
         shipped.close()
 
 
+@needs_compiler
 def test_native_build_skips_up_to_date_fmus_and_rebuilds_when_a_c_source_changes(tmp_path):
     native = tmp_path / "native"
     shutil.copytree(native_source_dir(), native, ignore=shutil.ignore_patterns("__pycache__"))
@@ -256,6 +271,7 @@ def test_the_controller_has_no_native_build_yet(tmp_path):
         build_native("ReadhesionController", tmp_path)
 
 
+@needs_compiler
 def test_native_plant_option_names_its_results_and_refuses_a_study(tmp_path):
     result = _cosim("run", PROJECT / "scenarios" / "paper.yaml", "--native-plant")
     assert result.returncode != 0 and "--native-plant runs one scenario" in result.stderr
