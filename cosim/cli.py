@@ -170,7 +170,7 @@ def _parse_assignments(values, option: str) -> dict[str, str]:
     return result
 
 
-def _overrides(set_values, stop_time, steps, out, native_plant=False):
+def _overrides(set_values, stop_time, steps, out, native_plant=False, algorithm=None):
     from .scenario import Overrides
 
     step_values = {}
@@ -180,7 +180,7 @@ def _overrides(set_values, stop_time, steps, out, native_plant=False):
         except ValueError:
             raise InputError(f"--step {name}={value}: expected a number of seconds") from None
     return Overrides(set=_parse_assignments(set_values, "--set"), stop_time=stop_time,
-                     steps=step_values, out=out, native_plant=native_plant)
+                     steps=step_values, out=out, native_plant=native_plant, algorithm=algorithm)
 
 
 def _echo_warnings(warnings) -> None:
@@ -206,13 +206,15 @@ def _echo_warnings(warnings) -> None:
                    "CSV's name gains -native-plant (docs/native.md).")
 @click.option("--profile", is_flag=True,
               help="Also say where the wall time went: each FMU's doStep, get/set, the master.")
-def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant, profile):
+@click.option("--algorithm", type=click.Choice(["gauss-seidel", "jacobi"]), default=None,
+              help="The master algorithm instead of the scenario's (jacobi: as libcosim's fixedStep).")
+def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant, profile, algorithm):
     """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
     from .study import is_study, run_study
 
     from .sweep import is_sweep
 
-    overrides = _overrides(set_values, stop_time, steps, out, native_plant)
+    overrides = _overrides(set_values, stop_time, steps, out, native_plant, algorithm)
     progress = False if quiet else None
     if is_sweep(scenario):
         raise InputError(f"{scenario}: this is a sweep (it names a scenario and the values to run it with): "

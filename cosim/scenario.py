@@ -118,6 +118,7 @@ class Overrides:
     out: Optional[Path] = None
     fmus: dict[str, Path] = field(default_factory=dict)
     native_plant: bool = False  # --native-plant: the motor and the rig from fmus/native/ (docs/native.md)
+    algorithm: Optional[str] = None  # --algorithm: the master algorithm instead of the scenario's
 
 
 # ---- reading --------------------------------------------------------------------
@@ -708,7 +709,7 @@ def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool
             for name, (path_, md) in loaded.items()}
     return Scenario(path=path, name=document.get("name", path.stem),
                     description=document.get("description", ""), start_ns=start_ns, stop_ns=stop_ns,
-                    base_ns=base_ns, algorithm=document.get("algorithm", "gauss-seidel"), order=order,
+                    base_ns=base_ns, algorithm=overrides.algorithm or document.get("algorithm", "gauss-seidel"), order=order,
                     fmus=fmus, connections=connections, inputs=inputs, events=events, output=output,
                     warnings=r.warnings, document=document)
 

@@ -74,27 +74,30 @@ def test_libcosim_runs_the_controller_alone_from_a_libcosim_scenario_as_our_mast
 
 
 def test_libcosim_runs_the_exported_paper_scenario_and_matches_our_master(tmp_path):
+    """docs/third-party.md's recipe, command for command (libcosim's fixedStep is Jacobi:
+    compared with this master's Jacobi run of the same system)."""
     shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
-    source = tmp_path / "scenarios" / "paper-with-controller.yaml"
-    # libcosim's fixedStep is Jacobi: compare with our Jacobi run of the same system
-    text = source.read_text().replace("algorithm: gauss-seidel", "algorithm: jacobi")
-    jacobi = tmp_path / "scenarios" / "paper-jacobi.yaml"
-    jacobi.write_text(text.replace("paper-with-controller.csv", "paper-jacobi.csv"))
-    ours = pd.read_csv(run_scenario(jacobi, progress=False).csv)
-    result = subprocess.run([sys.executable, "-m", "cosim.cli", "export", str(jacobi), "--out",
-                             str(tmp_path / "osp")], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
-    theirs = run_in_libcosim(tmp_path / "osp", 3.5)
-    theirs.to_csv(tmp_path / "libcosim.csv", index=False)
-    compared = subprocess.run([sys.executable, "-m", "cosim.cli", "compare", str(tmp_path / "scenarios" /
-                               ".." / "results" / "paper-jacobi.csv"), str(tmp_path / "libcosim.csv"),
-                               "--rel-tolerance", "1e-3", "--abs-tolerance", "1e-4",
-                               "--signals", "rig.omega_*", "--signals", "rig.creepage",
-                               "--signals", "rig.creep_force", "--signals", "motor.T_e",
-                               "--signals", "controller.T_e_ref", "--signals", "controller.mu0_est"],
-                              capture_output=True, text=True)
+
+    def cosim(*args):
+        result = subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True,
+                                text=True, cwd=tmp_path)
+        return result
+
+    exported = cosim("export", "scenarios/paper-with-controller.yaml", "--out", "export")
+    assert exported.returncode == 0, exported.stderr
+    theirs = run_in_libcosim(tmp_path / "export", 3.5)
+    merged = cosim("libcosim-csv", tmp_path / "export" / "logs", "--out", "libcosim.csv")
+    assert merged.returncode == 0, merged.stderr
+    jacobi = cosim("run", "scenarios/paper-with-controller.yaml", "--algorithm", "jacobi", "--out",
+                   "results/paper-jacobi.csv", "--quiet")
+    assert jacobi.returncode == 0, jacobi.stderr
+    compared = cosim("compare", "results/paper-jacobi.csv", "libcosim.csv", "--rel-tolerance", "1e-3",
+                     "--abs-tolerance", "1e-4", "--signals", "rig.*", "--signals", "motor.T_e",
+                     "--signals", "controller.T_e_ref", "--signals", "controller.*_est")
     assert compared.returncode == 0, compared.stdout
-    assert "8 of 8 signals pass" in compared.stdout
+    passed = int(compared.stdout.strip().splitlines()[-1].split()[0])
+    assert passed >= 20 and "of" in compared.stdout  # the rig's outputs, the torque, the estimates
+    assert len(theirs) > 30000
 
 
 def test_simulate_fmu_replays_recorded_measurements_into_the_controller_alone(built_fmus, tmp_path):
