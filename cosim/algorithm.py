@@ -192,13 +192,7 @@ class Algorithm:
         done = clock()
         node.step_seconds += stepped - stepping
         node.exchange_seconds += (stepping - started) + (done - stepped)
-        # self._stepped(node, outputs, values, k), written out: this is the loop's hottest line
-        node.previous = node.current
-        node.current = outputs
-        node.last_inputs = values
-        node.tick = k + node.ticks
-        if not math.isfinite(sum(outputs)):
-            self._check_finite(node)
+        self._stepped(node, outputs, values, k)
 
     def _begin(self, node: Node, values: list[float], t: float) -> None:
         """Start a concurrent node's step (it returns at once)."""
@@ -219,12 +213,8 @@ class Algorithm:
         node.last_inputs = values
         node.tick = k + node.ticks
         if not math.isfinite(sum(node.current)):  # one check for all: NaN and inf propagate
-            self._check_finite(node)
-
-    def _check_finite(self, node: Node) -> None:
-        """NonFiniteOutput if an output is NaN or infinite (huge finite values can sum to inf)."""
-        if not all(math.isfinite(v) for v in node.current):
-            raise NonFiniteOutput(node.sim, node.current, self.time(node.tick))
+            if not all(math.isfinite(v) for v in node.current):  # (huge finite values can sum to inf)
+                raise NonFiniteOutput(node.sim, node.current, self.time(node.tick))
 
     def step(self, k: int, meanwhile: Optional[Callable[[int], None]] = None) -> None:
         """Advance the due nodes from tick k; call ``meanwhile`` (the master's work on the
@@ -236,7 +226,7 @@ class Algorithm:
         it steps, by the algorithm's rule (``newest_outputs``: under Jacobi those are the
         outputs as of tick k whether or not their producer has stepped since); a
         concurrent node's new outputs reach the others from the next tick on."""
-        t = (self.start_ns + k * self.base_ns) / 1e9  # self.time(k)
+        t = self.time(k)
         remote, local = self._due(k)
         if not remote:  # the common case: every node in this process
             if meanwhile is not None:  # no output has changed yet
@@ -267,10 +257,6 @@ class Algorithm:
         k of one residue modulo the steps' least common multiple, so kept per residue."""
         if self._period is None:
             self._period = math.lcm(*(node.ticks for node in self.nodes)) if self.nodes else 1
-        if self._period == 1:  # single rate: every node due at every tick
-            due = self._due_at.get(0)
-            if due is not None:
-                return due
         residue = k % self._period
         due = self._due_at.get(residue)
         if due is None:

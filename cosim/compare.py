@@ -87,7 +87,7 @@ def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
     columns = [c for c in reference.columns if c != "time" and any(fnmatch.fnmatchcase(c, p) for p in patterns)]
     x_ref, x_test = reference["time"].to_numpy(float), test["time"].to_numpy(float)
     span_ok = math.isclose(x_ref[0], x_test[0], abs_tol=1e-9) and math.isclose(x_ref[-1], x_test[-1], abs_tol=1e-9)
-    same_grid = len(x_ref) == len(x_test) and bool(np.array_equal(x_ref, x_test))
+    same_grid = bool(np.array_equal(x_ref, x_test))
     results, tubes = [], {}
     with tempfile.TemporaryDirectory(prefix="cosim-compare-") as tmp:
         for k, name in enumerate(columns):
@@ -105,7 +105,8 @@ def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
                 results.append(SignalResult(name, False, math.inf, math.nan, math.inf,
                                             "not a finite number in every row"))
                 continue
-            if same_grid and _inside_pointwise(y_ref, y_test, tol) and not keep_tubes:
+            inside = same_grid and _inside_pointwise(y_ref, y_test, tol)
+            if inside and not keep_tubes:
                 # every test point inside the rectangle of the reference point at its own time: inside
                 # the tube, exactly (pyfunnel's tube, built in floating point, can miss it by rounding
                 # at tolerances near the signal's resolution)
@@ -113,7 +114,7 @@ def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
                                             float(np.max(np.abs(y_test - y_ref)))))
                 continue
             errors, bounds = _funnel(x_ref, y_ref, x_test, y_test, tol, Path(tmp) / str(k))
-            if same_grid and _inside_pointwise(y_ref, y_test, tol):  # (the tube is drawn, the verdict exact)
+            if inside:  # (the tube is drawn, the verdict exact)
                 errors = errors.assign(y=0.0)
             excess = errors["y"].abs().to_numpy()
             worst = int(np.argmax(excess))

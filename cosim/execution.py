@@ -183,8 +183,7 @@ class Execution:
             self._events[self._next_event].time <= self.algorithm.time(k) + 1e-9
 
     def _apply_events(self, k: int) -> None:
-        t = self.algorithm.time(k)
-        while self._next_event < len(self._events) and self._events[self._next_event].time <= t + 1e-9:
+        while self._events_due(k):
             e = self._events[self._next_event]
             node = self.nodes[e.target[0]]
             slot = self.adapters[e.target[0]].input_names.index(e.target[1])

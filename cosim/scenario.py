@@ -28,6 +28,7 @@ from traction_physics.parameters import ParameterError
 
 from . import signals
 from .errors import InputError
+from .native_build import NATIVE_FMU_NAMES
 from .problems import ScenarioError, did_you_mean, key_path, schema_problem
 from .simulator import Variable, variables_of
 
@@ -103,8 +104,6 @@ class Scenario:
 
 #: The folder name that makes a project FMU's path choose its native (C) build
 NATIVE_FOLDER = "native"
-#: The project FMUs that --native-plant replaces by their native builds
-NATIVE_PLANT = ("TractionMotor", "RollerRig")
 
 
 @dataclass
@@ -191,13 +190,12 @@ def _schema() -> dict:
     return json.loads(resources.files("cosim").joinpath("scenario.schema.json").read_text())
 
 
-def schema_problems(document: dict, path: Path) -> list[str]:
+def schema_errors(document: dict) -> list:
+    """The scenario schema's ValidationErrors of ``document``, in the order of their key paths."""
     import jsonschema
 
     validator = jsonschema.Draft202012Validator(_schema())
-    errors = sorted(validator.iter_errors(document), key=lambda e: (list(map(str, e.absolute_path)),
-                                                                     e.validator))
-    return [f"{path}: {schema_problem(e)}" for e in errors]
+    return sorted(validator.iter_errors(document), key=lambda e: (list(map(str, e.absolute_path)), e.validator))
 
 
 # ---- resolving ------------------------------------------------------------------
@@ -239,7 +237,7 @@ class _Resolver:
             where = f"fmus.{name}.path"
             replaced = self.overrides.fmus.get(name)
             path = Path(replaced).resolve() if replaced else (self.base_dir / spec["path"]).resolve()
-            if self.overrides.native_plant and not replaced and spec.get("build") in NATIVE_PLANT:
+            if self.overrides.native_plant and not replaced and spec.get("build") in NATIVE_FMU_NAMES:
                 path = path.parent / NATIVE_FOLDER / path.name
             if spec.get("build") and not replaced and self.build:
                 if not self._build(name, spec["build"], path):
@@ -261,7 +259,7 @@ class _Resolver:
                          f"{fmu_name}.fmu, got {path.name}")
             return False
         if path.parent.name == NATIVE_FOLDER:  # the path chooses the build: fmus/native/ is the C one
-            from .native_build import NATIVE_FMU_NAMES, build_native
+            from .native_build import build_native
 
             if fmu_name not in NATIVE_FMU_NAMES:
                 self.problem(f"fmus.{name}.path", f"{fmu_name} has no native build (native builds: "
@@ -647,14 +645,11 @@ _STEP_READS = {
 }
 
 
-def _later_problems(document: dict, path: Path, overrides: Overrides, build: bool) -> list[str]:
-    """After schema problems, the problems the resolution still finds in the parts the schema
-    accepted, so that every independent problem is reported at once: a step runs only where
-    every key it reads passed the schema, and is left out where it meets a malformed part."""
-    import jsonschema
-
-    broken = {str(e.absolute_path[0]) if e.absolute_path else "" for e in
-              jsonschema.Draft202012Validator(_schema()).iter_errors(document)}
+def _later_problems(document: dict, path: Path, overrides: Overrides, build: bool, errors: list) -> list[str]:
+    """After the schema's ``errors``, the problems the resolution still finds in the parts the
+    schema accepted, so that every independent problem is reported at once: a step runs only
+    where every key it reads passed the schema, and is left out where it meets a malformed part."""
+    broken = {str(e.absolute_path[0]) if e.absolute_path else "" for e in errors}
     if "" in broken:  # a problem of the whole document (a missing required key, an unknown one)
         return []
     r = _Resolver(document, path, overrides, build)
@@ -685,9 +680,10 @@ def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool
     path = Path(path)
     overrides = overrides or Overrides()
     document = read_document(path)
-    problems = schema_problems(document, path)
-    if problems:
-        raise ScenarioError(problems + [p for p in _later_problems(document, path, overrides, build)
+    errors = schema_errors(document)
+    if errors:
+        problems = [f"{path}: {schema_problem(e)}" for e in errors]
+        raise ScenarioError(problems + [p for p in _later_problems(document, path, overrides, build, errors)
                                         if p not in problems])
     r = _Resolver(document, path, overrides, build)
     for name in overrides.steps:
@@ -709,7 +705,8 @@ def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool
             for name, (path_, md) in loaded.items()}
     return Scenario(path=path, name=document.get("name", path.stem),
                     description=document.get("description", ""), start_ns=start_ns, stop_ns=stop_ns,
-                    base_ns=base_ns, algorithm=overrides.algorithm or document.get("algorithm", "gauss-seidel"), order=order,
+                    base_ns=base_ns, order=order,
+                    algorithm=overrides.algorithm or document.get("algorithm", "gauss-seidel"),
                     fmus=fmus, connections=connections, inputs=inputs, events=events, output=output,
                     warnings=r.warnings, document=document)
 

@@ -48,14 +48,17 @@ class PiecewiseConstant:
     def constant(cls, value: Any) -> "PiecewiseConstant":
         return cls((0.0,), (value,))
 
+    def _segment(self, t: float) -> int:
+        """The index of the last change at or before t (-1 before the first)."""
+        return bisect.bisect_right(self.times, t + TIME_TOLERANCE) - 1
+
     def __call__(self, t: float) -> Any:
-        k = bisect.bisect_right(self.times, t + TIME_TOLERANCE) - 1
-        return self.values[max(k, 0)]
+        return self.values[max(self._segment(t), 0)]
 
     def interval(self, t: float) -> tuple[Any, float, float]:
         """(value at t, first t with that value, first t after with another): the interval
         of times over which ``self(t)`` is this value (left-closed, as ``__call__``)."""
-        k = bisect.bisect_right(self.times, t + TIME_TOLERANCE) - 1
+        k = self._segment(t)
         low = self.times[k] - TIME_TOLERANCE if k >= 0 else -math.inf
         high = self.times[k + 1] - TIME_TOLERANCE if k + 1 < len(self.times) else math.inf
         return self.values[max(k, 0)], low, high

@@ -8,13 +8,12 @@ reported with the FMU's own words.
 """
 from __future__ import annotations
 
+from ctypes import POINTER, c_size_t
 from dataclasses import dataclass
 from operator import itemgetter
 from typing import Sequence
 
 import fmpy
-from ctypes import POINTER, c_size_t
-
 from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
                        fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference)

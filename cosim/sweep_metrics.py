@@ -39,20 +39,25 @@ def is_figure(name: str) -> bool:
     return name in FIGURES or _PHASE_PATTERN.match(name) is not None
 
 
+def _entry(name: str) -> tuple[str, str, float]:
+    """FIGURES' (label, unit, scale) of a figure; a phase figure has peak_creepage's."""
+    return FIGURES["peak_creepage" if _PHASE_PATTERN.match(name) else name]
+
+
 def axis_label(name: str) -> str:
     """'peak |creepage| [%]', and for a phase figure 'peak |creepage|, friction phase 2 [%]'."""
     phase = _PHASE_PATTERN.match(name)
-    label, unit, _ = FIGURES["peak_creepage" if phase else name]
+    label, unit, _ = _entry(name)
     return f"{label}{f', friction phase {phase.group(1)}' if phase else ''} [{unit}]"
 
 
 def unit_of(name: str) -> str:
     """The unit a figure is drawn and tabulated in ('%', 'ms', 'N.m', '1')."""
-    return FIGURES["peak_creepage" if _PHASE_PATTERN.match(name) else name][1]
+    return _entry(name)[1]
 
 
 def drawing_scale(name: str) -> float:
-    return FIGURES["peak_creepage" if _PHASE_PATTERN.match(name) else name][2]
+    return _entry(name)[2]
 
 
 def figure_order(name: str) -> tuple[int, int]:

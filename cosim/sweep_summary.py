@@ -59,10 +59,10 @@ def format_table(frame: pd.DataFrame) -> str:
     shown = frame.drop(columns=["message"])
     empty = [c for c in shown.columns if c not in ("case", "status") and shown[c].isna().all()]
     shown = shown.drop(columns=empty)
-    for name in [c for c in shown.columns if is_figure(c)]:
+    figures = [c for c in shown.columns if is_figure(c)]
+    for name in figures:
         shown[name] = shown[name] * drawing_scale(name)
-    shown = shown.rename(columns={**{c: f"{c} [{unit_of(c)}]" for c in shown.columns if is_figure(c)},
-                                  "wall_time": "wall_time [s]"})
+    shown = shown.rename(columns={**{c: f"{c} [{unit_of(c)}]" for c in figures}, "wall_time": "wall_time [s]"})
     return shown.to_string(index=False, na_rep="-", float_format=lambda v: f"{v:.4g}")
 
 

@@ -143,24 +143,23 @@ class FmuShell:
         key = tuple(vrs)
         getter = self._real_getters.get(key)
         if getter is None:
-            names = self._real_names(key, "fmi2GetReal")
-            if names is None:  # a value reference that is no Real of ours: NaN, and the failure latched
-                return [float(getattr(self, self.vars[vr].local_name)) if self._is_real(vr) else math.nan
-                        for vr in key]
-            getter = self._real_getters[key] = _values_getter(names)
+            problems = [self._reference_problem(vr, Real, "fmi2GetReal") for vr in key]
+            if any(problems):  # a value reference that is no Real of ours: NaN, and the failure latched
+                for problem in filter(None, problems):
+                    self._fail(problem)
+                return [math.nan if problem else float(getattr(self, self.vars[vr].local_name))
+                        for vr, problem in zip(key, problems)]
+            getter = self._real_getters[key] = _values_getter(tuple(self.vars[vr].local_name for vr in key))
         return list(map(float, getter(self)))
 
     def set_real(self, vrs, values):
         key = tuple(vrs)
         names = self._real_setters.get(key)
         if names is None:
-            names = self._real_names(key, "fmi2SetReal")
-            if names is None or self._refused(names, "fmi2SetReal"):  # set the rest (logged, latched)
-                for vr, value in zip(key, values):
-                    if self._is_real(vr) and not self._refusal(self.vars[vr].local_name, "fmi2SetReal"):
-                        setattr(self, self.vars[vr].local_name, value)
+            if any(self._set_problem(vr, Real, "fmi2SetReal") for vr in key):
+                self._set_checked(key, values, Real, "fmi2SetReal", float)  # set the rest (logged, latched)
                 return
-            self._real_setters[key] = names
+            names = self._real_setters[key] = tuple(self.vars[vr].local_name for vr in key)
         for name, value in zip(names, values):
             setattr(self, name, value)
 
@@ -171,45 +170,37 @@ class FmuShell:
         self._set_checked(vrs, values, Boolean, "fmi2SetBoolean", bool)
 
     def _set_checked(self, vrs, values, kind, call: str, cast) -> None:
-        """Set the variables of ``kind`` that may be set now; log and latch the others."""
-        for vr, value in zip(vrs, values):
-            variable = self.vars.get(vr)
-            if not isinstance(variable, kind):
-                self._fail(f"{call}: no variable has value reference {vr}" if variable is None else
-                           f"{call}: variable {variable.name} (value reference {vr}) is not of type "
-                           f"{kind.__name__}")
-            elif not self._refused((variable.local_name,), call):
-                setattr(self, variable.local_name, cast(value))
+        """Set the variables of ``kind`` that may be set now; log and latch the others.
 
-    def _refusal(self, name: str, call: str):
-        """Why ``name`` may not be set now (FMI 2.0, 4.2.4), or None."""
+        pythonfmu turns an exception in a get or set into fmi2Fatal, after which freeing the
+        instance crashes the host (docs/fmus.md), so a wrong call is reported this way instead."""
+        for vr, value in zip(vrs, values):
+            problem = self._set_problem(vr, kind, call)
+            if problem:
+                self._fail(problem)
+            else:
+                setattr(self, self.vars[vr].local_name, cast(value))
+
+    def _reference_problem(self, vr, kind, call: str):
+        """Why ``vr`` is not a variable of ``kind``, or None."""
+        variable = self.vars.get(vr)
+        if variable is None:
+            return f"{call}: no variable has value reference {vr}"
+        if not isinstance(variable, kind):
+            return f"{call}: variable {variable.name} (value reference {vr}) is not of type {kind.__name__}"
+        return None
+
+    def _set_problem(self, vr, kind, call: str):
+        """Why ``vr`` may not be set as ``kind`` now (FMI 2.0, 4.2.4), or None."""
+        problem = self._reference_problem(vr, kind, call)
+        if problem:
+            return problem
+        name = self.vars[vr].local_name
         if name in self._outputs:
             return f"{call}: {name} is an output; it cannot be set"
         if self._initialised and name in self._fixed:
             return f"{call}: parameter {name} is fixed; it cannot be set after initialisation"
         return None
-
-    def _refused(self, names, call: str) -> bool:
-        """Log and latch each of ``names`` that may not be set now; whether any was."""
-        reasons = [reason for reason in (self._refusal(name, call) for name in names) if reason]
-        for reason in reasons:
-            self._fail(reason)
-        return bool(reasons)
-
-    def _is_real(self, vr) -> bool:
-        return isinstance(self.vars.get(vr), Real)
-
-    def _real_names(self, vrs, call: str):
-        """The names of the Real variables ``vrs``, or None after logging (at error level, and
-        latching the failure for the next doStep) each that is not one. pythonfmu turns an
-        exception here into fmi2Fatal, after which freeing the instance crashes the host
-        (docs/fmus.md), so a wrong value reference is reported this way instead."""
-        wrong = [vr for vr in vrs if not self._is_real(vr)]
-        for vr in wrong:
-            variable = self.vars.get(vr)
-            self._fail(f"{call}: no variable has value reference {vr}" if variable is None else
-                       f"{call}: variable {variable.name} (value reference {vr}) is not of type Real")
-        return None if wrong else tuple(self.vars[vr].local_name for vr in vrs)
 
     # ---- modelDescription -------------------------------------------------------
     def to_xml(self, model_options=dict()):
