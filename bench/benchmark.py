@@ -47,8 +47,8 @@ from typing import Optional
 
 import pandas as pd
 
-from cosim.execution import time_shares
-from cosim.metrics import peak_creepage
+from cosim.master.execution import time_shares
+from cosim.analysis.metrics import peak_creepage
 from engines import last_line
 from scenario_copy import retarget
 
@@ -300,9 +300,9 @@ def main() -> None:
     unknown = [e for e in engines if e not in ENGINES]
     if unknown or "ours" not in engines:
         parser.error(f"--engines: expected 'ours' and any of {', '.join(ENGINES)}, got {args.engines!r}")
-    from cosim.scenario import load_scenario
+    from cosim.scenario.resolve import load_scenario
 
-    from cosim.scenario import Overrides
+    from cosim.scenario.model import Overrides
 
     for scenario in SCENARIOS.values():
         load_scenario(scenario)  # builds the FMUs into fmus/ if missing or stale: no run times a build

@@ -3,7 +3,7 @@
 For each engine this master runs a copy of the scenario with the engine's algorithm
 (libcosim's ``fixedStep`` is Jacobi; CoFmuPy runs the algorithm it is given, Jacobi
 unless ``--algorithm`` says otherwise), the engine runs with logging on, and
-``cosim.compare`` checks every output the scenario records in a tube of the engine's
+``cosim.analysis.compare`` checks every output the scenario records in a tube of the engine's
 tolerances (no time tolerance: the time grids are the same):
 
 - libcosim: its CSV observer writes 6 significant digits, so relative 1e-4 of the
@@ -27,10 +27,11 @@ from typing import Optional
 
 import cofmupy_runner
 import libcosim_runner
-from cosim.compare import Tolerances, compare_files
+from cosim.analysis.compare import Tolerances, compare_files
 from cosim.errors import CosimError
-from cosim.run import run_scenario
-from cosim.scenario import Overrides, Scenario, load_scenario
+from cosim.master.run import run_scenario
+from cosim.scenario.model import Overrides, Scenario
+from cosim.scenario.resolve import load_scenario
 from engines import EngineError
 from scenario_copy import retarget
 

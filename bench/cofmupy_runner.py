@@ -10,7 +10,7 @@ the record as one JSON line. The translation:
 - each connection as an FMU-to-FMU connection;
 - each step schedule as a column of one CSV data stream (``previous`` interpolation),
   its change times moved 1 ns earlier: this master counts a time within 1 ns of a
-  change as the change (``cosim.schedules.TIME_TOLERANCE``), while CoFmuPy's clock adds
+  change as the change (``cosim.scenario.schedules.TIME_TOLERANCE``), while CoFmuPy's clock adds
   up its step and may stand a hair before the change;
 - the scenario's algorithm as ``cosim_method`` (``jacobi`` or ``gauss_seidel``).
 
@@ -28,9 +28,10 @@ import subprocess
 from pathlib import Path
 from typing import Optional
 
-from cosim import signals
-from cosim.scenario import NS, Overrides, Scenario, load_scenario
-from cosim.schedules import TIME_TOLERANCE
+from cosim.scenario import signals
+from cosim.scenario.model import NS, Overrides, Scenario
+from cosim.scenario.resolve import load_scenario
+from cosim.scenario.schedules import TIME_TOLERANCE
 from cofmupy_env import ensure_venv
 from engines import EngineError, command_line, last_line
 from scenario_copy import retarget

@@ -2,7 +2,7 @@
 
 A closed-loop result CSV (from ``cosim run``) holds the controller's inputs and its
 torque command at every exchange. This module instantiates the controller FMU alone
-(through ``cosim.simulator``, so through fmpy and pythonfmu's C wrapper, as any host
+(through ``cosim.master.simulator``, so through fmpy and pythonfmu's C wrapper, as any host
 calls it), sets the scenario's parameters, feeds row k + 1's inputs before the step
 from t_k (the recorded inputs are those its step used) and times every ``fmi2DoStep``
 with ``perf_counter``. It also checks that the replayed torque command reproduces the
@@ -36,8 +36,8 @@ def replay(scenario_path: Path, csv: Path, instance: str = "controller") -> dict
     """{"median_us", "mean_us", "p90_us", "steps", "max_torque_difference"} of one replay."""
     from fmpy import extract
 
-    from cosim.scenario import load_scenario
-    from cosim.simulator import Simulator
+    from cosim.scenario.resolve import load_scenario
+    from cosim.master.simulator import Simulator
 
     scenario = load_scenario(scenario_path)
     fmu = scenario.fmus[instance]

@@ -1,7 +1,7 @@
 """The benchmark's libcosim runner: a scenario exported for libcosim and run by libcosimpy in this process.
 
 ``run`` copies the scenario into the work folder (``scenario_copy``), exports it with
-``cosim.export`` (OspSystemStructure.xml with the FMUs, steps, parameters, start values
+``cosim.interop.export`` (OspSystemStructure.xml with the FMUs, steps, parameters, start values
 and connections; a libcosim scenario file with the input schedules as override events)
 and runs it with libcosim's ``fixedStep`` algorithm, which is this master's Jacobi
 algorithm whatever the scenario says. The set-up time covers loading and instantiating
@@ -19,11 +19,12 @@ import shutil
 from pathlib import Path
 from typing import Optional
 
-from cosim import pythonfmu_exit
-from cosim.compare import read_libcosim_logs
-from cosim.csvio import write_csv_atomically
-from cosim.export import export_osp
-from cosim.scenario import NS, Overrides, load_scenario
+from cosim.build import pythonfmu_exit
+from cosim.interop.libcosim_logs import read_libcosim_logs
+from cosim.analysis.csvio import write_csv_atomically
+from cosim.interop.export import export_osp
+from cosim.scenario.model import NS, Overrides
+from cosim.scenario.resolve import load_scenario
 from engines import EngineError, Stopwatch, command_line, package_versions, result
 from scenario_copy import retarget
 

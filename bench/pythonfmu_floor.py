@@ -1,7 +1,7 @@
 """What a pythonfmu FMU costs per call when it does nothing: the floor under every step of ours.
 
 Builds an empty pythonfmu FMU (8 Real inputs, 8 Real outputs, a ``do_step`` that
-returns at once) and calls it through ``cosim.simulator`` as the master does:
+returns at once) and calls it through ``cosim.master.simulator`` as the master does:
 ``fmi2SetReal`` of the 8 inputs, ``fmi2DoStep``, ``fmi2GetReal`` of the 8 outputs,
 timed call by call. Three FMUs exchanging at 1e-4 s pay this three times per step
 before any physics, so it bounds the real-time factor that Python FMUs can reach.
@@ -48,7 +48,7 @@ def floor(calls: int) -> dict:
     """Median [us] of set (8 reals), doStep and get (8 reals) of the empty FMU."""
     from fmpy import extract, read_model_description
 
-    from cosim.simulator import Simulator
+    from cosim.master.simulator import Simulator
 
     with tempfile.TemporaryDirectory(prefix="cosim-floor-") as scratch:
         fmu = build(Path(scratch))

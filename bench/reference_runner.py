@@ -20,7 +20,7 @@ from engines import Stopwatch, package_versions, result
 
 
 def run(stop_time: float, work_dir: Path, log: bool = False, rtol: float = 1e-9) -> dict:
-    from cosim.csvio import write_csv_atomically
+    from cosim.analysis.csvio import write_csv_atomically
     from cosim.reference import ReferenceSetup, simulate_closed_loop
 
     setup = ReferenceSetup(t_stop=stop_time, rtol=rtol, atol=rtol / 10)

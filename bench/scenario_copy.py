@@ -14,7 +14,7 @@ from typing import Optional
 
 import yaml
 
-from cosim.scenario import read_document
+from cosim.scenario.document import read_document
 
 
 def retarget(scenario_path: Path, work_dir: Path, fmu_dir: Optional[Path] = None,

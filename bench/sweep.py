@@ -46,7 +46,7 @@ def main() -> None:
     parser.add_argument("--sweep", type=Path, default=PROJECT / "scenarios" / "sweep-mu0.yaml")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     load_sweep(args.sweep)  # builds the FMUs if they are missing or out of date; writes nothing else
     with tempfile.TemporaryDirectory(prefix="cosim-bench-sweep-") as scratch:

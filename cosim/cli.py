@@ -7,16 +7,16 @@ shows the traceback of an internal error).
 from __future__ import annotations
 
 import os
+import shlex
 import sys
-import time
 from pathlib import Path
 
 import click
 
 from traction_physics.parameters import ParameterError
 
-from . import __version__
-from .errors import CosimError, InputError
+from cosim import __version__
+from cosim.errors import CosimError, InputError
 
 DEFAULT_REFERENCE_OUT = Path("results/paper-reference.csv")
 
@@ -100,30 +100,9 @@ def main():
               help="Also draw a PNG beside the CSV.")
 def reference(out, stop_time, output_interval, reading, method, rtol, plot):
     """Run the monolithic reference of the paper scenario (eq. 3-10, 3-11) to a CSV."""
-    from tqdm import tqdm
+    from cosim.reference import run_reference
 
-    from .csvio import write_csv_atomically
-    from .reference import ReferenceSetup, simulate_closed_loop
-    from .reference_report import key_figures, quick_look
-    from .schedules import paper_friction
-
-    setup = ReferenceSetup(friction=paper_friction(reading), t_stop=stop_time, method=method,
-                           rtol=rtol, atol=rtol / 10, output_interval=output_interval)
-    started = time.perf_counter()
-    with tqdm(total=stop_time, unit="s", unit_scale=True, desc="reference",
-              bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}]",
-              file=sys.stderr, disable=None) as bar:
-        frame = simulate_closed_loop(setup, progress=lambda t: bar.update(t - bar.n))
-    wall = time.perf_counter() - started
-    write_csv_atomically(frame, out)
-    click.echo(f"wrote {out} ({len(frame)} rows)")
-    if plot:
-        png = quick_look(frame, out.with_suffix(".png"),
-                         f"Monolithic reference, paper scenario (Table 1, {reading} reading)")
-        click.echo(f"wrote {png}")
-    click.echo(f"wall time {wall:.1f} s, real-time factor {stop_time / wall:.2f}")
-    for line in key_figures(frame):
-        click.echo(line)
+    run_reference(reading, stop_time, output_interval, method, rtol, out, plot, click.echo)
 
 
 @main.command()
@@ -138,26 +117,18 @@ def reference(out, stop_time, output_interval, reading, method, rtol, plot):
 def build(names, out, source, force, native):
     """Build the FMUs (all three, or the NAMES given), rebuilding only what changed."""
     if native:
-        return _build_native(names, out, source, force)
-    from .fmu_build import FMU_NAMES, build_all, built_digest
-
-    unknown = [n for n in names if n not in FMU_NAMES]
+        from cosim.build.native_build import NATIVE_FMU_NAMES as known, build_all_native as build_all
+        from cosim.build.native_build import built_native_digest as digest
+        out, kind, refusal = out / "native", "native, ", "{!r} has no native build"
+    else:
+        from cosim.build.fmu_build import FMU_NAMES as known, build_all, built_digest as digest
+        kind, refusal = "", "unknown FMU {!r}"
+    unknown = [n for n in names if n not in known]
     if unknown:
-        raise InputError(f"unknown FMU {unknown[0]!r}: expected one of {', '.join(FMU_NAMES)}")
-    for path, rebuilt in build_all(out, names or FMU_NAMES, source, force):
+        raise InputError(f"{refusal.format(unknown[0])}: expected one of {', '.join(known)}")
+    for path, rebuilt in build_all(out, names or known, source, force):
         state = "built" if rebuilt else "up to date"
-        click.echo(f"{path}  {state}  (sources sha256:{built_digest(path)})")
-
-
-def _build_native(names, out, source, force):
-    from .native_build import NATIVE_FMU_NAMES, build_all_native, built_native_digest
-
-    unknown = [n for n in names if n not in NATIVE_FMU_NAMES]
-    if unknown:
-        raise InputError(f"{unknown[0]!r} has no native build: expected one of {', '.join(NATIVE_FMU_NAMES)}")
-    for path, rebuilt in build_all_native(out / "native", names or NATIVE_FMU_NAMES, source, force):
-        state = "built" if rebuilt else "up to date"
-        click.echo(f"{path}  {state}  (native, sources sha256:{built_native_digest(path)})")
+        click.echo(f"{path}  {state}  ({kind}sources sha256:{digest(path)})")
 
 
 def _parse_assignments(values, option: str) -> dict[str, str]:
@@ -171,7 +142,7 @@ def _parse_assignments(values, option: str) -> dict[str, str]:
 
 
 def _overrides(set_values, stop_time, steps, out, native_plant=False, algorithm=None):
-    from .scenario import Overrides
+    from cosim.scenario.model import Overrides
 
     step_values = {}
     for name, value in _parse_assignments(steps, "--step").items():
@@ -210,9 +181,9 @@ def _echo_warnings(warnings) -> None:
               help="The master algorithm instead of the scenario's (jacobi: as libcosim's fixedStep).")
 def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant, profile, algorithm):
     """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
-    from .study import is_study, run_study
+    from cosim.sweep.study import is_study, run_study
 
-    from .sweep import is_sweep
+    from cosim.sweep.sweep_file import is_sweep
 
     overrides = _overrides(set_values, stop_time, steps, out, native_plant, algorithm)
     progress = False if quiet else None
@@ -226,9 +197,9 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
         result = run_study(scenario, overrides, force=force, progress=progress, timeout=timeout,
                            echo=click.echo, warn=_echo_warnings, profile=profile)
         sys.exit(0 if result else 1)
-    from .run import run_scenario
-    from .scenario import load_scenario
-    from .summary import print_run_summary
+    from cosim.master.run import run_scenario
+    from cosim.scenario.resolve import load_scenario
+    from cosim.master.summary import print_run_summary
 
     loaded = load_scenario(scenario, overrides)
     _echo_warnings(loaded.warnings)
@@ -266,8 +237,8 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, q
     table (docs/robustness.md). Exit code 0 if every case completed (and, with a scorecard,
     every criterion of every case passed), 1 if not, 2 for a bad sweep file.
     """
-    from .sweep import load_sweep
-    from .sweep_runner import DaskWorkers, LocalWorkers, plan_sweep, run_pending
+    from cosim.sweep.sweep_file import load_sweep
+    from cosim.sweep.runner import DaskWorkers, LocalWorkers, plan_sweep, run_pending
 
     loaded = load_sweep(sweep_file, out, _parse_assignments(fmus, "--fmu"))
     _echo_warnings(loaded.scenario.warnings)
@@ -282,49 +253,19 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, q
         with backend:
             click.echo(f"running on {backend.description}")
             run_pending(plan, loaded, backend, timeout, progress=False if quiet else None)
-    completed = _write_sweep_summary(loaded, plan)
-    sys.exit(0 if _write_scorecard(loaded, plan) and completed else 1)
+    from cosim.sweep.report import report_scorecard, report_summary
 
-
-def _write_sweep_summary(loaded, plan) -> bool:
-    """Print and write the summary table, draw the figure; True if every case completed."""
-    from .sweep_summary import draw_figure, format_table, summary_table, write_summary
-
-    table = summary_table(loaded, plan.outcomes)
-    click.echo(format_table(table))
-    click.echo(f"wrote {write_summary(table, loaded.folder)}")
-    figure = draw_figure(loaded, table)
-    click.echo(f"figure {figure}" if figure else f"no figure: no case has {loaded.figure['y']}")
-    unfinished = table[table["status"] != "completed"]
-    for _, row in unfinished.iterrows():
-        click.echo(f"cosim: error: case {row['case']}: {row['status']}: {row['message']}", err=True)
-    if plan.stopped:
-        click.echo("cosim: error: sweep interrupted; run it again to finish it", err=True)
-    return unfinished.empty
-
-
-def _write_scorecard(loaded, plan) -> bool:
-    """With a scorecard: print its table, write its files; True if every criterion passed."""
-    if loaded.scorecard is None:
-        return True
-    import shlex
-
-    from .scorecard import markdown_table, score_sweep, write_scorecard
-
-    card = score_sweep(loaded, plan.outcomes)
-    paths = write_scorecard(card, loaded.folder, shlex.join(["cosim", *sys.argv[1:]]))
-    click.echo(f"\n{markdown_table(card)}\n\n{card.verdict}")
-    for path in paths:
-        click.echo(f"wrote {path}")
-    return card.passed
+    completed = report_summary(loaded, plan, click.echo)
+    scored = report_scorecard(loaded, plan, click.echo, shlex.join(["cosim", *sys.argv[1:]]))
+    sys.exit(0 if scored and completed else 1)
 
 
 @main.command()
 @click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
 def validate(scenario):
     """Check a SCENARIO (or study, or sweep) against the schema and its FMUs, without running it."""
-    from .study import is_study, validate_study
-    from .sweep import is_sweep
+    from cosim.sweep.study import is_study, validate_study
+    from cosim.sweep.sweep_file import is_sweep
 
     if is_sweep(scenario):
         _validate_sweep(scenario)
@@ -334,7 +275,7 @@ def validate(scenario):
             _echo_warnings(warning_list)
         click.echo(f"{scenario}: valid study")
         return
-    from .scenario import load_scenario
+    from cosim.scenario.resolve import load_scenario
 
     loaded = load_scenario(scenario)
     _echo_warnings(loaded.warnings)
@@ -344,7 +285,7 @@ def validate(scenario):
 
 
 def _validate_sweep(path: Path) -> None:
-    from .sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     loaded = load_sweep(path)
     _echo_warnings(loaded.scenario.warnings)
@@ -359,7 +300,7 @@ def _validate_sweep(path: Path) -> None:
 @click.option("--markdown", is_flag=True, help="As a Markdown table (as in docs/fmus.md).")
 def info(fmu, markdown):
     """List the variables of an FMU: causality, type, unit, start, description."""
-    from .fmu_info import describe, markdown_table
+    from cosim.build.fmu_info import describe, markdown_table
 
     click.echo(markdown_table(fmu) if markdown else describe(fmu))
 
@@ -371,7 +312,7 @@ def info(fmu, markdown):
               help="PNG to write (default: beside the CSV).")
 def plot(csv, columns, out):
     """Plot COLUMNS (default: all) of a result CSV against time."""
-    from .plotting import plot_csv
+    from cosim.analysis.plotting import plot_csv
 
     path = plot_csv(csv, columns, out or csv.with_suffix(".png"))
     click.echo(f"wrote {path}")
@@ -393,19 +334,13 @@ def plot(csv, columns, out):
               help="Draw each failing signal with its tube into this folder.")
 def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patterns, plot_dir):
     """Compare TEST against REFERENCE signal by signal; exit 0 if every signal passes, 1 if not."""
-    from .compare import Tolerances, compare_files
+    from cosim.analysis.compare import Tolerances, compare_files
 
     tol = Tolerances(time=time_tolerance, relative=rel_tolerance, absolute=abs_tolerance)
     results = compare_files(reference, test, tol, patterns or ("*",), plot_dir)
     failed = [r for r in results if not r.passed]
     for r in results:
-        if r.passed:
-            click.echo(f"PASS  {r.name}  (largest difference {r.max_difference:.3g})")
-        elif r.reason:
-            click.echo(f"FAIL  {r.name}  {r.reason}")
-        else:
-            click.echo(f"FAIL  {r.name}  outside the tube by up to {r.max_excess:.3g} at t={r.at_time:.6g} s "
-                       f"(largest difference {r.max_difference:.3g})")
+        click.echo(r.verdict())
     click.echo(f"{len(results) - len(failed)} of {len(results)} signals pass")
     sys.exit(1 if failed else 0)
 
@@ -417,8 +352,8 @@ def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patte
               help="Folder for OspSystemStructure.xml and scenario.yaml.")
 def export(scenario, kind, out):
     """Export SCENARIO for libcosim (OspSystemStructure.xml plus a libcosim scenario file)."""
-    from .export import export_osp
-    from .scenario import load_scenario
+    from cosim.interop.export import export_osp
+    from cosim.scenario.resolve import load_scenario
 
     loaded = load_scenario(scenario)
     if loaded.algorithm != "jacobi":
@@ -433,8 +368,8 @@ def export(scenario, kind, out):
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True)
 def libcosim_csv(log_dir, out):
     """Merge libcosim's per-simulator CSV logs into one result table (time, instance.variable)."""
-    from .compare import read_libcosim_logs
-    from .csvio import write_csv_atomically
+    from cosim.interop.libcosim_logs import read_libcosim_logs
+    from cosim.analysis.csvio import write_csv_atomically
 
     frame = read_libcosim_logs(log_dir)
     write_csv_atomically(frame, out)

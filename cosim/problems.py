@@ -4,7 +4,7 @@ from __future__ import annotations
 import difflib
 from typing import Iterable
 
-from .errors import InputError
+from cosim.errors import InputError
 
 
 class ScenarioError(InputError):

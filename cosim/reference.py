@@ -29,7 +29,7 @@ from traction_physics.parameters import (FocParams, ParameterError, PlantParams,
 from traction_physics.polach import CreepLaw
 from traction_physics.speed_control import SpeedController
 
-from .schedules import PiecewiseConstant, paper_friction, paper_speed_command
+from cosim.scenario.schedules import PiecewiseConstant, paper_friction, paper_speed_command
 
 SOLVERS = ("LSODA", "Radau", "BDF")
 STATE_NAMES = ("i_alpha", "i_beta", "psi_alpha", "psi_beta", "omega_motor", "omega_roller")
@@ -322,3 +322,35 @@ def simulate_rig(T_e: PiecewiseConstant, friction: PiecewiseConstant, t_stop: fl
             state["T_e"], state["cond"] = T_e(a), friction(a)
             y = integrate(y, a, b)
     return pd.DataFrame(rows)
+
+
+def run_reference(reading: str, stop_time: float, output_interval: float, method: str, rtol: float,
+                  out, plot: bool, echo: Callable[[str], None]) -> None:
+    """``cosim reference``: the paper scenario (eq. 3-10, 3-11) to the CSV ``out``, with a progress
+    bar, a quick-look figure beside it (``plot``) and its key figures."""
+    import sys
+    import time
+
+    from tqdm import tqdm
+
+    from cosim.analysis.csvio import write_csv_atomically
+    from cosim.analysis.reference_report import key_figures, quick_look
+    from cosim.scenario.schedules import paper_friction
+
+    setup = ReferenceSetup(friction=paper_friction(reading), t_stop=stop_time, method=method,
+                           rtol=rtol, atol=rtol / 10, output_interval=output_interval)
+    started = time.perf_counter()
+    with tqdm(total=stop_time, unit="s", unit_scale=True, desc="reference",
+              bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}]",
+              file=sys.stderr, disable=None) as bar:
+        frame = simulate_closed_loop(setup, progress=lambda t: bar.update(t - bar.n))
+    wall = time.perf_counter() - started
+    write_csv_atomically(frame, out)
+    echo(f"wrote {out} ({len(frame)} rows)")
+    if plot:
+        png = quick_look(frame, out.with_suffix(".png"),
+                         f"Monolithic reference, paper scenario (Table 1, {reading} reading)")
+        echo(f"wrote {png}")
+    echo(f"wall time {wall:.1f} s, real-time factor {stop_time / wall:.2f}")
+    for line in key_figures(frame):
+        echo(line)

@@ -1,7 +1,7 @@
 """The co-simulation algorithms against mock simulators: exchange, hold, multi-rate, time grid."""
 import pytest
 
-from cosim.algorithm import FromOutput, FromSignal, GaussSeidel, Jacobi, Node
+from cosim.master.algorithm import FromOutput, FromSignal, GaussSeidel, Jacobi, Node
 
 
 class Recorder:
@@ -113,7 +113,7 @@ def test_override_replaces_and_bias_adds():
 def test_each_kind_of_signal_reaches_the_input_at_its_time():
     """The input plan bakes a constant in once, holds steps over their intervals and evaluates
     a ramp every step: each input as its signal gives it at the step's start."""
-    from cosim.signals import Constant, Ramp, Steps
+    from cosim.scenario.signals import Constant, Ramp, Steps
 
     sink = Recorder("sink")
     node = Node(sink, 1)

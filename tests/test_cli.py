@@ -162,7 +162,8 @@ def test_paper_study_runs_both_scenarios_and_draws_the_comparison(project_copy):
 
 @pytest.mark.parametrize("debug", [False, True], ids=["default", "COSIM_DEBUG"])
 def test_an_internal_error_is_one_line_exit_1_or_a_traceback_on_request(built_fmus, monkeypatch, capsys, debug):
-    from cosim import cli, fmu_info
+    from cosim import cli
+    from cosim.build import fmu_info
 
     def broken(fmu):
         raise ValueError("a bug of ours")
@@ -219,12 +220,3 @@ def test_the_summary_says_what_the_real_time_factor_is_and_profiles_only_when_as
     profiled = cosim("run", "--quiet", "--force", "--profile", str(_scenario(built_fmus, tmp_path)))
     assert profiled.returncode == 0, profiled.stderr
     assert "wall time in doStep: controller" in profiled.stdout and "in the master" in profiled.stdout
-
-
-def test_a_study_does_not_import_the_command_line():
-    """No import loop: cosim.study and cosim.cli both use cosim.summary (cli -> study -> cli before)."""
-    import ast
-
-    tree = ast.parse((PROJECT / "cosim" / "study.py").read_text())
-    imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
-    assert "cli" not in imported and "summary" in imported

@@ -115,7 +115,7 @@ def test_one_point_outside_by_less_than_the_grid_resolution_still_fails(referenc
 
 
 def test_libcosim_logs_keep_instance_names_with_underscores(tmp_path):
-    from cosim.compare import read_libcosim_logs
+    from cosim.interop.libcosim_logs import read_libcosim_logs
 
     logs = tmp_path / "logs"
     logs.mkdir()

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from cosim.errors import RunError
-from cosim.results import CHUNK_ROWS, CsvRecorder
+from cosim.master.results import CHUNK_ROWS, CsvRecorder
 
 COLUMNS = ["a.x", "a.y", "b.z"]
 

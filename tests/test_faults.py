@@ -151,7 +151,7 @@ def test_a_refused_read_of_outputs_is_an_error_not_stale_values(native_fmus, tmp
     from fmpy import extract, read_model_description
 
     from cosim.errors import RunError
-    from cosim.simulator import Simulator
+    from cosim.master.simulator import Simulator
 
     path = native_fmus["RollerRig"]
     sim = Simulator("rig", read_model_description(path), extract(path, tmp_path / "rig"))

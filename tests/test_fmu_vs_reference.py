@@ -7,7 +7,7 @@ import pytest
 from fmpy import simulate_fmu
 
 from cosim.reference import simulate_motor, simulate_rig
-from cosim.schedules import PiecewiseConstant
+from cosim.scenario.schedules import PiecewiseConstant
 from traction_physics.parameters import SpeedLoopParams
 from traction_physics.polach import TABLE1
 from traction_physics.speed_control import SpeedController

@@ -18,9 +18,9 @@ import yaml
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from cosim.compare import Tolerances, compare_files
+from cosim.analysis.compare import Tolerances, compare_files
 from cosim.errors import InputError
-from cosim.scenario import load_scenario
+from cosim.scenario.resolve import load_scenario
 from scenario_util import plant_step_document
 
 # 60 examples a test in the suite; COSIM_FUZZ_EXAMPLES=5000 for a deep search

@@ -9,10 +9,10 @@ import pytest
 from fmpy.util import read_csv
 
 from cosim.reference import ReferenceSetup, simulate_closed_loop
-from cosim.results import metadata_path
-from cosim.run import run_scenario
-from cosim.schedules import PiecewiseConstant
-from cosim.simulator import Simulator
+from cosim.master.results import metadata_path
+from cosim.master.run import run_scenario
+from cosim.scenario.schedules import PiecewiseConstant
+from cosim.master.simulator import Simulator
 from scenario_util import plant_step_document, write_scenario
 from traction_physics.polach import TABLE1
 
@@ -144,5 +144,5 @@ def test_the_master_uses_no_private_fmpy_name():
 
     sources = Path(__file__).resolve().parent.parent / "cosim"
     private = re.compile(r"\b(?:_fmu|fmu)\._(?!fmu\b)[a-z]\w*")
-    found = [f"{p.name}: {m.group(0)}" for p in sources.glob("*.py") for m in private.finditer(p.read_text())]
+    found = [f"{p.name}: {m.group(0)}" for p in sources.rglob("*.py") for m in private.finditer(p.read_text())]
     assert found == []

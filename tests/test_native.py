@@ -19,9 +19,9 @@ from fmpy import read_model_description
 
 import fmpy
 from cosim.errors import InputError
-from cosim.native_build import NATIVE_FMU_NAMES, build_native, built_native_digest, native_source_dir
-from cosim.run import run_scenario
-from cosim.scenario import load_scenario
+from cosim.build.native_build import NATIVE_FMU_NAMES, build_native, built_native_digest, native_source_dir
+from cosim.master.run import run_scenario
+from cosim.scenario.resolve import load_scenario
 from fmu_util import LoadedFmu
 from scenario_util import PROJECT, plant_step_document, write_scenario
 
@@ -35,7 +35,7 @@ OUTPUT = {"TractionMotor": "T_e", "RollerRig": "creepage"}
 
 
 def _has_compiler() -> bool:
-    from cosim.native_build import find_compiler
+    from cosim.build.native_build import find_compiler
 
     try:
         return bool(find_compiler())
@@ -199,7 +199,7 @@ def test_libcosim_runs_the_native_plant_as_our_master_does(native_fmus, tmp_path
     doc["output"] = {"interval": H, "variables": ["rig.omega_*", "rig.creepage", "motor.T_e"]}
     path = write_scenario(tmp_path, doc)
     ours = run_scenario(path, progress=False).csv
-    from cosim.export import export_osp
+    from cosim.interop.export import export_osp
 
     export_osp(load_scenario(path), tmp_path / "osp")
     script = (f"import sys; sys.path.insert(0, {str(PROJECT / 'tests')!r}); "
@@ -277,7 +277,7 @@ def test_native_plant_option_names_its_results_and_refuses_a_study(tmp_path):
     assert result.returncode != 0 and "--native-plant runs one scenario" in result.stderr
     shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
     loaded = load_scenario(tmp_path / "scenarios" / "plant-step.yaml",
-                           __import__("cosim.scenario", fromlist=["Overrides"]).Overrides(native_plant=True))
+                           __import__("cosim.scenario.model", fromlist=["Overrides"]).Overrides(native_plant=True))
     assert loaded.fmus["motor"].path.parent.name == "native" and loaded.fmus["rig"].path.parent.name == "native"
     assert loaded.fmus["controller"].path.parent.name == "fmus"
     assert loaded.output.csv.name == "plant-step-native-plant.csv"

@@ -11,7 +11,7 @@ import math
 import pandas as pd
 import pytest
 
-from cosim import metrics
+from cosim.analysis import metrics
 
 LOW = 0.06
 CAPACITY_LOW = 112.0  # N.m at the motor that mu0 = 0.06 carries without slip (docs/parameters.md)

@@ -5,7 +5,7 @@ import sys
 import pytest
 from fmpy import simulate_fmu
 
-from cosim import pythonfmu_exit
+from cosim.build import pythonfmu_exit
 from scenario_util import plant_step_document, write_scenario
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from cosim.reference import ReferenceSetup, simulate_closed_loop
-from cosim.schedules import PiecewiseConstant, paper_speed_command
+from cosim.scenario.schedules import PiecewiseConstant, paper_speed_command
 from traction_physics.parameters import ParameterError
 from traction_physics.polach import TABLE1
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from cosim import reference_report
+from cosim.analysis import reference_report
 
 
 def test_key_figures_read_in_chunks_equal_those_of_the_whole_table(tmp_path, monkeypatch):

@@ -1,4 +1,4 @@
-"""An FMU in a process of its own (``process: own``, cosim.remote): under Jacobi the same
+"""An FMU in a process of its own (``process: own``, cosim.master.remote): under Jacobi the same
 result as the run in one process, bit for bit; under Gauss-Seidel exchanged as under
 Jacobi, the others in their order; the same failures, named the same way."""
 from __future__ import annotations

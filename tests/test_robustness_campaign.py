@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from cosim import metrics
+from cosim.analysis import metrics
 from scenario_util import write_scenario
 
 PROJECT = Path(__file__).resolve().parent.parent

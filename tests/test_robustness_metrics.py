@@ -1,4 +1,4 @@
-"""The robustness criteria of cosim.metrics on small synthetic tables whose answer is known by
+"""The robustness criteria of cosim.analysis.metrics on small synthetic tables whose answer is known by
 construction: a roller ramp with a known t90, the physical bound under changing friction, a
 speed error at the end of a segment, an estimate below half for exactly 30 ms, known peaks."""
 import math
@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cosim import metrics
+from cosim.analysis import metrics
 
 DT = 1e-3
 RIG = SimpleNamespace(R_wheel=0.1, gear_ratio=3.0, R_roller=0.2, F_N=5000.0, J_roller=0.895)

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from cosim.schedules import PiecewiseConstant, paper_friction, paper_speed_command
+from cosim.scenario.schedules import PiecewiseConstant, paper_friction, paper_speed_command
 from traction_physics.parameters import ParameterError
 
 

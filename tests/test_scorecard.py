@@ -48,7 +48,7 @@ def result(rise=0.008, peak_creepage=0.05, estimate_error=0.1, below_half_rows=0
 
 
 def _sweep(folder, built_fmus, scorecard=SCORECARD, cases=CASES):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     scenario = write_scenario(folder, plant_step_document(built_fmus, stop_time=0.02))
     path = write_scenario(folder, {"scenario": scenario.name, "grid": {CONTROL: [False, True]}, "cases": cases,
@@ -66,8 +66,8 @@ def scored(tmp_path, built_fmus):
     """Four named cases with and without control: nominal (every criterion passes with its own
     limits), noisy (an estimate error the default limit fails and its own passes), slow (traction
     lost and an estimate below half for 30 ms), broken (the run with control failed)."""
-    from cosim.scorecard import score_sweep
-    from cosim.sweep_runner import Outcome
+    from cosim.sweep.scorecard import score_sweep
+    from cosim.sweep.runner import Outcome
 
     sweep = _sweep(tmp_path, built_fmus)
     outcomes = {}
@@ -84,7 +84,7 @@ def scored(tmp_path, built_fmus):
 
 
 def test_each_named_case_is_paired_with_its_run_without_control(scored):
-    from cosim.scorecard import pairs
+    from cosim.sweep.scorecard import pairs
 
     sweep, outcomes, card = scored
     found = pairs(sweep, outcomes)
@@ -134,8 +134,8 @@ def test_a_case_whose_run_failed_has_every_criterion_not_evaluated_with_the_reas
 
 
 def test_a_missing_column_or_rig_parameter_or_phase_leaves_only_those_criteria_not_evaluated(tmp_path, built_fmus):
-    from cosim.scorecard import score_sweep
-    from cosim.sweep_runner import Outcome
+    from cosim.sweep.scorecard import score_sweep
+    from cosim.sweep.runner import Outcome
 
     sweep = _sweep(tmp_path, built_fmus, scorecard={"criteria": CRITERIA}, cases={"nominal": {}})
     off, on = sweep.cases
@@ -156,7 +156,7 @@ def test_a_missing_column_or_rig_parameter_or_phase_leaves_only_those_criteria_n
 
 
 def test_the_rig_parameters_come_from_the_scenario_else_from_the_fmus_start_values(built_fmus):
-    from cosim.scorecard import RigParameters, rig_parameters
+    from cosim.sweep.scorecard import RigParameters, rig_parameters
 
     document = plant_step_document(built_fmus)
     assert rig_parameters(document) == RigParameters(0.1, 3.0, 0.2, 5000.0, 0.895)
@@ -166,7 +166,7 @@ def test_the_rig_parameters_come_from_the_scenario_else_from_the_fmus_start_valu
 
 
 def test_the_scorecard_is_written_as_csv_markdown_and_a_figure(scored):
-    from cosim.scorecard import write_scorecard
+    from cosim.sweep.scorecard import write_scorecard
 
     sweep, _, card = scored
     csv, md, png, *traces = write_scorecard(card, sweep.folder, "cosim sweep sweep.yaml --workers 2")
@@ -212,7 +212,7 @@ def test_a_bad_scorecard_section_is_one_line_naming_file_and_key(tmp_path, built
 def test_the_schema_lists_every_criterion_with_its_settings():
     from importlib import resources
 
-    from cosim.scorecard_criteria import CRITERIA as DEFINED
+    from cosim.analysis.criteria import CRITERIA as DEFINED
 
     schema = json.loads(resources.files("cosim").joinpath("sweep.schema.json").read_text())
     listed = schema["$defs"]["criteria"]["properties"]

@@ -190,7 +190,7 @@ def test_a_scenario_given_as_a_sweep_file_is_bad_input(tmp_path, built_fmus):
 
 
 def test_random_samples_are_numpys_draws_for_the_seed_with_every_grid_combination(tmp_path, built_fmus):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     random = {"samples": 4, "seed": 11, "variables": {"rig.mu0": {"uniform": [0.05, 0.5]},
                                                       "controller.noise_seed": {"integers": [1, 9]},

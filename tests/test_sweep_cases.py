@@ -29,7 +29,7 @@ def _sweep_file(folder, built_fmus, **document):
 
 @pytest.fixture()
 def named(tmp_path, built_fmus):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     path = _sweep_file(tmp_path, built_fmus, grid={CONTROL: [False, True]}, cases=CASES)
     return load_sweep(path, tmp_path / "out")
@@ -63,9 +63,9 @@ def test_a_case_value_may_be_any_yaml_value_and_a_path_may_end_in_a_new_key(name
 
 
 def test_the_case_name_is_in_case_json_and_in_the_summary(named):
-    from cosim.sweep import prepare_cases
-    from cosim.sweep_runner import Outcome
-    from cosim.sweep_summary import summary_table
+    from cosim.sweep.sweep_file import prepare_cases
+    from cosim.sweep.runner import Outcome
+    from cosim.sweep.summary import summary_table
 
     assert prepare_cases(named) == {}  # every case's document loads
     for case in named.cases:
@@ -79,7 +79,7 @@ def test_the_case_name_is_in_case_json_and_in_the_summary(named):
 
 
 def test_renaming_a_case_gives_it_another_folder_and_a_sweep_without_cases_keeps_its_ids(tmp_path, built_fmus):
-    from cosim.sweep import case_id, load_sweep
+    from cosim.sweep.sweep_file import case_id, load_sweep
 
     path = _sweep_file(tmp_path, built_fmus, grid={CONTROL: [False, True]}, cases={"a": {}})
     renamed = _sweep_file(tmp_path / "..", built_fmus, grid={CONTROL: [False, True]}, cases={"b": {}})
@@ -91,7 +91,7 @@ def test_renaming_a_case_gives_it_another_folder_and_a_sweep_without_cases_keeps
 
 
 def test_named_cases_alone_need_no_grid(tmp_path, built_fmus):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     sweep = load_sweep(_sweep_file(tmp_path, built_fmus, cases={"x": {"rig.mu0": 0.3}, "y": {}}))
     assert [(case.name, case.values) for case in sweep.cases] == [("x", {"rig.mu0": 0.3}), ("y", {})]
@@ -121,7 +121,7 @@ def test_named_cases_alone_need_no_grid(tmp_path, built_fmus):
         "empty", "not-a-mapping"])
 def test_a_bad_case_name_is_one_line_naming_file_and_key(tmp_path, built_fmus, cases, key, fragment):
     from cosim.problems import ScenarioError
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     path = _sweep_file(tmp_path, built_fmus, grid={CONTROL: [False, True]}, cases=cases)
     with pytest.raises(ScenarioError) as raised:
@@ -140,8 +140,8 @@ def test_cosim_sweep_refuses_a_bad_case_name_with_exit_code_2(tmp_path, built_fm
 
 
 def test_a_case_value_the_scenario_refuses_fails_that_case_alone(tmp_path, built_fmus):
-    from cosim.sweep_runner import plan_sweep
-    from cosim.sweep import load_sweep
+    from cosim.sweep.runner import plan_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     sweep = load_sweep(_sweep_file(tmp_path, built_fmus, cases={"bad": {"algorithm": "jakobi"}, "good": {}}),
                        tmp_path / "out")

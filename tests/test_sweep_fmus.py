@@ -40,7 +40,7 @@ def _uses(sweep, fmu) -> bool:
 
 
 def test_the_fmu_option_replaces_the_instances_fmu_and_nothing_is_built(sweep_file, monkeypatch):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     path, built, other = sweep_file
     monkeypatch.chdir(other.parent)
@@ -50,7 +50,7 @@ def test_the_fmu_option_replaces_the_instances_fmu_and_nothing_is_built(sweep_fi
 
 
 def test_the_sweep_files_fmus_key_does_the_same_relative_to_the_sweep_file(sweep_file):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     path, built, other = sweep_file
     sweep = load_sweep(_with(path, fmus={"controller": "vendor/OtherController.fmu"}))
@@ -58,7 +58,7 @@ def test_the_sweep_files_fmus_key_does_the_same_relative_to_the_sweep_file(sweep
 
 
 def test_the_option_wins_over_the_file_and_the_fmu_is_part_of_the_input_hash(sweep_file, built_fmus):
-    from cosim.sweep import load_sweep
+    from cosim.sweep.sweep_file import load_sweep
 
     path, built, other = sweep_file
     _with(path, fmus={"controller": "vendor/OtherController.fmu"})

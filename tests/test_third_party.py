@@ -13,10 +13,11 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 
 import fmpy
-from cosim.compare import Tolerances, compare_frames, read_libcosim_logs
-from cosim.export import export_osp
-from cosim.run import run_scenario
-from cosim.scenario import load_scenario
+from cosim.analysis.compare import Tolerances, compare_frames
+from cosim.interop.libcosim_logs import read_libcosim_logs
+from cosim.interop.export import export_osp
+from cosim.master.run import run_scenario
+from cosim.scenario.resolve import load_scenario
 from fmu_util import LoadedFmu
 from scenario_util import PROJECT, plant_step_document, write_scenario
 

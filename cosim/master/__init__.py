@@ -1,0 +1,7 @@
+"""The master: runs a resolved scenario. Owns the master algorithms (Gauss-Seidel, Jacobi),
+the FMU simulators (in process, or in a process of their own), the step loop (execution),
+the result files (CSV, metadata, progress), the run summary and ``run_scenario``.
+
+May import: ``cosim.scenario``, ``cosim.analysis``, ``cosim.build``, ``cosim.errors``,
+``cosim.problems``. Imported by: ``cosim.sweep``, ``cosim.cli``.
+"""

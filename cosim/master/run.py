@@ -1,0 +1,167 @@
+"""Running a scenario end to end: load, check, instantiate, run, record, clean up.
+
+``run_scenario`` never leaves an FMU instantiated, a temporary folder behind
+or a result that looks complete when it is not: the CSV and its metadata are
+finalised on every path (see ``results``), and the metadata says how the run
+ended.
+"""
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import sys
+import tempfile
+import time as wallclock
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import pandas as pd
+
+from cosim import __version__
+from cosim.errors import RunError
+from cosim.master.execution import Execution, RunStatus, StopRequested
+from cosim.build.fmu_build import built_digest
+from cosim.build.fmu_info import file_sha256
+from cosim.master.interrupts import StopSignals
+from cosim.analysis.plotting import draw
+from cosim.master.results import (CsvRecorder, ProgressBar, check_output_target, metadata_path, package_versions,
+                      write_json_atomically)
+from cosim.scenario.model import NS, Overrides, Scenario
+from cosim.scenario.resolve import load_scenario
+from cosim.master.remote import RemoteSimulator
+from cosim.master.simulator import Simulator
+
+
+@dataclass
+class RunSummary:
+    scenario: Scenario
+    csv: Path
+    metadata: Path
+    status: RunStatus
+    figures: list[Path] = field(default_factory=list)
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second of the run loop."""
+        simulated = self.status.time_reached - self.scenario.start_time
+        return simulated / self.status.wall_time if self.status.wall_time > 0 else float("inf")
+
+
+def _metadata(scenario: Scenario, status: str, extra: Optional[dict] = None) -> dict:
+    return {
+        "status": status,
+        "completed": status == "completed",
+        "scenario": {"path": str(scenario.path.resolve()), "name": scenario.name,
+                     "document": scenario.document},
+        "start_time": scenario.start_time,
+        "stop_time": scenario.stop_time,
+        "base_step": scenario.base_ns / NS,
+        "algorithm": scenario.algorithm,
+        "order": scenario.order,
+        "fmus": {name: {"path": str(f.path), "sha256": file_sha256(f.path),
+                        "model_version": f.model_description.version,
+                        "source_hash": built_digest(f.path), "step": f.step_ns / NS,
+                        "parameters": f.parameters}
+                 for name, f in scenario.fmus.items()},
+        "output_interval": scenario.output.interval_ns / NS,
+        "columns": ["time", *(".".join(c) for c in scenario.output.columns)],
+        "versions": {"cosim": __version__, **package_versions()},
+        "warnings": scenario.warnings,
+        **(extra or {}),
+    }
+
+
+def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool = False,
+                 progress: Optional[bool] = None, timeout: Optional[float] = None,
+                 scenario: Optional[Scenario] = None) -> RunSummary:
+    """Run one scenario file. Bad input raises InputError before anything is written."""
+    scenario = scenario or load_scenario(Path(path), overrides)
+    csv = scenario.output.csv
+    check_output_target(csv, force)
+    meta_file = metadata_path(csv)
+    columns = [".".join(c) for c in scenario.output.columns]
+    recorder = CsvRecorder(csv, columns)
+    bar = ProgressBar(scenario.start_time, scenario.stop_time, scenario.name, progress)
+    workdir = Path(tempfile.mkdtemp(prefix="cosim-run-"))
+    simulators: dict[str, Simulator] = {}
+    execution: Optional[Execution] = None
+    started = wallclock.perf_counter()
+    status = RunStatus(False, "failed", "", scenario.start_time, 0, 0.0, {})
+    # signals only flag a stop (interrupts.py) until the metadata below is written
+    with StopSignals() as signals:
+        try:
+            write_json_atomically(_metadata(scenario, "running"), meta_file)
+            recorder.open()
+            simulators = _instantiate(scenario, workdir)
+            execution = Execution(scenario, simulators)
+            execution.initialise()
+            status = execution.run([recorder, bar], timeout=timeout, stop=signals)
+        except RunError as exc:
+            status = RunStatus(False, "failed", str(exc), scenario.start_time, recorder.rows,
+                               wallclock.perf_counter() - started, {})
+        except (KeyboardInterrupt, StopRequested) as exc:
+            status = RunStatus(False, "interrupted", f"interrupted ({type(exc).__name__}) during set-up",
+                               scenario.start_time, recorder.rows, wallclock.perf_counter() - started, {})
+        finally:
+            bar.close()
+            try:
+                recorder.finish()
+            except RunError as exc:  # the rows could not all be written: the result is incomplete
+                status = dataclasses.replace(status, completed=False, status="failed",
+                                             message="; ".join(m for m in (status.message, str(exc)) if m))
+            close_problems = execution.close() if execution else [
+                p for p in (_close(s) for s in simulators.values()) if p]
+            shutil.rmtree(workdir, ignore_errors=True)
+            fmu_logs = {name: [m for m in sim.messages if m[0] >= 1] for name, sim in simulators.items()}
+            write_json_atomically(_metadata(scenario, status.status, {
+                "message": status.message, "time_reached": status.time_reached, "rows": recorder.rows,
+                "wall_time": wallclock.perf_counter() - started, "run_wall_time": status.wall_time,
+                "run_cpu_time": status.cpu_time, "fmu_seconds": status.fmu_seconds,
+                "peak_memory_mib": _peak_memory_mib(),
+                "close_problems": close_problems,
+                "fmu_log": {n: [{"status": s, "message": m} for s, m in msgs] for n, msgs in fmu_logs.items()},
+            }), meta_file)
+    summary = RunSummary(scenario, csv, meta_file, status)
+    if status.completed and scenario.output.figures:
+        frame = pd.read_csv(csv)
+        for spec in scenario.output.figures:
+            summary.figures.append(draw({scenario.name: frame}, spec, csv.parent / spec["file"]))
+    return summary
+
+
+def _peak_memory_mib() -> Optional[float]:
+    """This process's peak resident memory so far [MiB] (None where resource is missing)."""
+    try:
+        import resource
+    except ImportError:  # Windows
+        return None
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (1 << 20) if sys.platform == "darwin" else peak / 1024  # bytes on macOS, KiB on Linux
+
+
+def _close(sim: Simulator) -> str:
+    try:
+        sim.close()
+        return ""
+    except Exception as exc:
+        return f"{sim.name}: closing failed: {exc}"
+
+
+def _instantiate(scenario: Scenario, workdir: Path) -> dict[str, Simulator]:
+    from fmpy import extract
+
+    unzipped: dict[Path, str] = {}
+    simulators: dict[str, Simulator] = {}
+    try:
+        for name in scenario.order:
+            fmu = scenario.fmus[name]
+            if fmu.path not in unzipped:
+                unzipped[fmu.path] = extract(str(fmu.path), str(workdir / f"{len(unzipped)}-{fmu.path.stem}"))
+            kind = RemoteSimulator if fmu.own_process else Simulator
+            simulators[name] = kind(name, fmu.model_description, unzipped[fmu.path])
+    except BaseException:
+        for sim in simulators.values():
+            _close(sim)
+        raise
+    return simulators

@@ -1,0 +1,210 @@
+"""One FMU instance in a co-simulation: fmpy's FMU2Slave addressed by variable names.
+
+Names are resolved to value references once; the per-step calls (set inputs,
+doStep, get outputs) go through the ctypes functions fmpy has bound, with
+arrays allocated once, so a step allocates nothing but the Python floats.
+The log of the FMU is collected with its status so that a failure can be
+reported with the FMU's own words.
+"""
+from __future__ import annotations
+
+from ctypes import POINTER, c_size_t
+from operator import itemgetter
+from typing import Sequence
+
+import fmpy
+from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
+                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                       fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference)
+
+from cosim.build import pythonfmu_exit
+from cosim.build.fmu_info import variables_of
+from cosim.errors import RunError
+
+STATUS_NAMES = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+FATAL = 4
+
+
+def bound_function(fmu: FMU2Slave, name: str):
+    """The FMU's C function ``name`` (fmi2Get*/fmi2Set* or fmi2DoStep) with its FMI 2.0
+    signature, straight from the loaded library: the per-step calls skip fmpy's logging
+    wrapper and use no private fmpy name. ``dll[name]`` gives a function object of our own,
+    so fmpy's bindings are left as they are."""
+    function = fmu.dll[name]
+    if name == "fmi2DoStep":
+        function.argtypes = [fmi2Component, fmi2Real, fmi2Real, fmi2Boolean]
+    else:
+        kind = _Batch._CTYPES[name[len("fmi2Get"):]]
+        function.argtypes = [fmi2Component, POINTER(fmi2ValueReference), c_size_t, POINTER(kind)]
+    function.restype = fmi2Status
+    return function
+
+
+class _Batch:
+    """A fixed list of variables of one type, read or written in one FMI call."""
+
+    _CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
+
+    def __init__(self, fmu: FMU2Slave, kind: str, vrs: Sequence[int], getter: bool):
+        self.n = len(vrs)
+        self.vrs = (fmi2ValueReference * self.n)(*vrs)
+        self.values = (self._CTYPES[kind] * self.n)()
+        name = f"fmi2{'Get' if getter else 'Set'}{kind}"
+        self.function = bound_function(fmu, name)
+        self.component = fmu.component
+        self.kind = kind
+
+
+class Simulator:
+    """An instantiated FMU: set, step and get by name; lifecycle errors become RunError."""
+
+    def __init__(self, instance_name: str, model_description, unzip_dir: str):
+        self.name = instance_name
+        self.model_description = model_description
+        self.variables = variables_of(model_description)
+        self.messages: list[tuple[int, str]] = []
+        self.fatal = False
+        self._fmu = FMU2Slave(guid=model_description.guid, unzipDirectory=unzip_dir,
+                              modelIdentifier=model_description.coSimulation.modelIdentifier,
+                              instanceName=instance_name)
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        self._callbacks = callbacks  # the FMU keeps pointers into this struct
+        self._instantiated = False
+        self._do_step = bound_function(self._fmu, "fmi2DoStep")
+        pythonfmu_exit.register()
+        try:
+            self._fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        except Exception as exc:
+            raise RunError(f"{instance_name}: fmi2Instantiate failed{self._last_error()}") from exc
+        self._instantiated = True
+
+    # ---- logging ---------------------------------------------------------------
+    def _on_log(self, env, instance, status, category, message):
+        text = (message or b"").decode("utf-8", errors="replace").replace("\n", " ")
+        self.messages.append((int(status), text))
+
+    def _last_error(self) -> str:
+        errors = [text for status, text in self.messages if status >= 3]
+        return f": {errors[-1]}" if errors else ""
+
+    def first_error(self) -> str:
+        errors = [text for status, text in self.messages if status >= 3]
+        return errors[0] if errors else ""
+
+    # ---- lifecycle -------------------------------------------------------------
+    def _checked(self, what: str, function, *args):
+        try:
+            return function(*args)
+        except fmpy.fmi1.FMICallException as exc:
+            self.fatal = exc.status >= FATAL
+            raise RunError(f"{self.name}: {what} returned {STATUS_NAMES.get(exc.status, exc.status)}"
+                           f"{self._last_error()}") from exc
+
+    def setup(self, start_time: float) -> None:
+        self._checked("fmi2SetupExperiment", self._fmu.setupExperiment, None, start_time)
+        self._checked("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
+        self._checked("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+        if any(status >= 3 for status, _ in self.messages):
+            raise RunError(f"{self.name}: initialisation logged an error: {self.first_error()}")
+
+    def set_values(self, values: dict[str, object]) -> None:
+        """Set variables by name (any type), for parameters and start values."""
+        for name, value in values.items():
+            var = self.variables[name]
+            setter = {"Real": self._fmu.setReal, "Integer": self._fmu.setInteger,
+                      "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}[var.type]
+            cast = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[var.type]
+            self._checked(f"setting {name}", setter, [var.value_reference], [cast(value)])
+
+    def get_values(self, names: Sequence[str]) -> list:
+        out = []
+        for name in names:
+            var = self.variables[name]
+            getter = {"Real": self._fmu.getReal, "Integer": self._fmu.getInteger,
+                      "Boolean": self._fmu.getBoolean, "String": self._fmu.getString}[var.type]
+            out.append(self._checked(f"getting {name}", getter, [var.value_reference])[0])
+        return out
+
+    def batch(self, names: Sequence[str], getter: bool) -> "VariableBatch":
+        return VariableBatch(self, names, getter)
+
+    def step(self, time: float, step_size: float) -> None:
+        status = self._do_step(self._fmu.component, time, step_size, 1)
+        if status > 1:
+            self.fatal = status >= FATAL
+            raise RunError(f"{self.name}: fmi2DoStep at t={time:.9g} s returned "
+                           f"{STATUS_NAMES.get(status, status)}{self._last_error()}")
+
+    def close(self) -> None:
+        """Terminate and free; after fmi2Fatal no further call is allowed (FMI 2.0, 2.1.3)."""
+        if not self._instantiated or self.fatal:
+            return
+        self._instantiated = False
+        try:
+            self._fmu.fmi2Terminate(self._fmu.component)
+        finally:
+            self._fmu.fmi2FreeInstance(self._fmu.component)
+            pythonfmu_exit.release(self._fmu.dll)  # while the handle is valid (pythonfmu_exit)
+            self._fmu.freeLibrary()
+
+
+class VariableBatch:
+    """Named variables of one simulator, read or written together (one call per type)."""
+
+    def __init__(self, sim: Simulator, names: Sequence[str], getter: bool):
+        self.names = list(names)
+        self._sim = sim
+        self._batches = []
+        by_type: dict[str, list[int]] = {}
+        for position, name in enumerate(self.names):
+            by_type.setdefault(sim.variables[name].type, []).append(position)
+        self._positions = []
+        for kind, positions in by_type.items():
+            if kind == "String":
+                raise RunError(f"{sim.name}: String variables cannot be exchanged ({self.names[positions[0]]})")
+            vrs = [sim.variables[self.names[p]].value_reference for p in positions]
+            self._batches.append(_Batch(sim._fmu, kind, vrs, getter))
+            self._positions.append(positions)
+        self._single = len(self._batches) == 1 and self._batches[0].kind == "Real"
+        # the batches' values one after another, put back in the order of the names
+        gathered = [p for positions in self._positions for p in positions]
+        self._in_order = itemgetter(*sorted(range(len(gathered)), key=gathered.__getitem__))
+
+    def read(self) -> list[float]:
+        if self._single:
+            b = self._batches[0]
+            status = b.function(b.component, b.vrs, b.n, b.values)
+            if status > 1:  # (fmi2Warning passes)
+                self._refused("getting", status)
+            return b.values[:]
+        values = []
+        for b in self._batches:
+            status = b.function(b.component, b.vrs, b.n, b.values)
+            if status > 1:
+                self._refused("getting", status)
+            values += b.values
+        return list(map(float, self._in_order(values))) if len(values) > 1 else [float(values[0])]
+
+    def _refused(self, what: str, status: int) -> None:
+        raise RunError(f"{self._sim.name}: {what} {', '.join(self.names)} returned "
+                       f"{STATUS_NAMES.get(status, status)}{self._sim._last_error()}")
+
+    def write(self, values: Sequence[float]) -> None:
+        if self._single:
+            b = self._batches[0]
+            b.values[:] = values
+            status = b.function(b.component, b.vrs, b.n, b.values)
+        else:
+            status = 0
+            for b, positions in zip(self._batches, self._positions):
+                for i, p in enumerate(positions):
+                    b.values[i] = values[p]
+                status = max(status, b.function(b.component, b.vrs, b.n, b.values))
+        if status > 1:
+            self._refused("setting", status)
+

@@ -1,0 +1,32 @@
+"""What ``cosim run`` says about a finished run: where its results are, how fast it ran,
+its key figures. One concept, used by the command line and by studies (cosim.sweep.study), so
+neither imports the other."""
+from __future__ import annotations
+
+from typing import Callable
+
+import click
+
+
+def print_run_summary(summary, echo: Callable[[str], None], profile: bool = False) -> None:
+    """The summary of one run (a ``run.RunSummary``); ``profile``: also where the wall time went."""
+    from cosim.master.execution import time_shares
+    from cosim.analysis.reference_report import key_figures_of_file
+
+    s = summary.status
+    echo(f"{summary.scenario.name}: {s.status} at t={s.time_reached:.6g} s; {s.rows} rows in {summary.csv}")
+    echo(f"  wall time {s.wall_time:.2f} s, real-time factor {summary.real_time_factor:.2f} "
+         f"(simulated seconds per wall-clock second; above 1 is faster than real time)")
+    if profile and s.wall_time > 0 and s.fmu_seconds:
+        do_step, exchange, master = time_shares(s.wall_time, s.fmu_seconds)
+        own = {name for name, seconds in s.fmu_seconds.items() if "wait" in seconds}  # cosim.master.remote
+        shares = ", ".join(f"{name} {share:.0%}{' (own process)' if name in own else ''}"
+                           for name, share in do_step.items())
+        echo(f"  wall time in doStep: {shares}; in get/set {exchange:.0%}; in the master {master:.0%}")
+    if not s.completed:
+        click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
+        return
+    for line in key_figures_of_file(summary.csv):
+        echo(f"  {line}")
+    for figure in summary.figures:
+        echo(f"  figure {figure}")

@@ -1,0 +1,7 @@
+"""Scenario files: reading (safe YAML, the JSON schema), the FMU files they name, resolution
+against the FMUs' model descriptions into the data the master runs (``model.Scenario``), and the
+time signals and schedules that drive inputs.
+
+May import: ``cosim.analysis`` (CSV tables for csv signals), ``cosim.build``, ``cosim.errors``,
+``cosim.problems``. Imported by: ``cosim.master``, ``cosim.interop``, ``cosim.sweep``, ``cosim.cli``.
+"""

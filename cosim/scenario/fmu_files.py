@@ -1,0 +1,105 @@
+"""The FMU files a scenario names: where each is (a replacement, the native build), building
+the project's own when they are out of date, and the archive checks (a zip, no entry escaping
+its folder, FMI 2.0, co-simulation) before fmpy reads the model description."""
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+from typing import Any, Callable
+
+from cosim.build.native_build import NATIVE_FMU_NAMES
+from cosim.problems import did_you_mean
+from cosim.scenario.model import NATIVE_FOLDER, Overrides
+
+def load_fmus(document: dict, path: Path, overrides: Overrides, build: bool,
+               problem: Callable[[str, str], None]) -> dict[str, tuple[Path, Any]]:
+    """{instance: (FMU file, model description)} of the FMUs that pass the checks; ``problem(where,
+    message)`` hears of every other."""
+    loaded = {}
+    for name, spec in document["fmus"].items():
+        where = f"fmus.{name}.path"
+        replaced = overrides.fmus.get(name)
+        fmu_path = Path(replaced).resolve() if replaced else (path.parent / spec["path"]).resolve()
+        if overrides.native_plant and not replaced and spec.get("build") in NATIVE_FMU_NAMES:
+            fmu_path = fmu_path.parent / NATIVE_FOLDER / fmu_path.name
+        if spec.get("build") and not replaced and build:
+            if not _build(name, spec["build"], fmu_path, problem):
+                continue
+        md = _model_description(where, str(replaced or spec["path"]), fmu_path, problem)
+        if md is not None:
+            loaded[name] = (fmu_path, md)
+    return loaded
+
+
+def _build(name: str, fmu_name: str, path: Path, problem) -> bool:
+    from cosim.build.fmu_build import FMU_NAMES, build
+
+    if fmu_name not in FMU_NAMES:
+        problem(f"fmus.{name}.build", f"unknown project FMU {fmu_name!r}"
+                f"{did_you_mean(fmu_name, FMU_NAMES)}; expected one of {', '.join(FMU_NAMES)}")
+        return False
+    if path.name != f"{fmu_name}.fmu":
+        problem(f"fmus.{name}.path", f"a project FMU built from {fmu_name} must be named "
+                f"{fmu_name}.fmu, got {path.name}")
+        return False
+    if path.parent.name == NATIVE_FOLDER:  # the path chooses the build: fmus/native/ is the C one
+        from cosim.build.native_build import build_native
+
+        if fmu_name not in NATIVE_FMU_NAMES:
+            problem(f"fmus.{name}.path", f"{fmu_name} has no native build (native builds: "
+                    f"{', '.join(NATIVE_FMU_NAMES)}); use ../fmus/{fmu_name}.fmu")
+            return False
+        build_native(fmu_name, path.parent)
+        return True
+    build(fmu_name, path.parent)
+    return True
+
+
+def _model_description(where: str, given: str, path: Path, problem):
+    from fmpy import read_model_description
+
+    if not path.is_file():
+        problem(where, f"FMU file {given} not found (looked for {path})")
+        return None
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+    except (zipfile.BadZipFile, OSError):
+        problem(where, f"{given} is not an FMU (not a zip archive)")
+        return None
+    unsafe = [n for n in names if n.startswith(("/", "\\")) or ".." in Path(n).parts or ":" in n]
+    if unsafe:
+        problem(where, f"{given} has an archive entry that escapes its folder "
+                f"({unsafe[0]!r}); refusing to extract it")
+        return None
+    if "modelDescription.xml" not in names:
+        problem(where, f"{given} is not an FMU (no modelDescription.xml)")
+        return None
+    try:
+        version = fmi_version(path)
+    except Exception as exc:  # ElementTree.ParseError, or a damaged archive member
+        problem(where, f"{given}: unreadable modelDescription.xml ({exc})")
+        return None
+    if version != "2.0":
+        problem(where, f"{given} is an FMI {version} FMU; only FMI 2.0 is supported")
+        return None
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as exc:  # fmpy raises plain exceptions for malformed XML
+        problem(where, f"{given}: unreadable modelDescription.xml ({exc})")
+        return None
+    if md.coSimulation is None:
+        problem(where, f"{given} is a model-exchange-only FMU; a co-simulation FMU is needed")
+        return None
+    return md
+
+
+def fmi_version(fmu: Path) -> str:
+    """The fmiVersion attribute of an FMU's modelDescription.xml, read before fmpy parses it
+    (fmpy's FMI 2.0 reader fails on FMI 3.0 variables before it reports the version)."""
+    from xml.etree import ElementTree
+
+    with zipfile.ZipFile(fmu) as archive, archive.open("modelDescription.xml") as xml:
+        for _, element in ElementTree.iterparse(xml, events=("start",)):
+            return element.get("fmiVersion", "(unstated)")
+    return "(unstated)"

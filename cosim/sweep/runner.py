@@ -1,0 +1,242 @@
+"""Running a sweep's cases in parallel, each in a process of its own, locally or on Dask workers.
+
+Every case runs as ``python -m cosim.sweep.case CASE_FOLDER`` (``sweep_case``):
+a fresh interpreter per case, so no case sees another's FMU modules or state
+(pythonfmu's module clash), a crash ends only that case's process, and the local
+pool and Dask run the very same command on the very same files, which is why
+their results are byte-identical. Locally, each of ``workers`` threads starts
+case processes and waits for them; on Dask, each task does the same on its
+worker (``run_case_on_dask``), so the case folders and FMUs must be on a
+filesystem the workers share.
+
+A case whose metadata says completed, for the inputs it has now (the recorded
+input hash), is skipped. On Ctrl-C or SIGTERM no further case starts; the
+running ones are sent SIGTERM, which ends their run cleanly at a step boundary
+(rows kept, status ``interrupted``); and the outcome of every case is returned.
+"""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import threading
+import time
+import uuid
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+from cosim.errors import InputError
+from cosim.master.interrupts import StopSignals
+from cosim.master.results import metadata_path
+from cosim.sweep.sweep_file import CASE_CSV, Case, Sweep, prepare_cases
+
+POLL_SECONDS = 0.2
+CASE_LOG = "case.log"
+NOT_RUN = "not run"
+
+
+@dataclass(frozen=True)
+class Outcome:
+    status: str  # completed, failed, timeout, interrupted (as a run's metadata), or "not run"
+    message: str
+    wall_time: float  # [s] of the run; nan when the case did not run
+    figures: dict = field(default_factory=dict)
+
+
+def recorded_outcome(folder: Path, input_hash: str) -> Optional[Outcome]:
+    """What a case's metadata records of a run with these inputs; None without such a record."""
+    try:
+        metadata = json.loads(metadata_path(Path(folder) / CASE_CSV).read_text())
+    except (OSError, ValueError):
+        return None
+    record = metadata.get("sweep") or {}
+    if record.get("input_hash") != input_hash:
+        return None
+    return Outcome(metadata["status"], metadata.get("message", ""), metadata.get("wall_time", math.nan),
+                   record.get("figures", {}))
+
+
+def _done(case: Case) -> Optional[Outcome]:
+    recorded = recorded_outcome(case.folder, case.input_hash)
+    return recorded if recorded and recorded.status == "completed" and case.csv.is_file() else None
+
+
+# ---- one case --------------------------------------------------------------------
+
+def run_case(folder: str, input_hash: str, timeout: Optional[float], stop: Callable[[], bool]) -> Outcome:
+    """Run the case in ``folder`` in a fresh process; ``stop()`` turning true ends it cleanly."""
+    folder = Path(folder)
+    metadata_path(folder / CASE_CSV).unlink(missing_ok=True)  # no earlier record stands for this run
+    command = [sys.executable, "-m", "cosim.sweep.case", str(folder)]
+    if timeout is not None:
+        command += ["--timeout", repr(timeout)]
+    started = time.perf_counter()
+    with open(folder / CASE_LOG, "w", encoding="utf-8") as log:
+        process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
+        # a Ctrl-C at the terminal reaches the case process too, and may end it before stop() is seen
+        stopped = _wait(process, stop) or stop()
+    recorded = recorded_outcome(folder, input_hash)
+    if recorded is not None:
+        return recorded
+    last = _last_line(folder / CASE_LOG)
+    wall = time.perf_counter() - started
+    if stopped:
+        return Outcome("interrupted", f"stopped before it recorded a result (exit code {process.returncode})",
+                       wall)
+    return Outcome("failed", f"the case process ended with exit code {process.returncode}"
+                   + (f": {last}" if last else ""), wall)
+
+
+def _wait(process: subprocess.Popen, stop: Callable[[], bool]) -> bool:
+    """Wait for ``process``; pass a stop request on to it once, as SIGTERM. True if stopped."""
+    stopped = False
+    while True:
+        try:
+            process.wait(timeout=POLL_SECONDS)
+            return stopped
+        except subprocess.TimeoutExpired:
+            if not stopped and stop():
+                process.terminate()
+                stopped = True
+
+
+def _last_line(log: Path) -> str:
+    lines = [line for line in log.read_text(encoding="utf-8", errors="replace").splitlines() if line.strip()]
+    return lines[-1].removeprefix("cosim: error: ") if lines else ""
+
+
+def run_case_on_dask(folder: str, input_hash: str, timeout: Optional[float], stop_event: str) -> Outcome:
+    """A Dask task: ``run_case`` on the worker, stopped by the named ``distributed.Event``."""
+    from distributed import Event
+
+    return run_case(folder, input_hash, timeout, Event(stop_event).is_set)
+
+
+# ---- where cases run -------------------------------------------------------------
+
+class LocalWorkers:
+    """Cases on this machine: ``workers`` threads, each starting case processes and waiting for them."""
+
+    def __init__(self, workers: int):
+        self.slots = workers
+        self.description = f"{workers} local worker{'s' if workers > 1 else ''}"
+        self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="cosim-case")
+        self._stop = threading.Event()
+
+    def submit(self, case: Case, timeout: Optional[float]):
+        return self._pool.submit(run_case, str(case.folder), case.input_hash, timeout, self._stop.is_set)
+
+    def request_stop(self) -> None:
+        self._stop.set()
+
+    def __enter__(self) -> "LocalWorkers":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._pool.shutdown(wait=True)
+
+
+class DaskWorkers:
+    """Cases on a Dask cluster: the one at ``scheduler``, or a local one of ``workers`` processes."""
+
+    def __init__(self, scheduler: Optional[str], workers: Optional[int]):
+        try:
+            import distributed
+        except ImportError:
+            raise InputError("--dask and --scheduler need the distributed package: "
+                             "pip install 'readhesion-cosim[dask]'") from None
+        self._cluster = None
+        if scheduler is None:
+            self._cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                     dashboard_address=None)
+        try:
+            self._client = distributed.Client(scheduler or self._cluster)
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there ({exc})") from None
+        self.slots = workers or max(1, sum(self._client.nthreads().values()))
+        where = f"the Dask cluster at {scheduler}" if scheduler else "a local Dask cluster"
+        self.description = f"{where} ({self.slots} at a time)"
+        self._event = f"cosim-sweep-stop-{uuid.uuid4().hex}"
+        self._stop = distributed.Event(self._event, client=self._client)
+
+    def submit(self, case: Case, timeout: Optional[float]):
+        return self._client.submit(run_case_on_dask, str(case.folder), case.input_hash, timeout, self._event,
+                                   pure=False, key=f"cosim-case-{case.id}-{uuid.uuid4().hex[:8]}")
+
+    def request_stop(self) -> None:
+        self._stop.set()
+
+    def __enter__(self) -> "DaskWorkers":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+# ---- the sweep -------------------------------------------------------------------
+
+@dataclass
+class SweepRun:
+    outcomes: dict[str, Outcome]  # case id -> outcome; every case once the run is over
+    skipped: list[str]  # complete and unchanged: not run again
+    pending: list[Case]  # to run
+    stopped: bool = False  # Ctrl-C or SIGTERM ended the sweep early
+
+
+def plan_sweep(sweep: Sweep, rerun: bool = False) -> SweepRun:
+    """Write and check every case; those invalid fail, those done are skipped (unless ``rerun``)."""
+    outcomes = {case_id: Outcome("failed", f"invalid value: {why}", math.nan)
+                for case_id, why in prepare_cases(sweep).items()}
+    skipped, pending = [], []
+    for case in sweep.cases:
+        if case.id in outcomes:
+            continue
+        done = None if rerun else _done(case)
+        if done is not None:
+            outcomes[case.id] = done
+            skipped.append(case.id)
+        else:
+            pending.append(case)
+    return SweepRun(outcomes, skipped, pending)
+
+
+def run_pending(plan: SweepRun, sweep: Sweep, workers: LocalWorkers | DaskWorkers,
+                timeout: Optional[float] = None, progress: Optional[bool] = None) -> None:
+    """Run the plan's pending cases on ``workers``, ``workers.slots`` at a time, with a progress bar
+    over cases; a signal stops the sweep (``plan.stopped``), the cases not started are "not run"."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(sweep.cases), initial=len(plan.outcomes), desc=sweep.name, unit="case",
+               file=sys.stderr, disable=None if progress is None else not progress)
+    queue, running = list(plan.pending), {}
+    with StopSignals() as signals:
+        while running or (queue and not plan.stopped):
+            try:
+                if signals.received and not plan.stopped:
+                    plan.stopped = True
+                    workers.request_stop()
+                while queue and not plan.stopped and len(running) < workers.slots:
+                    case = queue.pop(0)
+                    running[workers.submit(case, timeout)] = case
+                for future in [f for f in running if f.done()]:
+                    plan.outcomes[running.pop(future).id] = _result(future)
+                    bar.update()
+                time.sleep(POLL_SECONDS)
+            except KeyboardInterrupt:  # a second Ctrl-C: stopping already; the running cases end soon
+                plan.stopped = True
+                workers.request_stop()
+    bar.close()
+    for case in queue:
+        plan.outcomes[case.id] = Outcome(NOT_RUN, "the sweep was stopped before this case started", math.nan)
+
+
+def _result(future) -> Outcome:
+    try:
+        return future.result()
+    except Exception as exc:  # the task itself failed (a Dask worker lost, say), not the case's run
+        return Outcome("failed", f"the case's task failed: {type(exc).__name__}: {exc}", math.nan)

@@ -1,0 +1,256 @@
+"""The scorecard of a sweep of named cases (docs/robustness.md): each named case's run with
+control against its run without, criterion by criterion (``scorecard_criteria``).
+
+After the cases have run, ``score_sweep`` pairs every named case's two runs (the grid name
+``scorecard.control`` true and false) and evaluates each criterion of the sweep file's
+``scorecard`` with that case's limits. A criterion that cannot be evaluated (a run that did not
+complete, a result without a column it needs, no rig parameters, nothing to measure) is a cell
+marked not evaluated with the reason, never an error. ``write_scorecard`` writes
+``scorecard.csv`` (a row per case: each criterion's value, limit, pass and note),
+``scorecard.md`` (the table, with the command that made it) and ``scorecard.png``
+(``scorecard_figure``) into the sweep's output folder.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import pandas as pd
+
+from cosim.analysis.criteria import COLUMNS, CRITERIA, DEFAULT_CONTROL, Criterion, NotEvaluated, Vacuous, settings_for
+from cosim.sweep.sweep_file import Sweep
+from cosim.sweep.runner import NOT_RUN, Outcome
+
+SCORECARD_CSV = "scorecard.csv"
+SCORECARD_MD = "scorecard.md"
+SCORECARD_PNG = "scorecard.png"
+TRACES = "traces"  # the folder of the failing cases' figures
+#: the rig's instance: the criteria read its columns (rig.*) and these of its parameters
+RIG = "rig"
+RIG_PARAMETERS = ("R_wheel", "gear_ratio", "R_roller", "F_N", "J_roller")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a named case, as the sweep left it."""
+
+    case_id: str
+    status: str
+    message: str
+    csv: Path
+    document: dict  # the case's scenario document
+
+
+@dataclass(frozen=True)
+class Pair:
+    """A named case's run with control and without (None: the sweep has no such run)."""
+
+    label: str  # the case name, and the case's other grid or random values if any
+    name: str  # the case name: whose limits apply
+    on: Optional[Run]
+    off: Optional[Run]
+
+
+@dataclass(frozen=True)
+class Cell:
+    value: float  # nan when not evaluated
+    limit: float
+    passed: Optional[bool]  # None: not evaluated
+    note: str = ""  # why it was not evaluated
+
+
+@dataclass(frozen=True)
+class Row:
+    pair: Pair
+    cells: dict[str, Cell]  # criterion key -> cell, in the scorecard's order
+
+    @property
+    def passed(self) -> bool:
+        return all(cell.passed for cell in self.cells.values())
+
+
+@dataclass(frozen=True)
+class Scorecard:
+    name: str
+    rows: list[Row]
+    defaults: dict[str, float]  # criterion key -> the limit of every case without its own
+
+    @property
+    def passed(self) -> bool:
+        return all(row.passed for row in self.rows)
+
+    @property
+    def verdict(self) -> str:
+        return f"{sum(row.passed for row in self.rows)} of {len(self.rows)} cases pass every criterion"
+
+
+@dataclass(frozen=True)
+class RigParameters:
+    R_wheel: float
+    gear_ratio: float
+    R_roller: float
+    F_N: float
+    J_roller: float
+
+
+# ---- pairing ---------------------------------------------------------------------
+
+def pairs(sweep: Sweep, outcomes: dict[str, Outcome]) -> list[Pair]:
+    """Every named case's runs with control and without, in case order; a case with other grid
+    or random values is a pair for each of their combinations."""
+    control = sweep.scorecard.get("control", DEFAULT_CONTROL)
+    found: dict[tuple[str, str], dict[bool, Run]] = {}
+    for case in sweep.cases:
+        others = ", ".join(f"{name}={case.values[name]}" for name in sweep.varied if name != control)
+        outcome = outcomes.get(case.id) or Outcome(NOT_RUN, "", math.nan)
+        run = Run(case.id, outcome.status, outcome.message, case.csv, case.document)
+        found.setdefault((case.name, f"{case.name} ({others})" if others else case.name), {})[
+            bool(case.values[control])] = run
+    return [Pair(label, name, runs.get(True), runs.get(False)) for (name, label), runs in found.items()]
+
+
+# ---- what a pair's criteria read --------------------------------------------------
+
+def rig_parameters(document: dict) -> RigParameters | str:
+    """The rig's parameters the bound needs, from the case's scenario: the rig instance's
+    parameters there, else its FMU's start values; or why they cannot be had."""
+    spec = document.get("fmus", {}).get(RIG)
+    if not isinstance(spec, dict):
+        return f"the scenario has no instance {RIG!r}"
+    values = {name: spec.get("parameters", {})[name] for name in RIG_PARAMETERS
+              if name in spec.get("parameters", {})}
+    missing = [name for name in RIG_PARAMETERS if name not in values]
+    if missing:
+        try:
+            from fmpy import read_model_description
+
+            starts = {v.name: v.start for v in read_model_description(spec["path"]).modelVariables}
+        except Exception as exc:  # a missing or broken FMU: the criteria that need the rig are not evaluated
+            return f"cannot read the rig's parameters {', '.join(missing)} from its FMU: {exc}"
+        values.update({name: starts[name] for name in missing if starts.get(name) is not None})
+    missing = [name for name in RIG_PARAMETERS if name not in values]
+    if missing:
+        return f"the rig's parameters {', '.join(missing)} are neither in the scenario nor in its FMU"
+    return RigParameters(**{name: float(value) for name, value in values.items()})
+
+
+def _frame(run: Optional[Run], which: str) -> pd.DataFrame | str:
+    """The columns the criteria read of ``run``'s result, or why there is none."""
+    if run is None:
+        return f"the sweep has no run {which}"
+    if run.status != "completed":
+        return f"the run {which} is {run.status}" + (f": {run.message}" if run.message else "")
+    try:
+        return pd.read_csv(run.csv, usecols=lambda column: column in COLUMNS)
+    except (OSError, ValueError) as exc:
+        return f"the result {which} cannot be read: {exc}"
+
+
+# ---- scoring ---------------------------------------------------------------------
+
+def _cell(criterion: Criterion, settings: dict, on, off, rig) -> Cell:
+    limit = settings["limit"]
+    for frame, which in [(on, "with control")] + ([(off, "without control")] if criterion.compares else []):
+        if isinstance(frame, str):
+            return Cell(math.nan, limit, None, frame)
+        missing = sorted(criterion.columns - set(frame.columns))
+        if missing:
+            return Cell(math.nan, limit, None, f"the result {which} has no column {', '.join(missing)}")
+    if criterion.needs_rig and isinstance(rig, str):
+        return Cell(math.nan, limit, None, rig)
+    try:
+        value = float(criterion.measure(on, off if criterion.compares else None, rig, settings))
+    except Vacuous as why:
+        return Cell(math.nan, limit, True, str(why))
+    except NotEvaluated as why:
+        return Cell(math.nan, limit, None, str(why))
+    except (ArithmeticError, LookupError, ValueError) as exc:  # a malformed table
+        return Cell(math.nan, limit, None, f"cannot be computed: {type(exc).__name__}: {exc}")
+    return Cell(value, limit, criterion.passes(value, limit))
+
+
+def score(pair: Pair, settings: dict[str, dict]) -> Row:
+    """The pair's cell of every criterion in ``settings`` (key -> settings with its limit)."""
+    on, off = _frame(pair.on, "with control"), _frame(pair.off, "without control")
+    rig = rig_parameters(pair.on.document) if pair.on is not None else "the sweep has no run with control"
+    return Row(pair, {key: _cell(CRITERIA[key], given, on, off, rig) for key, given in settings.items()})
+
+
+def score_sweep(sweep: Sweep, outcomes: dict[str, Outcome]) -> Scorecard:
+    """The scorecard of the sweep's named cases after their runs (``outcomes``: case id -> outcome)."""
+    spec = sweep.scorecard
+    rows = [score(pair, settings_for(spec, pair.name)) for pair in pairs(sweep, outcomes)]
+    return Scorecard(sweep.name, rows, {key: given["limit"] for key, given in spec["criteria"].items()})
+
+
+# ---- outputs ---------------------------------------------------------------------
+
+def scorecard_table(card: Scorecard) -> pd.DataFrame:
+    """A row per case: the runs' case ids, whether every criterion passed, then each criterion's
+    value, limit, pass (empty: not evaluated) and note."""
+    rows = []
+    for row in card.rows:
+        entry = {"case": row.pair.label, "with_control": row.pair.on.case_id if row.pair.on else "",
+                 "without_control": row.pair.off.case_id if row.pair.off else "", "passed": row.passed}
+        for key, cell in row.cells.items():
+            entry.update({key: cell.value, f"{key}_limit": cell.limit,
+                          f"{key}_pass": "" if cell.passed is None else cell.passed, f"{key}_note": cell.note})
+        rows.append(entry)
+    return pd.DataFrame(rows)
+
+
+def cell_text(criterion: Criterion, cell: Cell, default_limit: float) -> str:
+    """'pass 4.10 %', 'fail 7.20 % (≤ 5.50 %)' where the case's limit is its own, 'n/e' if not evaluated."""
+    if cell.passed is None:
+        return "n/e"
+    own = f" ({criterion.limit_text(cell.limit)})" if cell.limit != default_limit else ""
+    return f"{'pass' if cell.passed else 'FAIL'} {criterion.text(cell.value)}{own}"
+
+
+def markdown_table(card: Scorecard) -> str:
+    """The table: a row per case, a column per criterion headed by its default limit."""
+    keys = list(card.defaults)
+    heads = [f"{CRITERIA[k].label} {CRITERIA[k].limit_text(card.defaults[k])}" for k in keys]
+    lines = ["| case | " + " | ".join(heads) + " |", "|---" * (len(keys) + 1) + "|"]
+    for row in card.rows:
+        cells = [cell_text(CRITERIA[k], row.cells[k], card.defaults[k]) for k in keys]
+        lines.append(f"| {row.pair.label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def markdown(card: Scorecard, command: str, figure: Optional[str], traces: Optional[dict] = None) -> str:
+    notes = [f"- {row.pair.label}, {CRITERIA[key].label}: {cell.note}"
+             for row in card.rows for key, cell in row.cells.items() if cell.passed is None]
+    links = [f"- [{label}]({path})" for label, path in (traces or {}).items()]
+    return "\n".join([
+        f"# {card.name}: scorecard", "",
+        f"Made by `{command}`: {card.verdict}.", "",
+        "Each named case's run with control against its run without (docs/robustness.md of "
+        "readhesion-cosim defines every criterion). A cell is pass or FAIL and the "
+        "value; a case's own limit, where it differs from the one in the column's heading, is in "
+        "brackets; n/e: not evaluated (why: below the table).", "",
+        markdown_table(card), "",
+        *([f"![scorecard]({figure})", ""] if figure else []),
+        *(["Not evaluated:", "", *notes, ""] if notes else []),
+        *(["The traces of the failing cases (with control against without, the whole run and around "
+           "the peak creepage):", "", *links, ""] if links else []),
+    ])
+
+
+def write_scorecard(card: Scorecard, folder: Path, command: str) -> list[Path]:
+    """scorecard.csv, scorecard.png, scorecard.md and a trace figure of each failing case
+    (traces/CASE.png) in ``folder``; their paths."""
+    from cosim.sweep.scorecard_figure import draw_scorecard
+    from cosim.sweep.scorecard_traces import draw_failing_cases
+    from cosim.sweep.summary import write_exact_csv
+
+    folder = Path(folder)
+    csv = write_exact_csv(scorecard_table(card), folder / SCORECARD_CSV)
+    png = draw_scorecard(card, folder / SCORECARD_PNG)
+    traces = draw_failing_cases(card, folder / TRACES)
+    md = folder / SCORECARD_MD
+    relative = {label: path.relative_to(folder).as_posix() for label, path in traces.items()}
+    md.write_text(markdown(card, command, png.name, relative), encoding="utf-8")
+    return [csv, md, png, *traces.values()]

@@ -1,0 +1,105 @@
+"""The traces of a scorecard's failing cases: for each case that fails a criterion, its run with
+control against its run without, over the whole run and zoomed where it fails: on the peak
+creepage at low adhesion if criterion (a) fails, else where the motor speed with control
+departs most from the speed without (a slower step, a cut torque); creepage, motor torque
+(and the controller's limit), friction (true and estimated) and motor speed (and its
+command), as far as the results have these columns."""
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import pandas as pd
+
+#: (panel's label, column with control, column without control or None, extra columns with control)
+PANELS = (
+    ("creepage [%]", "rig.creepage", "rig.creepage", ()),
+    ("T_e [N.m]", "motor.T_e", "motor.T_e", ("controller.T_e_limit",)),
+    ("mu0", "rig.mu0", None, ("controller.mu0_est",)),
+    ("omega_motor [rad/s]", "rig.omega_motor", "rig.omega_motor", ("controller.omega_ref",)),
+)
+ZOOM = 0.015  # s either side of the zoom's centre
+LOW_ADHESION = 0.15  # mu0 at most this: where criterion (a) looks for the peak creepage
+
+
+def _read(csv: Path) -> pd.DataFrame | None:
+    wanted = {"time"} | {c for _, on, off, extra in PANELS for c in (on, off, *extra) if c}
+    try:
+        return pd.read_csv(csv, usecols=lambda column: column in wanted)
+    except (OSError, ValueError):
+        return None
+
+
+def file_name(label: str) -> str:
+    """A file name for a case label (its characters outside [A-Za-z0-9._+-] as '_')."""
+    return re.sub(r"[^A-Za-z0-9._+-]", "_", label) + ".png"
+
+
+def _failed(row) -> str:
+    from cosim.analysis.criteria import CRITERIA
+    return ", ".join(f"{CRITERIA[k].short} {CRITERIA[k].text(c.value)}" for k, c in row.cells.items()
+                     if c.passed is False)
+
+
+def _centre(row, on: pd.DataFrame, off: pd.DataFrame | None) -> tuple[float, str]:
+    """Where to zoom: (time, what is there)."""
+    time = on["time"].to_numpy()
+    if row.cells.get("low_adhesion_peak_creepage") is not None and \
+            row.cells["low_adhesion_peak_creepage"].passed is False:
+        creepage = on["rig.creepage"].abs()
+        if "rig.mu0" in on:
+            creepage = creepage.where(on["rig.mu0"] <= LOW_ADHESION, 0.0)
+        return float(time[int(creepage.to_numpy().argmax())]), "the low-adhesion peak creepage"
+    if off is not None and "rig.omega_motor" in on and "rig.omega_motor" in off and len(off) == len(on):
+        gap = (on["rig.omega_motor"] - off["rig.omega_motor"].to_numpy()).abs().to_numpy()
+        return float(time[int(gap.argmax())]), "the largest speed difference with and without control"
+    return float(time[int(on["rig.creepage"].abs().to_numpy().argmax())]), "the peak creepage"
+
+
+def draw_case(row, path: Path) -> Path | None:
+    """One failing case's figure at ``path``; None if its runs' results cannot be read."""
+    from cosim.analysis.plotting import pyplot
+
+    on = _read(row.pair.on.csv) if row.pair.on else None
+    off = _read(row.pair.off.csv) if row.pair.off else None
+    if on is None or "rig.creepage" not in on:
+        return None
+    centre, what = _centre(row, on, off)
+    plt = pyplot()
+    fig, axes = plt.subplots(len(PANELS), 2, figsize=(12, 2.1 * len(PANELS)), sharex="col", constrained_layout=True)
+    for col, window in enumerate(((-math.inf, math.inf), (centre - ZOOM, centre + ZOOM))):
+        for ax, (label, column, off_column, extra) in zip(axes[:, col], PANELS):
+            scale = 100.0 if column == "rig.creepage" else 1.0
+            for frame, name, style in ((off, "without control", {"color": "0.6"}), (on, "with control", {})):
+                wanted = column if frame is on else off_column
+                if frame is None or wanted is None or wanted not in frame:
+                    continue
+                sel = frame[(frame["time"] >= window[0]) & (frame["time"] <= window[1])]
+                ax.plot(sel["time"], scale * sel[wanted], lw=0.8, label=f"{wanted} {name}", **style)
+                if frame is on:
+                    for other in extra:
+                        if other in frame:
+                            ax.plot(sel["time"], sel[other], lw=0.8, ls="--", label=other)
+            ax.set_ylabel(label, fontsize=8)
+            ax.tick_params(labelsize=7)
+            if col == 0:
+                ax.legend(fontsize=6, loc="upper left")
+        axes[-1, col].set_xlabel("time [s]" + ("" if col == 0 else f" (around {what}, {centre:.4f} s)"), fontsize=8)
+    fig.suptitle(f"{row.pair.label}: fails {_failed(row)}", fontsize=10)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def draw_failing_cases(card, folder: Path) -> dict[str, Path]:
+    """A figure per case of ``card`` that fails a criterion, in ``folder``: label -> path."""
+    drawn = {}
+    for row in card.rows:
+        if any(cell.passed is False for cell in row.cells.values()):
+            path = draw_case(row, Path(folder) / file_name(row.pair.label))
+            if path is not None:
+                drawn[row.pair.label] = path
+    return drawn

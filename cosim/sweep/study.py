@@ -1,0 +1,119 @@
+"""Studies: several scenario runs and figures comparing them (e.g. scenarios/paper.yaml).
+
+A study file has ``runs`` (label: scenario file) and ``figures`` (each drawn with
+one line per run). Every run's own CSV, metadata and figures are written as a
+scenario's; the study's figures go where its ``figures[].file`` say (relative to
+the study file).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable, Optional
+
+from cosim.errors import InputError
+from cosim.problems import ScenarioError, schema_problem
+
+_FIGURE = {"$ref": "scenario.schema.json#/$defs/figure"}
+STUDY_SCHEMA = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "type": "object", "additionalProperties": False, "required": ["runs"],
+    "properties": {
+        "name": {"type": "string"}, "description": {"type": "string"},
+        "runs": {"type": "object", "minProperties": 1, "additionalProperties": {"type": "string"}},
+        "figures": {"type": "array", "items": {"type": "object"}},
+        "report": {"type": "object", "additionalProperties": False, "required": ["kind", "folder"],
+                   "properties": {"kind": {"enum": ["paper"]}, "folder": {"type": "string"},
+                                  "without": {"type": "string"}, "with": {"type": "string"},
+                                  "published": {"type": "string"}}},
+    },
+}
+
+
+def is_study(path: Path) -> bool:
+    from cosim.scenario.document import read_document
+
+    return "runs" in read_document(Path(path))
+
+
+def _load(path: Path) -> dict:
+    import jsonschema
+
+    from cosim.scenario.document import read_document, schema
+
+    document = read_document(path)
+    problems = [f"{path}: {schema_problem(e)}"
+                for e in jsonschema.Draft202012Validator(STUDY_SCHEMA).iter_errors(document)]
+    figure_schema = {"$schema": "https://json-schema.org/draft/2020-12/schema",
+                     "$defs": schema()["$defs"], "$ref": "#/$defs/figure"}
+    for k, fig in enumerate(document.get("figures", []) if isinstance(document.get("figures"), list) else []):
+        for e in jsonschema.Draft202012Validator(figure_schema).iter_errors(fig):
+            problems.append(f"{path}: figures[{k}]{'.' if e.absolute_path else ''}{schema_problem(e)}"
+                            .replace("(top level)", "").replace("]: .", "]."))
+    if problems:
+        raise ScenarioError(problems)
+    return document
+
+
+def validate_study(path: Path) -> list[list[str]]:
+    from cosim.scenario.resolve import load_scenario
+
+    path = Path(path)
+    document = _load(path)
+    warnings = []
+    for label, run in document["runs"].items():
+        run_path = path.parent / run
+        if not run_path.is_file():
+            raise InputError(f"{path}: runs.{label}: scenario file {run} not found")
+        warnings.append(load_scenario(run_path).warnings)
+    return warnings
+
+
+def run_study(path: Path, overrides, force: bool, progress: Optional[bool], timeout: Optional[float],
+              echo: Callable[[str], None], warn: Callable[[list], None], profile: bool = False) -> bool:
+    """Run every scenario of the study, then draw its figures; True if all completed."""
+    import pandas as pd
+
+    from cosim.analysis.plotting import draw
+    from cosim.master.run import run_scenario
+    from cosim.scenario.resolve import load_scenario
+    from cosim.master.summary import print_run_summary
+
+    path = Path(path)
+    document = _load(path)
+    if overrides.out is not None:
+        raise InputError("--out names one CSV; a study writes one per run (set output.csv in its scenarios)")
+    scenarios = {}
+    for label, run in document["runs"].items():  # check everything before running anything
+        run_path = path.parent / run
+        if not run_path.is_file():
+            raise InputError(f"{path}: runs.{label}: scenario file {run} not found")
+        scenarios[label] = load_scenario(run_path, overrides)
+        warn(scenarios[label].warnings)
+    frames, ok = {}, True
+    for label, scenario in scenarios.items():
+        summary = run_scenario(scenario.path, force=force, progress=progress, timeout=timeout,
+                               scenario=scenario)
+        print_run_summary(summary, echo, profile=profile)
+        ok = ok and summary.status.completed
+        if summary.status.completed:
+            frames[label] = pd.read_csv(summary.csv)
+        elif summary.status.status == "interrupted":
+            break  # the user asked to stop: start no further run
+    if not ok:
+        return False
+    for spec in document.get("figures", []):
+        echo(f"  figure {draw(frames, spec, (path.parent / spec['file']).resolve())}")
+    report = document.get("report")
+    if report:
+        from cosim.analysis import paper_report
+
+        missing = [k for k in ("without", "with", "published")
+                   if (k != "published" or k in report) and report.get(k) not in frames]
+        if missing:
+            raise InputError(f"{path}: report.{missing[0]}: must name one of the runs "
+                             f"({', '.join(frames)})")
+        written = paper_report.write(frames[report["without"]], frames[report["with"]],
+                                     (path.parent / report["folder"]).resolve(),
+                                     frames.get(report.get("published")))
+        echo(f"  report {written}")
+    return True

@@ -1,0 +1,114 @@
+"""The package's folders are its architecture (docs/architecture.md): each layer imports only
+its own layer and the ones below, no import runs in a loop, and no module takes another's
+private name. Read from the source (every import, also those inside functions)."""
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "cosim"
+
+#: Top to bottom; a module may import from its own layer and every layer below it.
+LAYERS = {
+    "cli": 5,
+    "sweep": 4,
+    "interop": 3, "master": 3, "reference": 3,
+    "scenario": 2,
+    "analysis": 1, "build": 1,
+    "errors": 0, "problems": 0, "__init__": 0,
+}
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _modules() -> dict[str, ast.Module]:
+    return {_module_name(p): ast.parse(p.read_text(), str(p)) for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def _imports(name: str, tree: ast.Module, known: set[str]):
+    """(imported module, imported names) for every import of a cosim module in ``tree``."""
+    package = name if name.count(".") == 0 or _is_package(name) else name.rpartition(".")[0]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*anchor, base] if base else anchor)
+            if not base.startswith("cosim"):
+                continue
+            for alias in node.names:
+                target = f"{base}.{alias.name}"
+                yield (target, None) if target in known else (base, alias.name)
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.startswith("cosim"):
+                    yield alias.name, None
+
+
+def _is_package(name: str) -> bool:
+    return (PACKAGE.parent / name.replace(".", "/") / "__init__.py").exists()
+
+
+def _layer(module: str) -> int:
+    parts = module.split(".")
+    return LAYERS[parts[1] if len(parts) > 1 else "__init__"]
+
+
+MODULES = _modules()
+GRAPH = {name: sorted({t for t, _ in _imports(name, tree, set(MODULES)) if t != name})
+         for name, tree in MODULES.items()}
+
+
+def test_every_module_has_a_layer():
+    assert [m for m in MODULES if m != "cosim" and m.split(".")[1] not in LAYERS] == []
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_import_points_up_a_layer(module):
+    upward = [t for t in GRAPH[module] if t in MODULES and _layer(t) > _layer(module)]
+    assert upward == [], f"{module} (layer {_layer(module)}) imports a higher layer: {upward}"
+
+
+def test_no_import_loop():
+    state: dict[str, int] = {}
+    loops = []
+
+    def visit(node, path):
+        state[node] = 1
+        for t in GRAPH.get(node, []):
+            if state.get(t) == 1:
+                loops.append(path[path.index(t):] + [t])
+            elif t in GRAPH and not state.get(t):
+                visit(t, path + [t])
+        state[node] = 2
+
+    for m in GRAPH:
+        if not state.get(m):
+            visit(m, [m])
+    assert loops == []
+
+
+def test_no_private_name_imported_across_modules():
+    private = [f"{m} takes {base}.{n}" for m, tree in MODULES.items()
+               for base, n in _imports(m, tree, set(MODULES)) if n and n.startswith("_") and n != "__version__"]
+    assert private == []
+
+
+@pytest.mark.parametrize("package", sorted(m for m in MODULES if _is_package(m) and m != "cosim"))
+def test_each_layer_imports_only_what_its_docstring_allows(package):
+    """Each subpackage's docstring says what it owns and ``May import: ...``; its modules keep to it."""
+    doc = ast.get_docstring(MODULES[package]) or ""
+    assert "May import:" in doc, f"{package}/__init__.py: its docstring should say what it owns and may import"
+    allowed = set(re.findall(r"``(cosim\.\w+)``", doc.split("May import:", 1)[1].split("Imported by")[0]))
+    used = {".".join(t.split(".")[:2]) for m in MODULES if m.startswith(package + ".") for t in GRAPH[m]}
+    assert used - allowed - {package, "cosim"} == set()
+
+
+def test_no_source_module_over_400_lines():
+    long = {str(p.relative_to(PACKAGE.parent)): n for p in PACKAGE.rglob("*.py")
+            if (n := len(p.read_text().splitlines())) > 400}
+    assert long == {}
