@@ -1,3 +1,3 @@
 """Co-simulation tool for re-adhesion control of a railway wheelset roller rig."""
 
-__version__ = "0.1.0"
+from traction_physics import __version__  # noqa: F401 (the distribution's one version, kept there)

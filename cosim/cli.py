@@ -198,7 +198,7 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
                            echo=click.echo, warn=_echo_warnings, profile=profile)
         sys.exit(0 if result else 1)
     from cosim.master.run import run_scenario
-    from cosim.scenario.resolve import load_scenario
+    from cosim.scenario.load import load_scenario
     from cosim.master.summary import print_run_summary
 
     loaded = load_scenario(scenario, overrides)
@@ -275,7 +275,7 @@ def validate(scenario):
             _echo_warnings(warning_list)
         click.echo(f"{scenario}: valid study")
         return
-    from cosim.scenario.resolve import load_scenario
+    from cosim.scenario.load import load_scenario
 
     loaded = load_scenario(scenario)
     _echo_warnings(loaded.warnings)
@@ -353,7 +353,7 @@ def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patte
 def export(scenario, kind, out):
     """Export SCENARIO for libcosim (OspSystemStructure.xml plus a libcosim scenario file)."""
     from cosim.interop.export import export_osp
-    from cosim.scenario.resolve import load_scenario
+    from cosim.scenario.load import load_scenario
 
     loaded = load_scenario(scenario)
     if loaded.algorithm != "jacobi":

@@ -334,7 +334,8 @@ def run_reference(reading: str, stop_time: float, output_interval: float, method
     from tqdm import tqdm
 
     from cosim.analysis.csvio import write_csv_atomically
-    from cosim.analysis.reference_report import key_figures, quick_look
+    from cosim.analysis.key_figures import phase_lines
+    from cosim.analysis.quick_look import quick_look
     from cosim.scenario.schedules import paper_friction
 
     setup = ReferenceSetup(friction=paper_friction(reading), t_stop=stop_time, method=method,
@@ -352,5 +353,5 @@ def run_reference(reading: str, stop_time: float, output_interval: float, method
                          f"Monolithic reference, paper scenario (Table 1, {reading} reading)")
         echo(f"wrote {png}")
     echo(f"wall time {wall:.1f} s, real-time factor {stop_time / wall:.2f}")
-    for line in key_figures(frame):
+    for line in phase_lines(frame):
         echo(line)

@@ -86,7 +86,7 @@ def test_gauss_seidel_multi_rate_gives_the_newest_value_of_a_slow_producer():
         alg.step(k)
     assert [inputs[0] for _, _, inputs in a.calls] == [pytest.approx(100.0005)] * 3
     # while the recorded value is time-consistent: held from the start of B's step
-    assert nb.output_as_of(0, 2) == 0.0 and nb.output_as_of(0, 5) == pytest.approx(100.0005)
+    assert nb.outputs_as_of(2)[0] == 0.0 and nb.outputs_as_of(5)[0] == pytest.approx(100.0005)
 
 
 def test_signal_is_evaluated_at_the_start_of_the_step_and_held():

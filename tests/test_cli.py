@@ -61,6 +61,7 @@ import json
 import shutil
 from pathlib import Path
 
+import yaml
 from scenario_util import PROJECT, plant_step_document, write_scenario
 
 
@@ -220,3 +221,34 @@ def test_the_summary_says_what_the_real_time_factor_is_and_profiles_only_when_as
     profiled = cosim("run", "--quiet", "--force", "--profile", str(_scenario(built_fmus, tmp_path)))
     assert profiled.returncode == 0, profiled.stderr
     assert "wall time in doStep: controller" in profiled.stdout and "in the master" in profiled.stdout
+
+
+def _renamed(doc: dict, names: dict) -> dict:
+    """``doc`` with its instances renamed (``names``: old -> new) everywhere they appear."""
+    import re
+
+    text = yaml.safe_dump(doc, sort_keys=False)
+    for old, new in names.items():
+        text = re.sub(rf"(?<![\w.]){old}(?=\.|:|,|\]| *$)", new, text, flags=re.M)
+    return yaml.safe_load(text)
+
+
+def test_renamed_instances_keep_the_summary_and_record_their_roles(built_fmus, tmp_path):
+    """Key figures read through roles: with the instances called my_rig, m and c (inferred from
+    the FMUs' outputs) the run summary has the same friction-phase line as with rig, motor, controller."""
+    plain = cosim("run", "--quiet", str(_scenario(built_fmus, tmp_path)))
+    doc = _renamed(plant_step_document(built_fmus), {"rig": "my_rig", "motor": "m", "controller": "c"})
+    doc["output"]["csv"] = str(tmp_path / "renamed.csv")
+    assert "my_rig" in doc["fmus"] and "rig" not in doc["fmus"]
+    renamed = cosim("run", "--quiet", str(write_scenario(tmp_path, doc, "renamed.yaml")))
+    assert plain.returncode == 0 and renamed.returncode == 0, renamed.stderr
+    line = [x for x in plain.stdout.splitlines() if "peak |creepage|" in x]
+    assert line and line == [x for x in renamed.stdout.splitlines() if "peak |creepage|" in x]
+    meta = json.loads((tmp_path / "renamed.meta.json").read_text())
+    assert meta["roles"] == {"rig": "my_rig", "controller": "c", "motor": "m"}
+
+
+def test_a_role_naming_an_unknown_instance_is_refused(built_fmus, tmp_path):
+    result = cosim("validate", str(_scenario(built_fmus, tmp_path, roles={"rig": "rgi"})))
+    assert result.returncode == 2
+    assert "roles.rig: unknown instance 'rgi' (did you mean 'rig'?)" in result.stderr

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 from cosim.analysis.compare import Tolerances, compare_files
 from cosim.errors import InputError
-from cosim.scenario.resolve import load_scenario
+from cosim.scenario.load import load_scenario
 from scenario_util import plant_step_document
 
 # 60 examples a test in the suite; COSIM_FUZZ_EXAMPLES=5000 for a deep search

@@ -1,7 +1,8 @@
 """A 60 s simulated run, 600,000 steps at 1e-4 s: memory stays flat and the CSV is exact.
 
-The rig alone, driven by a +-20 N.m square wave of torque (period 2 s) on dry rail,
-so the run is cheap (about 25 s) yet long. Its CSV is checked row by row: the time
+The rig alone, driven by a +-20 N.m square wave of torque (period 2 s) on dry rail, so the
+run is cheap yet long: the native rig where a C compiler is found (the run then measures the
+master, about 10 s), the Python one otherwise (about 30 s). Its CSV is checked row by row: the time
 column is the output grid exactly, and the rig's angular momentum referred to the
 motor shaft, L = J_eqv omega_motor + (R_wheel / (i R_roller)) J_roller omega_roller,
 grows by exactly the torque impulse the CSV records, L_k - L_0 = h sum_{j<=k} T_e_j
@@ -33,12 +34,21 @@ def resident_kib(pid: int) -> int:
 
 
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads the memory use from /proc")
-def test_a_60_s_run_of_600000_steps_has_flat_memory_and_an_exact_csv(built_fmus, tmp_path):
+def _cheapest_rig(request, built_fmus) -> Path:
+    """The native RollerRig if it can be built here (the same model, proven equal in
+    test_native.py), else the Python one."""
+    try:
+        return request.getfixturevalue("native_fmus")["RollerRig"]
+    except pytest.skip.Exception:
+        return built_fmus["RollerRig"]
+
+
+def test_a_60_s_run_of_600000_steps_has_flat_memory_and_an_exact_csv(built_fmus, tmp_path, request):
     torque = [[float(t), 20.0 if t % 2 == 0 else -20.0] for t in range(int(STOP))]
     scenario = tmp_path / "long.yaml"
     scenario.write_text(yaml.safe_dump({
         "name": "long-run", "stop_time": STOP,
-        "fmus": {"rig": {"path": str(built_fmus["RollerRig"]), "step": STEP}},
+        "fmus": {"rig": {"path": str(_cheapest_rig(request, built_fmus)), "step": STEP}},
         "inputs": {"rig.T_e": {"steps": torque}, "rig.mu0": 0.3, "rig.T_e_mean": 0.0,
                    "rig.T_e_start": 0.0, "rig.k_A": 1.0, "rig.k_S": 0.4, "rig.A": 0.4, "rig.B": 0.6},
         "output": {"csv": "long.csv", "interval": STEP,

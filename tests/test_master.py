@@ -9,7 +9,7 @@ import pytest
 from fmpy.util import read_csv
 
 from cosim.reference import ReferenceSetup, simulate_closed_loop
-from cosim.master.results import metadata_path
+from cosim.analysis.csvio import metadata_path
 from cosim.master.run import run_scenario
 from cosim.scenario.schedules import PiecewiseConstant
 from cosim.master.simulator import Simulator

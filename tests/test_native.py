@@ -21,7 +21,7 @@ import fmpy
 from cosim.errors import InputError
 from cosim.build.native_build import NATIVE_FMU_NAMES, build_native, built_native_digest, native_source_dir
 from cosim.master.run import run_scenario
-from cosim.scenario.resolve import load_scenario
+from cosim.scenario.load import load_scenario
 from fmu_util import LoadedFmu
 from scenario_util import PROJECT, plant_step_document, write_scenario
 

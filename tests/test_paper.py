@@ -10,6 +10,7 @@ import math
 
 import pandas as pd
 import pytest
+from traction_physics.parameters import RigParams
 
 from cosim.analysis import metrics
 
@@ -83,7 +84,7 @@ def test_the_papers_controller_as_published_holds_the_low_phase_creepage_to_7_75
 
 
 def test_the_roller_cannot_follow_faster_than_the_creep_force_allows(paper):
-    bound = metrics.fastest_roller_t90(math.pi, LOW)
+    bound = metrics.fastest_roller_t90(math.pi, LOW, RigParams())
     for key in ("without", "with", "published"):
         for s in low_steps(paper[key]):
             assert metrics.roller_step_response(paper[key], s).t90 >= bound * 0.999

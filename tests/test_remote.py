@@ -40,10 +40,16 @@ def run(doc: dict, folder: Path, name: str) -> Path:
     return folder / f"{name}.csv"
 
 
+def _early_step(doc: dict) -> dict:
+    """The paper's first speed step (pi rad/s) at 0.05 s instead of 0.5 s, the run 0.15 s: the
+    controller's loop and estimator at work after a tenth of the steady start."""
+    doc["inputs"]["controller.omega_ref"] = {"steps": [[0.0, 6.283185307179586], [0.05, 9.42477796076938]]}
+    return doc
+
+
 def test_an_fmu_in_its_own_process_gives_the_one_process_jacobi_result_bit_for_bit(built_fmus, tmp_path):
-    # 0.6 s: the first speed step at 0.5 s, so the controller's loop and estimator are at work
-    shared = run(paper_document(built_fmus, 0.6), tmp_path, "shared")
-    own = run(paper_document(built_fmus, 0.6, own=("controller",)), tmp_path, "own")
+    shared = run(_early_step(paper_document(built_fmus, 0.15)), tmp_path, "shared")
+    own = run(_early_step(paper_document(built_fmus, 0.15, own=("controller",))), tmp_path, "own")
     assert own.read_bytes() == shared.read_bytes()
     meta = json.loads(own.with_suffix(".meta.json").read_text())
     controller = meta["fmu_seconds"]["controller"]

@@ -56,7 +56,7 @@ def test_a_roller_that_does_not_make_90_percent_before_the_next_step_has_an_infi
 
 def test_the_physical_bound_under_constant_friction_is_the_closed_form():
     frame = _ramp_frame().assign(**{"rig.mu0": 0.06})
-    expected = metrics.fastest_roller_t90(6.0, 0.06, RIG.F_N, RIG.R_roller, RIG.J_roller, RATIO)
+    expected = metrics.fastest_roller_t90(6.0, 0.06, RIG)
     assert metrics.fastest_roller_t90_in(frame, 0.02, RIG) == pytest.approx(expected, rel=1e-9)
 
 

@@ -143,7 +143,7 @@ def test_a_zip_that_is_not_an_fmu_is_refused(built_fmus, tmp_path):
 def test_exponent_numbers_are_numbers_as_an_engineer_writes_them(built_fmus, tmp_path, written):
     """YAML 1.1 (PyYAML) reads 1e-4 as a string; a scenario reads it as YAML 1.2 does, a number."""
     from cosim.scenario.model import Overrides
-    from cosim.scenario.resolve import load_scenario
+    from cosim.scenario.load import load_scenario
 
     text = write_scenario(tmp_path, plant_step_document(built_fmus)).read_text()
     text = text.replace("step: 0.0001", f"step: {written}")
@@ -170,7 +170,7 @@ def test_loading_without_build_builds_nothing(tmp_path):
     import shutil
 
     from cosim.problems import ScenarioError
-    from cosim.scenario.resolve import load_scenario
+    from cosim.scenario.load import load_scenario
     from scenario_util import PROJECT
 
     shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")

@@ -159,10 +159,10 @@ def test_the_rig_parameters_come_from_the_scenario_else_from_the_fmus_start_valu
     from cosim.sweep.scorecard import RigParameters, rig_parameters
 
     document = plant_step_document(built_fmus)
-    assert rig_parameters(document) == RigParameters(0.1, 3.0, 0.2, 5000.0, 0.895)
+    assert rig_parameters(document, "rig") == RigParameters(0.1, 3.0, 0.2, 5000.0, 0.895)
     document["fmus"]["rig"]["parameters"].update(F_N=4000.0, J_roller=1.0)
-    assert rig_parameters(document) == RigParameters(0.1, 3.0, 0.2, 4000.0, 1.0)
-    assert rig_parameters({"fmus": {}}) == "the scenario has no instance 'rig'"
+    assert rig_parameters(document, "rig") == RigParameters(0.1, 3.0, 0.2, 4000.0, 1.0)
+    assert rig_parameters({"fmus": {}}, "rig") == "the scenario has no instance 'rig'"
 
 
 def test_the_scorecard_is_written_as_csv_markdown_and_a_figure(scored):
@@ -214,7 +214,7 @@ def test_the_schema_lists_every_criterion_with_its_settings():
 
     from cosim.analysis.criteria import CRITERIA as DEFINED
 
-    schema = json.loads(resources.files("cosim").joinpath("sweep.schema.json").read_text())
+    schema = json.loads(resources.files("cosim.sweep").joinpath("sweep.schema.json").read_text())
     listed = schema["$defs"]["criteria"]["properties"]
     assert list(listed) == list(DEFINED)
     for key, criterion in DEFINED.items():

@@ -17,7 +17,7 @@ from cosim.analysis.compare import Tolerances, compare_frames
 from cosim.interop.libcosim_logs import read_libcosim_logs
 from cosim.interop.export import export_osp
 from cosim.master.run import run_scenario
-from cosim.scenario.resolve import load_scenario
+from cosim.scenario.load import load_scenario
 from fmu_util import LoadedFmu
 from scenario_util import PROJECT, plant_step_document, write_scenario
 
@@ -74,9 +74,14 @@ def test_libcosim_runs_the_controller_alone_from_a_libcosim_scenario_as_our_mast
     assert ours["controller.T_e_ref"].abs().max() > 100.0  # the case does something
 
 
+PART = 1.5  # s of the paper scenario
+
+
 def test_libcosim_runs_the_exported_paper_scenario_and_matches_our_master(tmp_path):
     """docs/third-party.md's recipe, command for command (libcosim's fixedStep is Jacobi:
-    compared with this master's Jacobi run of the same system)."""
+    compared with this master's Jacobi run of the same system), over the scenario's first 1.5 s
+    (the recipe runs 3.5 s): two speed steps and the change to the wet rail at 1.2 s, slips
+    and re-adhesion included, at 43 % of the work."""
     shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
 
     def cosim(*args):
@@ -86,11 +91,11 @@ def test_libcosim_runs_the_exported_paper_scenario_and_matches_our_master(tmp_pa
 
     exported = cosim("export", "scenarios/paper-with-controller.yaml", "--out", "export")
     assert exported.returncode == 0, exported.stderr
-    theirs = run_in_libcosim(tmp_path / "export", 3.5)
+    theirs = run_in_libcosim(tmp_path / "export", PART)
     merged = cosim("libcosim-csv", tmp_path / "export" / "logs", "--out", "libcosim.csv")
     assert merged.returncode == 0, merged.stderr
     jacobi = cosim("run", "scenarios/paper-with-controller.yaml", "--algorithm", "jacobi", "--out",
-                   "results/paper-jacobi.csv", "--quiet")
+                   "results/paper-jacobi.csv", "--quiet", "--stop-time", PART)
     assert jacobi.returncode == 0, jacobi.stderr
     compared = cosim("compare", "results/paper-jacobi.csv", "libcosim.csv", "--rel-tolerance", "1e-3",
                      "--abs-tolerance", "1e-4", "--signals", "rig.*", "--signals", "motor.T_e",
@@ -98,7 +103,7 @@ def test_libcosim_runs_the_exported_paper_scenario_and_matches_our_master(tmp_pa
     assert compared.returncode == 0, compared.stdout
     passed = int(compared.stdout.strip().splitlines()[-1].split()[0])
     assert passed >= 20 and "of" in compared.stdout  # the rig's outputs, the torque, the estimates
-    assert len(theirs) > 30000
+    assert len(theirs) == round(PART / H) + 1
 
 
 def test_simulate_fmu_replays_recorded_measurements_into_the_controller_alone(built_fmus, tmp_path):

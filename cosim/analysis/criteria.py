@@ -20,7 +20,14 @@ from cosim.analysis import metrics
 from cosim.problems import did_you_mean
 
 #: the grid name whose true and false are the runs with and without control
-DEFAULT_CONTROL = "controller.readhesion_enabled"
+#: The controller's parameter a scorecard pairs runs by, unless its ``control`` names another
+CONTROL_PARAMETER = "readhesion_enabled"
+
+
+def control_of(spec: dict, roles: dict[str, str]) -> str:
+    """The grid name that turns control on and off: the scorecard's ``control``, else the
+    controller role's ``readhesion_enabled`` (cosim.analysis.roles)."""
+    return spec.get("control") or f"{roles.get('controller', 'controller')}.{CONTROL_PARAMETER}"
 
 
 class NotEvaluated(Exception):
@@ -174,10 +181,10 @@ def settings_for(spec: dict, case_name: str) -> dict[str, dict]:
     return {key: {**CRITERIA[key].defaults, **given, **own.get(key, {})} for key, given in spec["criteria"].items()}
 
 
-def spec_problems(spec: dict, case_names: tuple, grid: dict) -> list[tuple[str, str]]:
+def spec_problems(spec: dict, case_names: tuple, grid: dict, roles: dict[str, str]) -> list[tuple[str, str]]:
     """(key, problem) of a ``scorecard`` section the schema lets through: no named cases, a
     control that is not a grid name of false and true, overrides of unknown cases or criteria."""
-    control = spec.get("control", DEFAULT_CONTROL)
+    control = control_of(spec, roles)
     problems = []
     if not case_names:
         problems.append(("scorecard", "scores named cases, and the sweep has none (cases:)"))

@@ -1,31 +1,53 @@
-"""Reading tables with clear errors, and writing them so a reader never sees a half-written file."""
+"""Result files: reading tables with clear errors, and writing tables and metadata so that a
+reader never sees a half-written file."""
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from pathlib import Path
+from typing import Callable, TextIO
 
 import pandas as pd
 
 
-def write_csv_atomically(frame: pd.DataFrame, path: Path) -> Path:
-    """Write ``frame`` to ``path`` through a temporary file in the same folder, then rename.
+def metadata_path(csv: Path) -> Path:
+    """Where a result CSV's metadata is (``<name>.meta.json``: status, scenario, roles, versions)."""
+    return Path(csv).with_suffix(".meta.json")
 
-    The rename is atomic on POSIX and Windows, so ``path`` holds either its old
-    content or the complete new table. Floats keep full precision (repr), so
-    the file reads back bit-identically.
+
+def write_atomically(path: Path, write: Callable[[TextIO], None]) -> Path:
+    """Call ``write`` on a temporary file in ``path``'s folder, then rename it to ``path``.
+
+    The rename is atomic on POSIX and Windows, so ``path`` holds either its old content or the
+    complete new one; on any error the temporary file is removed and ``path`` is left as it was.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     try:
         with os.fdopen(fd, "w", newline="") as stream:
-            frame.to_csv(stream, index=False, float_format="%.17g")
+            write(stream)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def write_csv_atomically(frame: pd.DataFrame, path: Path) -> Path:
+    """``frame`` to ``path`` atomically (``write_atomically``). Floats keep full precision (repr),
+    so the file reads back bit-identically."""
+    return write_atomically(path, lambda stream: frame.to_csv(stream, index=False, float_format="%.17g"))
+
+
+def write_json_atomically(data: dict, path: Path) -> Path:
+    """``data`` as indented JSON to ``path`` atomically (``write_atomically``)."""
+    def write(stream):
+        json.dump(data, stream, indent=2, sort_keys=False, default=str)
+        stream.write("\n")
+
+    return write_atomically(path, write)
 
 
 class TableError(ValueError):

@@ -133,11 +133,12 @@ def roller_step_response(frame: pd.DataFrame, step_time: float) -> StepResponse:
                         float(np.abs(frame["rig.creepage"].to_numpy()[near]).max()))
 
 
-def fastest_roller_t90(step: float, mu0: float, F_N: float = 5000.0, R_roller: float = 0.2,
-                       J_roller: float = 0.895, ratio: float = 0.1 / 0.6) -> float:
-    """The physical bound: no drive moves the roller faster than both contacts at mu0 F_N allow."""
-    acceleration = 2.0 * R_roller * mu0 * F_N / J_roller
-    return 0.9 * abs(step) * ratio / acceleration
+def fastest_roller_t90(step: float, mu0: float, rig) -> float:
+    """The physical bound: no drive moves the roller faster than both contacts at mu0 F_N allow
+    (eq. 2-3; mu <= mu0, eq. 2-10). ``step``: of the motor speed [rad/s]; ``rig``: anything with
+    the rig's R_wheel, gear_ratio, R_roller, F_N and J_roller (a RigParams)."""
+    acceleration = 2.0 * rig.R_roller * mu0 * rig.F_N / rig.J_roller
+    return 0.9 * abs(step) * rig.R_wheel / (rig.gear_ratio * rig.R_roller) / acceleration
 
 
 def phase_of(frame: pd.DataFrame, time: float):

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from traction_physics.parameters import ContactParams
+from traction_physics.parameters import ContactParams, RigParams
 from traction_physics.polach import TABLE1, optimum_creepage, polach_force
 
 from cosim.analysis import metrics
@@ -224,7 +224,7 @@ def _markdown(without, with_control, figures, out_dir, published=None) -> str:
         phase = metrics.phase_of(without, s)
         if phase is None or phase[2] != 0.06:
             continue
-        bound = metrics.fastest_roller_t90(math.pi, 0.06)
+        bound = metrics.fastest_roller_t90(math.pi, 0.06, RigParams())
         cells = [metrics.roller_step_response(frame, s) for frame in runs.values()]
         lines.append(f"| {s:g} | {1000 * bound:.2f} ms | " + " | ".join(
             f"{1000 * r.t90:.2f} ms, {r.mean_adhesion:.4f}" for r in cells) + " |")

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Optional, Sequence
 
 import pandas as pd
 
@@ -23,11 +23,13 @@ def _label(column: str, spec: dict) -> str:
     return f"{column} x {factor:g}" if factor not in (None, 1) else column
 
 
-def mark_friction_changes(ax, frame: pd.DataFrame) -> None:
-    """Dotted lines where rig.mu0 changes, with its new value."""
-    if "rig.mu0" not in frame or "time" not in frame:
+def mark_friction_changes(ax, frame: pd.DataFrame, roles: Optional[Mapping[str, str]] = None) -> None:
+    """Dotted lines where the rig's mu0 changes, with its new value (``roles``: the frame's
+    {role: instance}; default: the frame is in role names, cosim.analysis.roles)."""
+    column = f"{(roles or {}).get('rig', 'rig')}.mu0"
+    if column not in frame or "time" not in frame:
         return
-    mu0 = frame["rig.mu0"].to_numpy()
+    mu0 = frame[column].to_numpy()
     changes = [k for k in range(1, len(mu0)) if mu0[k] != mu0[k - 1]]
     for k in changes:
         t = frame["time"].iloc[k]
@@ -36,8 +38,9 @@ def mark_friction_changes(ax, frame: pd.DataFrame) -> None:
                     xytext=(3, -12), textcoords="offset points", fontsize=8, color="grey")
 
 
-def draw(frames: dict[str, pd.DataFrame], spec: dict, path: Path) -> Path:
-    """One figure: spec's y columns against x (default time), one line per frame and column."""
+def draw(frames: dict[str, pd.DataFrame], spec: dict, path: Path, roles: Optional[Mapping[str, str]] = None) -> Path:
+    """One figure: spec's y columns against x (default time), one line per frame and column;
+    ``roles`` ({role: instance}) tell where the rig's friction changes are marked."""
     plt = pyplot()
     ys = spec["y"] if isinstance(spec["y"], list) else [spec["y"]]
     x = spec.get("x", "time")
@@ -55,7 +58,7 @@ def draw(frames: dict[str, pd.DataFrame], spec: dict, path: Path) -> Path:
     if "title" in spec:
         ax.set_title(spec["title"])
     if x == "time":
-        mark_friction_changes(ax, next(iter(frames.values())))
+        mark_friction_changes(ax, next(iter(frames.values())), roles)
     if len(frames) > 1 or len(ys) > 1:
         ax.legend(loc="best")
     ax.grid(True, lw=0.3)
@@ -76,6 +79,9 @@ def plot_csv(csv: Path, columns: Sequence[str], out: Path) -> Path:
         raise InputError(str(exc)) from None
     from cosim.problems import did_you_mean
 
+    from cosim.analysis.roles import recorded_roles
+
+    roles = recorded_roles(csv, frame.columns)
     columns = list(columns) or [c for c in frame.columns if c != "time"]
     for c in columns:
         if c not in frame.columns:
@@ -87,7 +93,7 @@ def plot_csv(csv: Path, columns: Sequence[str], out: Path) -> Path:
         ax.plot(frame["time"], frame[c], lw=1.0)
         ax.set_ylabel(c, fontsize=8)
         ax.grid(True, lw=0.3)
-        mark_friction_changes(ax, frame)
+        mark_friction_changes(ax, frame, roles)
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(Path(csv).name)
     out = Path(out)

@@ -106,9 +106,10 @@ class Node:
         self.last_inputs = list(inputs)
         self._plan = None  # the sources are complete now
 
-    def output_as_of(self, slot: int, k: int) -> float:
-        """The value of output ``slot`` at tick k (held from the start of a step in progress)."""
-        return self.current[slot] if self.tick <= k else self.previous[slot]
+    def outputs_as_of(self, k: int) -> list[float]:
+        """The hold rule: this node's outputs at tick k. A node that has stepped past k (its step
+        in progress began at or before k) still shows the outputs it had when that step began."""
+        return self.current if self.tick <= k else self.previous
 
 
 class _HeldSignal:
@@ -169,7 +170,7 @@ class Algorithm:
                 values[slot] = producer.current[output]
         else:
             for slot, producer, output in plan.links:
-                values[slot] = producer.current[output] if producer.tick <= k else producer.previous[output]
+                values[slot] = producer.outputs_as_of(k)[output]
         for slot, signal in plan.signals:
             values[slot] = signal(t)
         if node.override:

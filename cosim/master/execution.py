@@ -16,35 +16,13 @@ from cosim.master.algorithm import ALGORITHMS, FromOutput, FromSignal, Node, Non
 from cosim.errors import RunError
 from cosim.scenario.model import Scenario
 from cosim.scenario.signals import Constant
-from cosim.master.simulator import Simulator
+from cosim.master.simulator import Simulator, close_all
 
 
 class Observer(Protocol):
     def on_row(self, time: float, values: list[float]) -> None: ...
 
     def on_progress(self, time: float) -> None: ...
-
-
-class _FmuAdapter:
-    """A Simulator seen by the algorithm: fixed lists of driven inputs and read outputs."""
-
-    def __init__(self, sim: Simulator, input_names: list[str], output_names: list[str]):
-        self.name = sim.name
-        self.sim = sim
-        self.input_names = input_names
-        self.output_names = output_names
-        self._in = sim.batch(input_names, getter=False) if input_names else None
-        self._out = sim.batch(output_names, getter=True) if output_names else None
-
-    def write_inputs(self, values):
-        if self._in is not None:
-            self._in.write(values)
-
-    def step(self, time, step_size):
-        self.sim.step(time, step_size)
-
-    def read_outputs(self):
-        return self._out.read() if self._out is not None else []
 
 
 @dataclass
@@ -112,7 +90,7 @@ class Execution:
         for inst, var in sc.output.columns:
             if sc.fmus[inst].variables[var].causality == "output" and var not in needed[inst]:
                 needed[inst].append(var)
-        self.adapters = {name: self._adapter(self.simulators[name], list(driven[name]), needed[name])
+        self.adapters = {name: self.simulators[name].adapter(list(driven[name]), needed[name])
                          for name in sc.fmus}
         self.nodes = {name: Node(self.adapters[name], sc.fmus[name].step_ns // sc.base_ns)
                       for name in sc.fmus}
@@ -126,12 +104,6 @@ class Execution:
         order = [self.nodes[n] for n in sc.order]
         self.algorithm = ALGORITHMS[sc.algorithm](order, sc.base_ns, sc.start_ns)
 
-    @staticmethod
-    def _adapter(sim, input_names: list[str], output_names: list[str]):
-        """A simulator in this process, or one in its own process (cosim.master.remote), as the
-        algorithm sees it."""
-        own = getattr(sim, "adapter", None)
-        return own(input_names, output_names) if own else _FmuAdapter(sim, input_names, output_names)
 
     # ---- initialisation ---------------------------------------------------------
     def initialise(self) -> None:
@@ -218,8 +190,7 @@ class Execution:
         def row(k: int) -> tuple:
             values = []
             for from_inputs, node, get, single in pieces:
-                source = node.last_inputs if from_inputs else (
-                    node.current if node.tick <= k else node.previous)
+                source = node.last_inputs if from_inputs else node.outputs_as_of(k)
                 if single:
                     values.append(get(source))
                 else:
@@ -327,10 +298,4 @@ class Execution:
 
     def close(self) -> list[str]:
         """Terminate and free every FMU; returns the problems met while doing so."""
-        problems = []
-        for name, sim in self.simulators.items():
-            try:
-                sim.close()
-            except Exception as exc:  # keep freeing the others
-                problems.append(f"{name}: closing failed: {exc}")
-        return problems
+        return close_all(self.simulators)

@@ -15,35 +15,21 @@ finished result.
 from __future__ import annotations
 
 import array
-import json
 import os
 import platform
 import subprocess
 import sys
-import tempfile
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Optional
 
+from cosim.analysis.csvio import metadata_path
 from cosim.master.csv_sink import format_rows
 from cosim.errors import InputError, RunError
 
 CHUNK_ROWS = 1000
 PIPE_BYTES = 1 << 20  # the writer's pipe: room for a few chunks, so a write does not wait for it
 F_SETPIPE_SZ = 1031  # fcntl command (Linux; elsewhere the pipe keeps its size)
-
-
-def metadata_path(csv: Path) -> Path:
-    return Path(csv).with_suffix(".meta.json")
-
-
-def write_json_atomically(data: dict, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    with os.fdopen(fd, "w") as stream:
-        json.dump(data, stream, indent=2, sort_keys=False, default=str)
-        stream.write("\n")
-    os.replace(tmp, path)
 
 
 def package_versions() -> dict[str, str]:

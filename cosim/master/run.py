@@ -25,12 +25,12 @@ from cosim.build.fmu_build import built_digest
 from cosim.build.fmu_info import file_sha256
 from cosim.master.interrupts import StopSignals
 from cosim.analysis.plotting import draw
-from cosim.master.results import (CsvRecorder, ProgressBar, check_output_target, metadata_path, package_versions,
-                      write_json_atomically)
+from cosim.analysis.csvio import metadata_path, write_json_atomically
+from cosim.master.results import CsvRecorder, ProgressBar, check_output_target, package_versions
 from cosim.scenario.model import NS, Overrides, Scenario
-from cosim.scenario.resolve import load_scenario
+from cosim.scenario.load import load_scenario
 from cosim.master.remote import RemoteSimulator
-from cosim.master.simulator import Simulator
+from cosim.master.simulator import Simulator, close_all
 
 
 @dataclass
@@ -66,6 +66,7 @@ def _metadata(scenario: Scenario, status: str, extra: Optional[dict] = None) -> 
                  for name, f in scenario.fmus.items()},
         "output_interval": scenario.output.interval_ns / NS,
         "columns": ["time", *(".".join(c) for c in scenario.output.columns)],
+        "roles": scenario.roles,
         "versions": {"cosim": __version__, **package_versions()},
         "warnings": scenario.warnings,
         **(extra or {}),
@@ -110,8 +111,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
             except RunError as exc:  # the rows could not all be written: the result is incomplete
                 status = dataclasses.replace(status, completed=False, status="failed",
                                              message="; ".join(m for m in (status.message, str(exc)) if m))
-            close_problems = execution.close() if execution else [
-                p for p in (_close(s) for s in simulators.values()) if p]
+            close_problems = close_all(simulators)
             shutil.rmtree(workdir, ignore_errors=True)
             fmu_logs = {name: [m for m in sim.messages if m[0] >= 1] for name, sim in simulators.items()}
             write_json_atomically(_metadata(scenario, status.status, {
@@ -126,7 +126,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
     if status.completed and scenario.output.figures:
         frame = pd.read_csv(csv)
         for spec in scenario.output.figures:
-            summary.figures.append(draw({scenario.name: frame}, spec, csv.parent / spec["file"]))
+            summary.figures.append(draw({scenario.name: frame}, spec, csv.parent / spec["file"], scenario.roles))
     return summary
 
 
@@ -138,14 +138,6 @@ def _peak_memory_mib() -> Optional[float]:
         return None
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return peak / (1 << 20) if sys.platform == "darwin" else peak / 1024  # bytes on macOS, KiB on Linux
-
-
-def _close(sim: Simulator) -> str:
-    try:
-        sim.close()
-        return ""
-    except Exception as exc:
-        return f"{sim.name}: closing failed: {exc}"
 
 
 def _instantiate(scenario: Scenario, workdir: Path) -> dict[str, Simulator]:
@@ -161,7 +153,6 @@ def _instantiate(scenario: Scenario, workdir: Path) -> dict[str, Simulator]:
             kind = RemoteSimulator if fmu.own_process else Simulator
             simulators[name] = kind(name, fmu.model_description, unzipped[fmu.path])
     except BaseException:
-        for sim in simulators.values():
-            _close(sim)
+        close_all(simulators)
         raise
     return simulators

@@ -133,6 +133,11 @@ class Simulator:
     def batch(self, names: Sequence[str], getter: bool) -> "VariableBatch":
         return VariableBatch(self, names, getter)
 
+    def adapter(self, input_names: list[str], output_names: list[str]) -> "FmuAdapter":
+        """This simulator as the algorithm sees it: fixed lists of driven inputs and read outputs
+        (as ``RemoteSimulator.adapter`` for one in its own process)."""
+        return FmuAdapter(self, input_names, output_names)
+
     def step(self, time: float, step_size: float) -> None:
         status = self._do_step(self._fmu.component, time, step_size, 1)
         if status > 1:
@@ -208,3 +213,36 @@ class VariableBatch:
         if status > 1:
             self._refused("setting", status)
 
+
+class FmuAdapter:
+    """A Simulator seen by the algorithm: fixed lists of driven inputs and read outputs."""
+
+    def __init__(self, sim: Simulator, input_names: list[str], output_names: list[str]):
+        self.name = sim.name
+        self.sim = sim
+        self.input_names = input_names
+        self.output_names = output_names
+        self._in = sim.batch(input_names, getter=False) if input_names else None
+        self._out = sim.batch(output_names, getter=True) if output_names else None
+
+    def write_inputs(self, values):
+        if self._in is not None:
+            self._in.write(values)
+
+    def step(self, time, step_size):
+        self.sim.step(time, step_size)
+
+    def read_outputs(self):
+        return self._out.read() if self._out is not None else []
+
+
+def close_all(simulators: dict) -> list[str]:
+    """Terminate and free every simulator (in this process or its own), also when one fails;
+    returns the problems met while doing so, one line each."""
+    problems = []
+    for name, sim in simulators.items():
+        try:
+            sim.close()
+        except Exception as exc:  # keep freeing the others
+            problems.append(f"{name}: closing failed: {exc}")
+    return problems

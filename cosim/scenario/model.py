@@ -74,6 +74,7 @@ class Scenario:
     output: Output
     warnings: list[str]
     document: dict = field(repr=False)
+    roles: dict[str, str] = field(default_factory=dict)  # {role: instance}, cosim.analysis.roles
 
     @property
     def start_time(self) -> float:

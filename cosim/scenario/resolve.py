@@ -1,14 +1,7 @@
-"""Resolving a scenario file into what the master runs (``cosim.scenario.model``).
-
-Checking happens in two passes, both before anything runs, and every problem is
-collected (not just the first): the JSON schema (``scenario.schema.json``) checks
-structure, keys and types; resolution then checks the scenario against the FMUs'
-model descriptions (variables, causalities, types, steps). Each problem is one
-line: ``<file>: <key>: <what is wrong>``. The format is documented in
-``docs/scenario-format.md``.
-
-Times are held as integer nanoseconds, as libcosim does, so that step ratios and
-the output grid are exact.
+"""Resolution: a schema-checked scenario document checked against the FMUs' model descriptions
+(variables, causalities, types, steps) and turned, part by part, into the pieces of
+``cosim.scenario.model.Scenario``. Every problem is collected, one line each:
+``<file>: <key>: <what is wrong>``; ``cosim.scenario.load`` runs the parts in order.
 """
 from __future__ import annotations
 
@@ -19,17 +12,17 @@ from typing import Any, Optional
 
 from traction_physics.parameters import ParameterError
 
+from cosim.analysis.roles import infer_roles
 from cosim.build.fmu_info import Variable, variables_of
-from cosim.problems import ScenarioError, did_you_mean, key_path, schema_problem
+from cosim.problems import did_you_mean
 from cosim.scenario import signals
-from cosim.scenario.document import article, read_document, schema_errors
+from cosim.scenario.document import article
 from cosim.scenario.fmu_files import load_fmus
 from cosim.scenario.values import parse_override, type_problem
-from cosim.scenario.model import (NS, Connection, Event, FmuInstance, InputSignal, Output, Overrides, Scenario,
-                                  derive_order, to_ns)
+from cosim.scenario.model import NS, Connection, Event, InputSignal, Output, Overrides, derive_order, to_ns
 
 
-class _Resolver:
+class Resolver:
     """Builds a Scenario from a checked document; collects every problem."""
 
     def __init__(self, document: dict, path: Path, overrides: Overrides, build: bool):
@@ -46,6 +39,18 @@ class _Resolver:
     # -- FMUs
     def load_fmus(self) -> dict[str, tuple[Path, Any]]:
         return load_fmus(self.doc, self.path, self.overrides, self.build, self.problem)
+
+    # -- roles
+    def roles(self, loaded) -> dict[str, str]:
+        """{role: instance}: the document's ``roles``, the rest inferred from the FMUs' outputs."""
+        given = self.doc.get("roles", {})
+        for role, instance in given.items():
+            if instance not in self.doc["fmus"]:
+                self.problem(f"roles.{role}", f"unknown instance {instance!r}{did_you_mean(instance, self.doc['fmus'])}")
+        outputs = {name: [v.name for v in variables_of(md).values() if v.causality == "output"]
+                   for name, (_, md) in loaded.items() if name not in given.values()}
+        inferred = {role: instance for role, instance in infer_roles(outputs).items() if role not in given}
+        return {**inferred, **given}
 
     # -- times and steps
     def times(self, loaded) -> tuple[int, int, int, dict[str, int]]:
@@ -308,91 +313,3 @@ class _Resolver:
                     self.problem(f"output.figures[{k}]", f"{col!r} is not a recorded column"
                                  f"{did_you_mean(col, names)}")
         return Output(csv, interval_ns or 0, columns, figures)
-
-
-
-
-#: What a resolution step may raise when it meets a part of the document the schema refused
-_MALFORMED = (KeyError, TypeError, AttributeError, ValueError, IndexError, ArithmeticError)
-#: The top-level keys each resolution step reads: a step runs after schema problems only where
-#: none of them has one (else its findings would be consequences of those, not problems of their own)
-_STEP_READS = {
-    "load_fmus": {"fmus"},
-    "times": {"fmus", "start_time", "stop_time", "base_step"},
-    "connections": {"fmus", "connections"},
-    "inputs": {"fmus", "inputs"},
-    "parameters": {"fmus"},
-    "events": {"fmus", "events", "start_time", "stop_time", "base_step"},
-    "output": {"fmus", "output", "start_time", "stop_time", "base_step"},
-    "check_drivers": {"fmus", "connections", "inputs"},
-    "order": {"fmus", "order", "algorithm", "connections"},
-}
-
-
-def _later_problems(document: dict, path: Path, overrides: Overrides, build: bool, errors: list) -> list[str]:
-    """After the schema's ``errors``, the problems the resolution still finds in the parts the
-    schema accepted, so that every independent problem is reported at once: a step runs only
-    where every key it reads passed the schema, and is left out where it meets a malformed part."""
-    broken = {str(e.absolute_path[0]) if e.absolute_path else "" for e in errors}
-    if "" in broken:  # a problem of the whole document (a missing required key, an unknown one)
-        return []
-    r = _Resolver(document, path, overrides, build)
-
-    def attempt(step: str, *args, default=None):
-        if _STEP_READS[step] & broken:
-            return default
-        try:
-            return getattr(r, step)(*args)
-        except _MALFORMED:
-            return default
-
-    loaded = attempt("load_fmus", default={})
-    times = attempt("times", loaded)
-    connections = attempt("connections", loaded, default=[])
-    inputs = attempt("inputs", loaded, default=[])
-    attempt("parameters", loaded)
-    if times is not None:
-        attempt("events", loaded, times[0], times[1])
-        attempt("output", loaded, times[2])
-    attempt("check_drivers", connections, inputs, loaded)
-    attempt("order", connections)
-    return r.problems
-
-
-def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool = True) -> Scenario:
-    """Read, check and resolve a scenario; ScenarioError lists every problem found."""
-    path = Path(path)
-    overrides = overrides or Overrides()
-    document = read_document(path)
-    errors = schema_errors(document)
-    if errors:
-        problems = [f"{path}: {schema_problem(e)}" for e in errors]
-        raise ScenarioError(problems + [p for p in _later_problems(document, path, overrides, build, errors)
-                                        if p not in problems])
-    r = _Resolver(document, path, overrides, build)
-    for name in overrides.steps:
-        if name not in document["fmus"]:
-            r.problems.append(f"--step {name}: unknown instance{did_you_mean(name, document['fmus'])}")
-    loaded = r.load_fmus()
-    start_ns, stop_ns, base_ns, steps = r.times(loaded)
-    connections = r.connections(loaded)
-    inputs = r.inputs(loaded)
-    parameters = r.parameters(loaded)
-    events = r.events(loaded, start_ns, stop_ns)
-    r.check_drivers(connections, inputs, loaded)
-    order = r.order(connections)
-    output = r.output(loaded, base_ns)
-    if r.problems:
-        raise ScenarioError(r.problems)
-    fmus = {name: FmuInstance(name, path_, steps[name], parameters[name], variables_of(md), md,
-                              own_process=document["fmus"][name].get("process") == "own")
-            for name, (path_, md) in loaded.items()}
-    return Scenario(path=path, name=document.get("name", path.stem),
-                    description=document.get("description", ""), start_ns=start_ns, stop_ns=stop_ns,
-                    base_ns=base_ns, order=order,
-                    algorithm=overrides.algorithm or document.get("algorithm", "gauss-seidel"),
-                    fmus=fmus, connections=connections, inputs=inputs, events=events, output=output,
-                    warnings=r.warnings, document=document)
-
-
-__all__ = ["Scenario", "Overrides", "ScenarioError", "load_scenario", "read_document", "key_path"]

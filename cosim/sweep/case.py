@@ -25,9 +25,9 @@ from cosim.sweep.sweep_file import CASE_DOCUMENT, CASE_PLAN
 
 def run_case(folder: Path, timeout: Optional[float]) -> bool:
     """Run the case in ``folder`` and record its figures; True if it completed."""
-    from cosim.master.results import write_json_atomically
+    from cosim.analysis.csvio import write_json_atomically
     from cosim.master.run import run_scenario
-    from cosim.analysis.sweep_figures import key_figures
+    from cosim.analysis.key_figures import key_figures
 
     plan = json.loads((folder / CASE_PLAN).read_text())
     # force: the case folder is the sweep's own, its result may be replaced

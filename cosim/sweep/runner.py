@@ -30,7 +30,7 @@ from typing import Callable, Optional
 
 from cosim.errors import InputError
 from cosim.master.interrupts import StopSignals
-from cosim.master.results import metadata_path
+from cosim.analysis.csvio import metadata_path
 from cosim.sweep.sweep_file import CASE_CSV, Case, Sweep, prepare_cases
 
 POLL_SECONDS = 0.2

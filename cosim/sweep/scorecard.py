@@ -19,7 +19,9 @@ from typing import Optional
 
 import pandas as pd
 
-from cosim.analysis.criteria import COLUMNS, CRITERIA, DEFAULT_CONTROL, Criterion, NotEvaluated, Vacuous, settings_for
+from cosim.analysis.roles import read_role_table
+
+from cosim.analysis.criteria import COLUMNS, CRITERIA, Criterion, NotEvaluated, Vacuous, control_of, settings_for
 from cosim.sweep.sweep_file import Sweep
 from cosim.sweep.runner import NOT_RUN, Outcome
 
@@ -28,7 +30,6 @@ SCORECARD_MD = "scorecard.md"
 SCORECARD_PNG = "scorecard.png"
 TRACES = "traces"  # the folder of the failing cases' figures
 #: the rig's instance: the criteria read its columns (rig.*) and these of its parameters
-RIG = "rig"
 RIG_PARAMETERS = ("R_wheel", "gear_ratio", "R_roller", "F_N", "J_roller")
 
 
@@ -100,7 +101,7 @@ class RigParameters:
 def pairs(sweep: Sweep, outcomes: dict[str, Outcome]) -> list[Pair]:
     """Every named case's runs with control and without, in case order; a case with other grid
     or random values is a pair for each of their combinations."""
-    control = sweep.scorecard.get("control", DEFAULT_CONTROL)
+    control = control_of(sweep.scorecard, sweep.scenario.roles)
     found: dict[tuple[str, str], dict[bool, Run]] = {}
     for case in sweep.cases:
         others = ", ".join(f"{name}={case.values[name]}" for name in sweep.varied if name != control)
@@ -113,12 +114,13 @@ def pairs(sweep: Sweep, outcomes: dict[str, Outcome]) -> list[Pair]:
 
 # ---- what a pair's criteria read --------------------------------------------------
 
-def rig_parameters(document: dict) -> RigParameters | str:
+def rig_parameters(document: dict, rig: str) -> RigParameters | str:
     """The rig's parameters the bound needs, from the case's scenario: the rig instance's
-    parameters there, else its FMU's start values; or why they cannot be had."""
-    spec = document.get("fmus", {}).get(RIG)
+    parameters there (``rig``: the rig's instance), else its FMU's start values; or why they
+    cannot be had."""
+    spec = document.get("fmus", {}).get(rig)
     if not isinstance(spec, dict):
-        return f"the scenario has no instance {RIG!r}"
+        return f"the scenario has no instance {rig!r}"
     values = {name: spec.get("parameters", {})[name] for name in RIG_PARAMETERS
               if name in spec.get("parameters", {})}
     missing = [name for name in RIG_PARAMETERS if name not in values]
@@ -143,7 +145,7 @@ def _frame(run: Optional[Run], which: str) -> pd.DataFrame | str:
     if run.status != "completed":
         return f"the run {which} is {run.status}" + (f": {run.message}" if run.message else "")
     try:
-        return pd.read_csv(run.csv, usecols=lambda column: column in COLUMNS)
+        return read_role_table(run.csv, COLUMNS)
     except (OSError, ValueError) as exc:
         return f"the result {which} cannot be read: {exc}"
 
@@ -171,17 +173,19 @@ def _cell(criterion: Criterion, settings: dict, on, off, rig) -> Cell:
     return Cell(value, limit, criterion.passes(value, limit))
 
 
-def score(pair: Pair, settings: dict[str, dict]) -> Row:
-    """The pair's cell of every criterion in ``settings`` (key -> settings with its limit)."""
+def score(pair: Pair, settings: dict[str, dict], roles: dict[str, str]) -> Row:
+    """The pair's cell of every criterion in ``settings`` (key -> settings with its limit);
+    ``roles``: the scenario's {role: instance}."""
     on, off = _frame(pair.on, "with control"), _frame(pair.off, "without control")
-    rig = rig_parameters(pair.on.document) if pair.on is not None else "the sweep has no run with control"
+    rig = (rig_parameters(pair.on.document, roles.get("rig", "rig")) if pair.on is not None
+           else "the sweep has no run with control")
     return Row(pair, {key: _cell(CRITERIA[key], given, on, off, rig) for key, given in settings.items()})
 
 
 def score_sweep(sweep: Sweep, outcomes: dict[str, Outcome]) -> Scorecard:
     """The scorecard of the sweep's named cases after their runs (``outcomes``: case id -> outcome)."""
     spec = sweep.scorecard
-    rows = [score(pair, settings_for(spec, pair.name)) for pair in pairs(sweep, outcomes)]
+    rows = [score(pair, settings_for(spec, pair.name), sweep.scenario.roles) for pair in pairs(sweep, outcomes)]
     return Scorecard(sweep.name, rows, {key: given["limit"] for key, given in spec["criteria"].items()})
 
 

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from cosim.analysis.roles import read_role_table
+
 #: (panel's label, column with control, column without control or None, extra columns with control)
 PANELS = (
     ("creepage [%]", "rig.creepage", "rig.creepage", ()),
@@ -26,7 +28,7 @@ LOW_ADHESION = 0.15  # mu0 at most this: where criterion (a) looks for the peak 
 def _read(csv: Path) -> pd.DataFrame | None:
     wanted = {"time"} | {c for _, on, off, extra in PANELS for c in (on, off, *extra) if c}
     try:
-        return pd.read_csv(csv, usecols=lambda column: column in wanted)
+        return read_role_table(csv, wanted)
     except (OSError, ValueError):
         return None
 

@@ -55,7 +55,7 @@ def _load(path: Path) -> dict:
 
 
 def validate_study(path: Path) -> list[list[str]]:
-    from cosim.scenario.resolve import load_scenario
+    from cosim.scenario.load import load_scenario
 
     path = Path(path)
     document = _load(path)
@@ -75,7 +75,7 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
 
     from cosim.analysis.plotting import draw
     from cosim.master.run import run_scenario
-    from cosim.scenario.resolve import load_scenario
+    from cosim.scenario.load import load_scenario
     from cosim.master.summary import print_run_summary
 
     path = Path(path)
@@ -102,7 +102,8 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
     if not ok:
         return False
     for spec in document.get("figures", []):
-        echo(f"  figure {draw(frames, spec, (path.parent / spec['file']).resolve())}")
+        roles = next(iter(scenarios.values())).roles
+        echo(f"  figure {draw(frames, spec, (path.parent / spec['file']).resolve(), roles)}")
     report = document.get("report")
     if report:
         from cosim.analysis import paper_report
@@ -112,8 +113,11 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
         if missing:
             raise InputError(f"{path}: report.{missing[0]}: must name one of the runs "
                              f"({', '.join(frames)})")
-        written = paper_report.write(frames[report["without"]], frames[report["with"]],
+        from cosim.analysis.roles import role_view
+
+        in_roles = {label: role_view(frame, scenarios[label].roles) for label, frame in frames.items()}
+        written = paper_report.write(in_roles[report["without"]], in_roles[report["with"]],
                                      (path.parent / report["folder"]).resolve(),
-                                     frames.get(report.get("published")))
+                                     in_roles.get(report.get("published")))
         echo(f"  report {written}")
     return True

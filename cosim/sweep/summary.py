@@ -3,7 +3,7 @@
 ``summary.csv`` in the sweep's output folder has, for every case in case order:
 ``case`` (its id), ``case_name`` (in a sweep of named cases), one column per
 varied value of the grid and the random samples, ``status``, ``message``,
-``wall_time`` [s], then the key figures of ``sweep_metrics`` in recorded units
+``wall_time`` [s], then the key figures of ``cosim.analysis.key_figures`` in recorded units
 (empty where a case did not complete or its table lacks the columns). Floats
 are written exactly and shortest (``repr``), so 0.1 reads 0.1.
 """
@@ -17,7 +17,7 @@ import pandas as pd
 
 from cosim.analysis.csvio import write_csv_atomically
 from cosim.sweep.sweep_file import CASE_NAME, Sweep
-from cosim.analysis.sweep_figures import FIGURES, axis_label, drawing_scale, figure_order, is_figure, unit_of
+from cosim.analysis.key_figures import FIGURES, axis_label, drawing_scale, figure_order, is_figure, unit_of
 from cosim.sweep.runner import Outcome
 
 SUMMARY_CSV = "summary.csv"

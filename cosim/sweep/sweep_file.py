@@ -40,9 +40,9 @@ from cosim.errors import InputError
 from cosim.problems import ScenarioError, did_you_mean, key_path, schema_problem
 from cosim.scenario.document import read_document
 from cosim.scenario.model import Overrides, Scenario
-from cosim.scenario.resolve import load_scenario
+from cosim.scenario.load import load_scenario
 from cosim.analysis.criteria import spec_problems
-from cosim.analysis.sweep_figures import FIGURES, is_figure
+from cosim.analysis.key_figures import FIGURES, is_figure
 from cosim.sweep.varied import Varied, checked
 
 CASE_DOCUMENT = "scenario.yaml"
@@ -338,7 +338,7 @@ def load_sweep(path: Path, out: Optional[Path] = None, fmus: Optional[dict[str, 
                                       list(grid_names), folder, path)
     if "scorecard" in document:
         problems += [f"{path}: {where}: {what}" for where, what in
-                     spec_problems(document["scorecard"], case_names, document.get("grid", {}))]
+                     spec_problems(document["scorecard"], case_names, document.get("grid", {}), scenario.roles)]
     if problems + figure_problems:
         raise ScenarioError(problems + figure_problems)
     cases = _cases(base_document(scenario), document, varied, case_varied, scenario, folder)

@@ -7,4 +7,5 @@ control), ``speed_control`` (speed PI), ``polach`` (creep force, eq. 2-8 to 2-12
 ``mechanics`` (wheelset-roller mechanics, eq. 2-1 to 2-3).
 """
 
+#: The one version of the distribution: pyproject.toml reads it, cosim re-exports it, the FMUs carry it
 __version__ = "0.1.0"

@@ -1,8 +1,13 @@
-"""The key figures of one case's result table, for the sweep summary.
+"""The key figures of a result table, in one place. A table is read through its instance roles
+(``cosim.analysis.roles``), so a figure names the rig, motor and controller by role, whatever
+the instances are called; the measures themselves are ``cosim.analysis.metrics``.
 
-Each figure is computed with ``cosim.analysis.metrics`` from the columns it needs; a figure
-whose columns the table lacks (the rig alone has no speed command, a plain speed
-loop no estimates) is left out, which the summary shows as an empty cell.
+- ``key_figures``: the named figures of a run (``FIGURES``: peak creepage, t90, mean adhesion,
+  the estimates' RMS errors), for a sweep's summary table and figure. A figure whose columns
+  the table lacks (the rig alone has no speed command, a plain speed loop no estimates) is left
+  out, which the summary shows as an empty cell.
+- ``phase_lines``: a line per friction phase (peak creepage, creep force, torque), for the run
+  summary of ``cosim run`` and ``cosim reference``.
 """
 from __future__ import annotations
 
@@ -14,6 +19,8 @@ import numpy as np
 import pandas as pd
 
 from cosim.analysis import metrics
+from cosim.analysis.metrics import friction_phases, in_phase
+from cosim.analysis.roles import read_role_table, role_columns_of
 
 #: name -> (axis label, unit as drawn, factor from the recorded unit to the drawn one)
 FIGURES = {
@@ -67,9 +74,10 @@ def figure_order(name: str) -> tuple[int, int]:
 
 
 def key_figures(csv: Path) -> dict[str, float]:
-    """Every key figure the columns of ``csv`` allow, in recorded units (creepage [1], t90 [s])."""
-    header = set(pd.read_csv(csv, nrows=0).columns)
-    frame = pd.read_csv(csv, usecols=[c for c in COLUMNS if c in header])
+    """Every key figure (FIGURES) the columns of ``csv`` allow, read through its roles, in
+    recorded units (creepage [1], t90 [s])."""
+    header = role_columns_of(csv)
+    frame = read_role_table(csv, COLUMNS)
     figures = {}
     if _CREEPAGE <= header:
         figures.update(_peak_creepage(frame))
@@ -106,3 +114,47 @@ def _reached_90(frame: pd.DataFrame, response: metrics.StepResponse) -> bool:
     time = frame["time"].to_numpy()
     first = time[min(int(np.searchsorted(time, response.step_time - 1e-12)), len(time) - 1)]
     return response.t90 > first - response.step_time
+
+
+#: The columns ``phase_lines`` reads (role names)
+PHASE_COLUMNS = ("time", "rig.mu0", "rig.creepage", "rig.creep_force", "motor.T_e")
+
+
+CHUNK_ROWS = 100_000  # rows read at a time: memory does not grow with the run's length
+
+
+def phase_lines_of_file(csv: Path) -> list[str]:
+    """``phase_lines`` of a result CSV, read through its roles, only its phase columns, in chunks;
+    [] if it lacks one (the run summary's key figures)."""
+    if not set(PHASE_COLUMNS) <= role_columns_of(csv):
+        return []
+    phases: list[list[float]] = []
+    for chunk in read_role_table(csv, PHASE_COLUMNS, chunksize=CHUNK_ROWS):
+        for phase in phase_peaks(chunk):
+            if phases and phases[-1][2] == phase[2]:  # a phase that a chunk boundary split
+                last = phases[-1]
+                last[1] = phase[1]
+                last[3:] = [max(a, b) for a, b in zip(last[3:], phase[3:])]
+            else:
+                phases.append(phase)
+    return [_line(*phase) for phase in phases]
+
+
+def phase_peaks(frame: pd.DataFrame) -> list[list[float]]:
+    """[t_start, t_end, mu0, peak |creepage|, peak |creep force|, peak |T_e|] per friction phase."""
+    peaks = []
+    for phase in friction_phases(frame):
+        part = in_phase(frame, phase)
+        peaks.append([*phase, float(part["rig.creepage"].abs().max()),
+                      float(part["rig.creep_force"].abs().max()), float(part["motor.T_e"].abs().max())])
+    return peaks
+
+
+def phase_lines(frame: pd.DataFrame) -> list[str]:
+    """One line per friction phase: peak |creepage|, peak creep force, peak |T_e|."""
+    return [_line(*phase) for phase in phase_peaks(frame)]
+
+
+def _line(t0: float, t1: float, mu0: float, creepage: float, force: float, torque: float) -> str:
+    return (f"mu0 = {mu0:.3g} ({t0:.3g}-{t1:.3g} s): peak |creepage| {100 * creepage:.2f} %, "
+            f"peak creep force {force:.0f} N, peak |T_e| {torque:.0f} N.m")

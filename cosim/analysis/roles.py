@@ -1,0 +1,108 @@
+"""Instance roles: which instance of a run is the plant's rig, its motor, its controller.
+
+Every key figure, criterion and report reads a result table through its roles, never through
+instance names: ``read_role_table`` renames the columns ``<instance>.<variable>`` of the
+instances that play a role to ``<role>.<variable>`` (``my_rig.creepage`` becomes
+``rig.creepage``), so that ``cosim.analysis.metrics`` and ``cosim.analysis.key_figures`` are
+written once, in role names. A scenario may state its roles (``roles:``, docs/scenario-format.md);
+otherwise they are inferred from the FMUs' outputs, and a run records them in its metadata
+(``<result>.meta.json``, key ``roles``), where a result table's readers find them. A table without
+metadata (another tool's, a merged libcosim log) has its roles inferred from its columns.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Iterable, Mapping, Optional
+
+import pandas as pd
+
+from cosim.analysis.csvio import metadata_path
+
+#: The roles, in the order they are inferred
+ROLES = ("rig", "controller", "motor")
+
+#: The outputs that mark an instance's role: the rig's creep force, the controller's torque
+#: command and friction estimate, the motor's electromagnetic torque (an instance with a role
+#: already is not a candidate for a later one: a rig's recorded input T_e does not make it the motor)
+SIGNATURES = {
+    "rig": frozenset({"creepage", "creep_force", "omega_roller"}),
+    "controller": frozenset({"T_e_ref", "mu0_est"}),
+    "motor": frozenset({"T_e"}),
+}
+
+
+def infer_roles(variables: Mapping[str, Iterable[str]]) -> dict[str, str]:
+    """{role: instance} from each instance's variable names: a role goes to the one instance that
+    has its signature; a role two instances could play, or none, is left out."""
+    roles, taken = {}, set()
+    for role in ROLES:
+        candidates = [name for name, names in variables.items()
+                      if name not in taken and SIGNATURES[role] <= set(names)]
+        if len(candidates) == 1:
+            roles[role] = candidates[0]
+            taken.add(candidates[0])
+    return roles
+
+
+def roles_of_columns(columns: Iterable[str]) -> dict[str, str]:
+    """Roles inferred from a result table's ``<instance>.<variable>`` column names."""
+    variables: dict[str, set[str]] = {}
+    for column in columns:
+        instance, dot, variable = str(column).partition(".")
+        if dot:
+            variables.setdefault(instance, set()).add(variable)
+    return infer_roles(variables)
+
+
+def recorded_roles(csv: Path, columns: Iterable[str]) -> dict[str, str]:
+    """The roles of the result ``csv``: those its run recorded in its metadata, else inferred
+    from its ``columns``."""
+    try:
+        recorded = json.loads(metadata_path(csv).read_text()).get("roles")
+    except (OSError, ValueError, AttributeError):
+        recorded = None
+    return dict(recorded) if isinstance(recorded, dict) else roles_of_columns(columns)
+
+
+def to_role_names(columns: Iterable[str], roles: Mapping[str, str]) -> dict[str, str]:
+    """{column: role column} for the columns of instances that play a role."""
+    role_of = {instance: role for role, instance in roles.items()}
+    renamed = {}
+    for column in columns:
+        instance, dot, variable = str(column).partition(".")
+        if dot and instance in role_of:
+            renamed[column] = f"{role_of[instance]}.{variable}"
+    return renamed
+
+
+def role_view(frame: pd.DataFrame, roles: Mapping[str, str]) -> pd.DataFrame:
+    """``frame`` with its role instances' columns in role names; the other columns dropped where
+    they would clash with a role column (an instance named ``rig`` that is not the rig)."""
+    renamed = to_role_names(frame.columns, roles)
+    kept = [c for c in frame.columns if c in renamed or c == "time" or c not in renamed.values()]
+    return frame[kept].rename(columns=renamed)
+
+
+def read_role_table(csv: Path, wanted: Optional[Iterable[str]] = None,
+                    roles: Optional[Mapping[str, str]] = None, **read_csv) -> pd.DataFrame:
+    """A result CSV in role names, reading only the role columns ``wanted`` (all if None) and
+    ``time``; ``roles`` default to the result's own (``recorded_roles``). Extra keywords go to
+    ``pandas.read_csv`` (``chunksize`` gives an iterator of role-named chunks)."""
+    header = list(pd.read_csv(csv, nrows=0).columns)
+    roles = recorded_roles(csv, header) if roles is None else roles
+    renamed = to_role_names(header, roles)
+    wanted = None if wanted is None else set(wanted) | {"time"}
+    usecols = [c for c in header if (wanted is None or renamed.get(c, c) in wanted)
+               and (c in renamed or c == "time" or c not in renamed.values())]
+    table = pd.read_csv(csv, usecols=usecols, **read_csv)
+    if "chunksize" in read_csv:
+        return (chunk.rename(columns=renamed) for chunk in table)
+    return table.rename(columns=renamed)
+
+
+def role_columns_of(csv: Path) -> set[str]:
+    """The column names of a result CSV as ``read_role_table`` gives them."""
+    header = list(pd.read_csv(csv, nrows=0).columns)
+    renamed = to_role_names(header, recorded_roles(csv, header))
+    return {renamed.get(c, c) for c in header if c in renamed or c == "time" or c not in renamed.values()}
