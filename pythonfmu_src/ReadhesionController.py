@@ -38,8 +38,7 @@ from traction_physics.robust_controller import RobustController
 from traction_physics.slip_observer import SlipObserverTuning
 from traction_physics.speed_control import SpeedController
 
-_S, _M, _R, _C = SpeedLoopParams(), MachineParams(), RigParams(), ContactParams()
-_E, _A, _O, _L = EkfTuning(), ReadhesionParams(), SlipObserverTuning(), AdhesionLimitParams()
+_S, _R, _E = SpeedLoopParams(), RigParams(), EkfTuning()
 PAPER, ROBUST = 0, 1
 
 
@@ -89,31 +88,18 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         d("K_i", "parameter", "N.m/rad", "Speed PI integral gain (0: from speed_bandwidth)", 0.0)
         d("T_max", "parameter", "N.m", "Torque command limit of the drive", _S.T_max)
         d("sample_time", "parameter", "s", "Sample time of speed loop, estimator and limiter", _S.sample_time)
-        d("torque_kp", "parameter", "1", "Proportional gain of the torque PI (Fig. 9)", _A.torque_kp)
-        d("torque_ki", "parameter", "1/s", "Integral gain of the torque PI (Fig. 9)", _A.torque_ki)
-        d("torque_rate", "parameter", "N.m/s", "Largest rise rate of the torque command's magnitude "
-          "(0: no ramp)", _A.torque_rate)
-        d("reference_speed", "parameter", "m/s", "Speed at which the optimum creepage is read (Fig. 2)",
-          _A.reference_speed)
+        self._declare_fields(ReadhesionParams(), ("torque_kp", "torque_ki", "torque_rate", "reference_speed"))
         self._declare_model_parameters()
         self._declare_estimator_tuning()
         self._declare_sensor_model()
 
     def _declare_model_parameters(self):
-        d = self._declare
-        for name, unit, what in (("L_m", "H", "magnetising inductance"), ("L_s", "H", "stator inductance"),
-                                 ("L_r", "H", "rotor inductance"), ("R_s", "Ohm", "stator resistance"),
-                                 ("R_r", "Ohm", "rotor resistance")):
-            d(f"model_{name}", "parameter", unit, f"Estimator's model: {what}", getattr(_M, name))
-        d("model_pole_pairs", "parameter", "1", "Estimator's model: pole pairs", _M.pole_pairs, kind=Integer)
-        for name, unit, what in (("R_wheel", "m", "wheel radius"), ("R_roller", "m", "roller radius"),
-                                 ("gear_ratio", "1", "gear ratio"), ("J_motor", "kg.m2", "motor inertia"),
-                                 ("J_wheel", "kg.m2", "wheelset inertia"), ("J_roller", "kg.m2", "roller inertia"),
-                                 ("F_N", "N", "normal force per wheel")):
-            d(f"model_{name}", "parameter", unit, f"Estimator's model: {what}", getattr(_R, name))
-        for name, unit, what in (("G", "Pa", "shear modulus"), ("a", "m", "contact semi-axis a"),
-                                 ("b", "m", "contact semi-axis b"), ("C11", "1", "Kalker coefficient C11")):
-            d(f"model_{name}", "parameter", unit, f"Estimator's model: {what}", getattr(_C, name))
+        """The estimator's model of the plant, ``model_<name>`` (the rig's creep speed floor is
+        the physics' default)."""
+        model = {"prefix": "model_", "about": "Estimator's model"}
+        self._declare_fields(MachineParams(), **model)
+        self._declare_fields(RigParams(), **model)
+        self._declare_fields(ContactParams(), ("G", "a", "b", "C11"), **model)
 
     def _declare_estimator_tuning(self):
         d = self._declare
@@ -129,25 +115,14 @@ class ReadhesionController(FmuShell, Fmi2Slave):
           "sensor model, at least 1e-2", 0.0)
         d("r_speed", "parameter", "rad2/s2", "EKF measurement noise variance of the speed [(rad/s)^2]; 0: from "
           "the sensor model, at least 1e-6", 0.0)
-        d("r_creep_law", "parameter", "N2", "EKF variance of the creep-law pseudo-measurement [N^2]",
-          _E.r_creep_law)
-        d("saturation_gate", "parameter", "1", "Polach epsilon above which the creep law may move mu0",
-          _E.saturation_gate)
-        d("gate_sigmas", "parameter", "1", "Standard deviations of creepage the gate must clear",
-          _E.gate_sigmas)
-        d("mu0_start", "parameter", "1", "Friction the estimator assumes before it has seen slip",
-          _E.mu0_start)
-        d("q_slip", "parameter", "rad2/s2", "Robust EKF: process noise variance of the slip velocity per sample "
-          "[(rad/s)^2]", _O.q_slip)
+        self._declare_fields(_E, ("r_creep_law", "saturation_gate", "gate_sigmas", "mu0_start"))
+        observer = SlipObserverTuning()
+        self._declare_fields(observer, ("q_slip",), about="Robust EKF")
         d("q_momentum", "parameter", "rad2/s2", "Robust EKF: process noise variance of the momentum speed per sample "
-          "[(rad/s)^2]; 0: from the sensor model", 0.0)
-        d("mu0_relax_time", "parameter", "s", "Robust EKF: time constant of the friction estimate's return "
-          "to mu0_start while the contact is not saturated", _O.mu0_relax_time)
-        d("force_share", "parameter", "1", "Robust limit: the optimum creepage is where the creep force "
-          "reaches this share of its peak", _L.force_share)
-        d("creepage_cap", "parameter", "1", "Robust limit: largest optimum creepage", _L.creepage_cap)
-        d("response_samples", "parameter", "1", "Robust limit: time constant of the creepage feedback, "
-          "in samples", _L.response_samples)
+          "[(rad/s)^2]; 0: from the sensor model", 0.0)  # (0 here, not the observer's default)
+        self._declare_fields(observer, ("mu0_relax_time",), about="Robust EKF")
+        self._declare_fields(AdhesionLimitParams(), ("force_share", "creepage_cap", "response_samples"),
+                             about="Robust limit")
 
     def _declare_sensor_model(self):
         d = self._declare
@@ -162,23 +137,17 @@ class ReadhesionController(FmuShell, Fmi2Slave):
     def _start(self):
         if self.method not in (PAPER, ROBUST):
             raise ParameterError(f"parameter method must be {PAPER} (paper) or {ROBUST} (robust), got {self.method!r}")
-        readhesion = ReadhesionParams(reference_speed=self.reference_speed, torque_kp=self.torque_kp,
-                                      torque_ki=self.torque_ki, torque_rate=self.torque_rate,
-                                      sample_time=self.sample_time)
-        model_machine = MachineParams(*(getattr(self, f"model_{n}") for n in
-                                        ("L_m", "L_s", "L_r", "R_s", "R_r", "pole_pairs")))
-        model_rig = RigParams(*(getattr(self, f"model_{n}") for n in
-                                ("R_wheel", "R_roller", "gear_ratio", "J_motor", "J_wheel", "J_roller", "F_N")))
-        model_contact = ContactParams(*(getattr(self, f"model_{n}") for n in ("G", "a", "b", "C11")))
+        readhesion = self._from_fields(ReadhesionParams, sample_time=self.sample_time)
+        model_machine = self._from_fields(MachineParams, "model_")
+        model_rig = self._from_fields(RigParams, "model_")
+        model_contact = self._from_fields(ContactParams, "model_")
         speed = speed_loop(self.sample_time, self.T_max, model_rig.J_total, self.speed_bandwidth, self.K_p, self.K_i)
         self._check_sensor_model()
         r_current = self.r_current or max(self.noise_current**2 + self.quantum_current**2 / 12, 1e-2)
         r_speed = self.r_speed or max(self.noise_speed**2 + self.quantum_speed**2 / 12, 1e-6)
-        tuning = EkfTuning(q=(self.q_current, self.q_current, self.q_flux, self.q_flux, self.q_speed,
-                              self.q_roller, self.q_force, self.q_mu0),
-                           r=(r_current, r_current, r_speed), r_creep_law=self.r_creep_law,
-                           mu0_start=self.mu0_start, saturation_gate=self.saturation_gate,
-                           gate_sigmas=self.gate_sigmas)
+        tuning = self._from_fields(EkfTuning, q=(self.q_current, self.q_current, self.q_flux, self.q_flux,
+                                                 self.q_speed, self.q_roller, self.q_force, self.q_mu0),
+                                   r=(r_current, r_current, r_speed))
         self._speed = SpeedController(speed)
         self._ekf = ExtendedKalmanFilter(model_machine, model_rig, model_contact, tuning)
         self._limit = TorqueLimit(model_rig, model_contact, readhesion)
@@ -191,10 +160,9 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         self._started_filter = False
         self.T_e_limit = speed.T_max
         q_momentum = self.q_momentum or max(self.noise_current**2 * 1e-4, 1e-8)
-        observer = SlipObserverTuning(q_momentum=q_momentum, q_slip=self.q_slip, r_speed=r_speed,
-                                      mu0_start=self.mu0_start, mu0_relax_time=self.mu0_relax_time)
-        limit = AdhesionLimitParams(force_share=self.force_share, creepage_cap=self.creepage_cap,
-                                    response_samples=self.response_samples)
+        observer = self._from_fields(SlipObserverTuning, q_momentum=q_momentum, r_speed=r_speed,
+                                     mu0_start=self.mu0_start)
+        limit = self._from_fields(AdhesionLimitParams)
         self._robust = RobustController(model_machine, model_rig, model_contact, speed, observer, limit)
         self._last_inputs = None
         self._initial_outputs(model_rig)

@@ -19,8 +19,6 @@ from traction_physics.mechanics import RigIntegrator, outputs
 from traction_physics.parameters import ContactParams, PolachCondition, RigParams
 from traction_physics.polach import TABLE1
 
-_R, _C, _DRY = RigParams(), ContactParams(), TABLE1["dry"]
-
 #: Internal step [s], chosen by accuracy against the reference (docs/numerics.md):
 #: at 5e-5 s the creep force is within 2 % of mu0 F_N even where the wheel re-adheres.
 DEFAULT_STEP_SIZE = 5e-5
@@ -37,11 +35,7 @@ class RollerRig(FmuShell, Fmi2Slave):
         d("T_e", "input", "N.m", "Electromagnetic torque of the traction motor (at the end of its step)", 0.0)
         d("T_e_mean", "input", "N.m", "Mean motor torque over the step (torque_profile 1)", 0.0)
         d("T_e_start", "input", "N.m", "Motor torque at the start of the step (torque_profile 1)", 0.0)
-        d("mu0", "input", "1", "Friction coefficient mu0 (eq. 2-10)", _DRY.mu0)
-        d("k_A", "input", "1", "Polach reduction factor in the adhesion area (eq. 2-8)", _DRY.k_A)
-        d("k_S", "input", "1", "Polach reduction factor in the slip area (eq. 2-8)", _DRY.k_S)
-        d("A", "input", "1", "Polach A = mu_inf / mu0 (eq. 2-10, Polach's notation)", _DRY.A)
-        d("B", "input", "s/m", "Polach B, decay of mu with slip velocity (eq. 2-10)", _DRY.B)
+        self._declare_fields(TABLE1["dry"], ("mu0", "k_A", "k_S", "A", "B"), causality="input")
         d("omega_motor", "output", "rad/s", "Motor shaft speed", 0.0)
         d("omega_wheel", "output", "rad/s", "Wheelset speed, omega_motor / i (eq. 2-2)", 0.0)
         d("omega_roller", "output", "rad/s", "Roller speed", 0.0)
@@ -52,19 +46,8 @@ class RollerRig(FmuShell, Fmi2Slave):
         d("creep_force", "output", "N", "Creep force per wheel, positive accelerating the roller (eq. 2-8)", 0.0)
         d("mu", "output", "1", "Traction coefficient (eq. 2-10)", 0.0)
         d("adhesion", "output", "1", "Used adhesion creep_force / F_N", 0.0)
-        d("R_wheel", "parameter", "m", "Wheel radius", _R.R_wheel)
-        d("R_roller", "parameter", "m", "Roller radius", _R.R_roller)
-        d("gear_ratio", "parameter", "1", "Gear ratio i, omega_wheel = omega_motor / i", _R.gear_ratio)
-        d("J_motor", "parameter", "kg.m2", "Motor rotor inertia", _R.J_motor)
-        d("J_wheel", "parameter", "kg.m2", "Wheelset inertia", _R.J_wheel)
-        d("J_roller", "parameter", "kg.m2", "Inertia of both rollers", _R.J_roller)
-        d("F_N", "parameter", "N", "Normal force per wheel", _R.F_N)
-        d("G", "parameter", "Pa", "Shear modulus of wheel and roller", _C.G)
-        d("a", "parameter", "m", "Contact ellipse semi-axis, rolling direction", _C.a)
-        d("b", "parameter", "m", "Contact ellipse semi-axis, lateral", _C.b)
-        d("C11", "parameter", "1", "Kalker's longitudinal creepage coefficient", _C.C11)
-        d("creep_speed_floor", "parameter", "m/s", "Creepage denominator floor (standstill)",
-          _C.creep_speed_floor)
+        self._declare_fields(RigParams())
+        self._declare_fields(ContactParams())
         d("omega_motor_start", "parameter", "rad/s", "Motor speed at the start; the roller starts without slip",
           2.0 * math.pi)
         d("torque_profile", "parameter", "1", "Torque over a step: 0 hold T_e; 1 quadratic through "
@@ -73,11 +56,8 @@ class RollerRig(FmuShell, Fmi2Slave):
           DEFAULT_STEP_SIZE)
 
     def _start(self):
-        self._rig = RigParams(R_wheel=self.R_wheel, R_roller=self.R_roller, gear_ratio=self.gear_ratio,
-                              J_motor=self.J_motor, J_wheel=self.J_wheel, J_roller=self.J_roller,
-                              F_N=self.F_N)
-        self._contact = ContactParams(G=self.G, a=self.a, b=self.b, C11=self.C11,
-                                      creep_speed_floor=self.creep_speed_floor)
+        self._rig = self._from_fields(RigParams)
+        self._contact = self._from_fields(ContactParams)
         if not (self.step_size > 0 and math.isfinite(self.step_size)):
             raise ValueError(f"parameter step_size must be > 0 s, got {self.step_size!r}")
         if self.torque_profile not in (0, 1):

@@ -8,15 +8,13 @@ zero-order-hold solution, so ``sample_time`` is also the internal step.
 """
 import math
 
-from pythonfmu import Boolean, Fmi2Slave, Integer
+from pythonfmu import Boolean, Fmi2Slave
 
 from fmu_support import FmuShell, SampleClock
 from traction_physics import machine
 from traction_physics.clarke import alpha_beta_to_abc
 from traction_physics.foc import FieldOrientedControl
 from traction_physics.parameters import FocParams, MachineParams
-
-_M, _F = MachineParams(), FocParams()
 
 
 class TractionMotor(FmuShell, Fmi2Slave):
@@ -45,27 +43,14 @@ class TractionMotor(FmuShell, Fmi2Slave):
         d("T_e_start", "output", "N.m", "Electromagnetic torque at the start of the last communication step",
           0.0)
         d("psi_r", "output", "Wb", "True rotor flux magnitude", 0.0)
-        d("L_m", "parameter", "H", "Magnetising inductance", _M.L_m)
-        d("L_s", "parameter", "H", "Stator inductance", _M.L_s)
-        d("L_r", "parameter", "H", "Rotor inductance", _M.L_r)
-        d("R_s", "parameter", "Ohm", "Stator resistance", _M.R_s)
-        d("R_r", "parameter", "Ohm", "Rotor resistance", _M.R_r)
-        d("pole_pairs", "parameter", "1", "Number of pole pairs n_p", _M.pole_pairs, kind=Integer)
-        d("psi_r_ref", "parameter", "Wb", "Rotor flux command psi_r*", _F.psi_r_ref)
-        d("current_bandwidth", "parameter", "rad/s", "Closed-loop bandwidth of the current regulators",
-          _F.current_bandwidth)
-        d("sample_time", "parameter", "s", "Current-control sample time, also the internal step",
-          _F.sample_time)
-        d("U_max", "parameter", "V", "Inverter voltage limit (peak phase)", _F.U_max)
-        d("I_max", "parameter", "A", "Stator current limit (peak phase)", _F.I_max)
+        self._declare_fields(MachineParams())
+        self._declare_fields(FocParams())
         d("magnetised", "parameter", "1", "Start with the rotor flux at psi_r* (else from zero flux)",
           True, kind=Boolean)
 
     def _start(self):
-        params = MachineParams(L_m=self.L_m, L_s=self.L_s, L_r=self.L_r, R_s=self.R_s,
-                               R_r=self.R_r, pole_pairs=self.pole_pairs)
-        foc_params = FocParams(psi_r_ref=self.psi_r_ref, current_bandwidth=self.current_bandwidth,
-                               sample_time=self.sample_time, U_max=self.U_max, I_max=self.I_max)
+        params = self._from_fields(MachineParams)
+        foc_params = self._from_fields(FocParams)
         self._k = machine.MachineCoefficients.of(params)
         self._foc = FieldOrientedControl(params, foc_params)
         self._clock = SampleClock(self._start_time, foc_params.sample_time)

@@ -13,6 +13,7 @@ from, and it is written into the modelDescription's ``version``.
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
@@ -65,6 +66,11 @@ _CAUSALITY = {
 }
 
 
+#: The FMI type of a dataclass field by its annotation (the physics modules use
+#: ``from __future__ import annotations``, so an annotation is its text)
+_FIELD_KINDS = {"int": Integer, "bool": Boolean}
+
+
 class StepFailure(ArithmeticError):
     """A step could not be completed; the message names the variable and the time."""
 
@@ -112,6 +118,7 @@ class FmuShell:
         self._initialised = self._terminated = False  # past fmi2ExitInitializationMode, fmi2Terminate
         # the inputs' and outputs' values as one tuple, made at exit of initialisation
         self._input_values = self._output_values = _values_getter(())
+        self._field_names: dict = {}  # (dataclass, prefix) -> the names _declare_fields declared
 
     def _declare(self, name: str, causality: str, unit: str, description: str, start,
                  kind=Real, tunable: bool = False) -> None:
@@ -134,6 +141,35 @@ class FmuShell:
             self._outputs.append(name)
         elif causality == "input":
             self._inputs.append(name)
+
+    def _declare_fields(self, values, names=None, prefix: str = "", about: str = "",
+                        causality: str = "parameter") -> None:
+        """Declare fields of the dataclass instance ``values`` (all, or ``names`` in that
+        order) as variables ``prefix + name``, starting at their values in ``values``, with
+        the unit and description of the field's metadata (``traction_physics.parameters.param``);
+        the causality is ``causality``, the FMI type the field's (Integer for ``int``).
+
+        ``about``: the description is "<about>: <short>", the field's ``short`` phrase (or its
+        description with a lower-case first letter). ``_from_fields`` builds the dataclass back.
+        """
+        by_name = {f.name: f for f in fields(values)}
+        names = tuple(by_name) if names is None else tuple(names)
+        for name in names:
+            meta = by_name[name].metadata
+            description = meta["description"]
+            if about:
+                short = meta.get("short") or description[:1].lower() + description[1:]
+                description = f"{about}: {short}"
+            self._declare(prefix + name, causality, meta["unit"], description, getattr(values, name),
+                          kind=_FIELD_KINDS.get(by_name[name].type, Real))
+        key = (type(values), prefix)
+        self._field_names[key] = self._field_names.get(key, ()) + names  # (in several calls, in any order)
+
+    def _from_fields(self, cls, prefix: str = "", **given):
+        """The dataclass ``cls`` from the variables ``_declare_fields`` declared for it (with
+        ``prefix``), and the other fields ``given`` (the rest at their defaults)."""
+        names = self._field_names[(cls, prefix)]
+        return cls(**{name: getattr(self, prefix + name) for name in names}, **given)
 
     # ---- get and set: pythonfmu's, with the names looked up once per list of vrs --
     # pythonfmu calls a lambda per variable and checks its type on every call; a host

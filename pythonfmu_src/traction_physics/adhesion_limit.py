@@ -40,7 +40,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .parameters import ContactParams, ParameterError, RigParams
+from .parameters import ContactParams, ParameterError, RigParams, param
 from .polach import TABLE1, FrictionInterpolation, polach_force
 
 #: why the torque is limited (the controller FMU's ``limit_reason``)
@@ -55,9 +55,10 @@ class AdhesionLimitParams:
     remembered limit grows by probe_growth a sample while it holds the command and the
     creepage stays below probe_share of gamma*."""
 
-    force_share: float = 0.97
-    creepage_cap: float = 0.03
-    response_samples: float = 2.0
+    force_share: float = param(0.97, unit="1", description="The optimum creepage is where the creep force "
+                               "reaches this share of its peak")
+    creepage_cap: float = param(0.03, unit="1", description="Largest optimum creepage")
+    response_samples: float = param(2.0, unit="1", description="Time constant of the creepage feedback, in samples")
     probe_share: float = 0.5
     probe_growth: float = 3.0
 

@@ -45,7 +45,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import machine
-from .parameters import ContactParams, MachineParams, ParameterError, PolachCondition, RigParams
+from .parameters import ContactParams, MachineParams, ParameterError, PolachCondition, RigParams, param
 from .polach import TABLE1, CreepLaw, FrictionInterpolation, traction_coefficient
 
 STATE = ("i_alpha", "i_beta", "psi_alpha", "psi_beta", "omega_motor", "omega_roller",
@@ -83,13 +83,14 @@ class EkfTuning:
 
     q: tuple = (1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 10.0, 1e-4)
     r: tuple = (1e-2, 1e-2, 1e-6)
-    r_creep_law: float = 1e4
+    r_creep_law: float = param(1e4, unit="N2", description="EKF variance of the creep-law pseudo-measurement [N^2]")
     p0: tuple = (1e-2, 1e-2, 1e-2, 1e-2, 1e-4, 1e-4, 1e2, 1e-2)
-    mu0_start: float = 0.55
+    mu0_start: float = param(0.55, unit="1", description="Friction the estimator assumes before it has seen slip")
     mu0_range: tuple = (0.01, 1.0)
     mu0_variance_max: float = 0.25
-    saturation_gate: float = 3.0
-    gate_sigmas: float = 1.0
+    saturation_gate: float = param(3.0, unit="1",
+                                   description="Polach epsilon above which the creep law may move mu0")
+    gate_sigmas: float = param(1.0, unit="1", description="Standard deviations of creepage the gate must clear")
     innovation_gate: float = 25.0
 
     def __post_init__(self):

@@ -6,15 +6,31 @@ The dataclasses are frozen: a parameter set is a value, not a mutable object.
 Derived quantities are properties, so they can never disagree with the inputs.
 
 All units are SI: H, ohm, m, kg.m^2, N, Pa, rad/s, s, V, A.
+
+A field an FMU exposes carries its FMU unit and description (``param``): the FMU
+shells declare their parameters from these fields (fmu_support, docs/fmus.md).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import MISSING, dataclass, field, fields
 
 
 class ParameterError(ValueError):
     """A parameter has a value that makes no physical sense."""
+
+
+def param(default=MISSING, *, unit: str, description: str, short: str | None = None):
+    """A dataclass field with the unit and description an FMU declares it with.
+
+    ``short``: the noun phrase an FMU uses after a prefix of its own (the controller's
+    "Estimator's model: wheel radius"); by default ``description`` with a lower-case
+    first letter.
+    """
+    metadata = {"unit": unit, "description": description}
+    if short is not None:
+        metadata["short"] = short
+    return field(default=default, metadata=metadata)
 
 
 def _check(obj, name: str, ok: bool, expected: str) -> None:
@@ -49,12 +65,12 @@ class MachineParams:
     pole_pairs [1]: the paper's n_p is not given; two pole pairs (docs).
     """
 
-    L_m: float = 0.361
-    L_s: float = 0.362
-    L_r: float = 0.362
-    R_s: float = 3.2
-    R_r: float = 2.2
-    pole_pairs: int = 2
+    L_m: float = param(0.361, unit="H", description="Magnetising inductance")
+    L_s: float = param(0.362, unit="H", description="Stator inductance")
+    L_r: float = param(0.362, unit="H", description="Rotor inductance")
+    R_s: float = param(3.2, unit="Ohm", description="Stator resistance")
+    R_r: float = param(2.2, unit="Ohm", description="Rotor resistance")
+    pole_pairs: int = param(2, unit="1", description="Number of pole pairs n_p", short="pole pairs")
 
     def __post_init__(self):
         _check_finite(self)
@@ -93,13 +109,14 @@ class RigParams:
     both rollers); F_N [N] normal force on each wheel.
     """
 
-    R_wheel: float = 0.1
-    R_roller: float = 0.2
-    gear_ratio: float = 3.0
-    J_motor: float = 0.015
-    J_wheel: float = 0.895
-    J_roller: float = 0.895
-    F_N: float = 5000.0
+    R_wheel: float = param(0.1, unit="m", description="Wheel radius")
+    R_roller: float = param(0.2, unit="m", description="Roller radius")
+    gear_ratio: float = param(3.0, unit="1", description="Gear ratio i, omega_wheel = omega_motor / i",
+                              short="gear ratio")
+    J_motor: float = param(0.015, unit="kg.m2", description="Motor rotor inertia", short="motor inertia")
+    J_wheel: float = param(0.895, unit="kg.m2", description="Wheelset inertia")
+    J_roller: float = param(0.895, unit="kg.m2", description="Inertia of both rollers", short="roller inertia")
+    F_N: float = param(5000.0, unit="N", description="Normal force per wheel")
 
     def __post_init__(self):
         _check_finite(self)
@@ -136,11 +153,14 @@ class ContactParams:
     speed below which the creepage denominator is held (standstill regularisation).
     """
 
-    G: float = 8.08e10
-    a: float = 1.3e-3
-    b: float = 1.2e-3
-    C11: float = 4.37
-    creep_speed_floor: float = 0.01
+    G: float = param(8.08e10, unit="Pa", description="Shear modulus of wheel and roller", short="shear modulus")
+    a: float = param(1.3e-3, unit="m", description="Contact ellipse semi-axis, rolling direction",
+                     short="contact semi-axis a")
+    b: float = param(1.2e-3, unit="m", description="Contact ellipse semi-axis, lateral",
+                     short="contact semi-axis b")
+    C11: float = param(4.37, unit="1", description="Kalker's longitudinal creepage coefficient",
+                       short="Kalker coefficient C11")
+    creep_speed_floor: float = param(0.01, unit="m/s", description="Creepage denominator floor (standstill)")
 
     def __post_init__(self):
         _check_finite(self)
@@ -160,11 +180,11 @@ class PolachCondition:
     k_A, k_S reduction factors in the adhesion and slip areas (eq. 2-8).
     """
 
-    mu0: float
-    A: float
-    B: float
-    k_A: float = 1.0
-    k_S: float = 0.4
+    mu0: float = param(unit="1", description="Friction coefficient mu0 (eq. 2-10)")
+    A: float = param(unit="1", description="Polach A = mu_inf / mu0 (eq. 2-10, Polach's notation)")
+    B: float = param(unit="s/m", description="Polach B, decay of mu with slip velocity (eq. 2-10)")
+    k_A: float = param(1.0, unit="1", description="Polach reduction factor in the adhesion area (eq. 2-8)")
+    k_S: float = param(0.4, unit="1", description="Polach reduction factor in the slip area (eq. 2-8)")
 
     def __post_init__(self):
         _check_finite(self)
@@ -184,11 +204,12 @@ class FocParams:
     I_max [A] stator current limit (peak phase).
     """
 
-    psi_r_ref: float = 5.0
-    current_bandwidth: float = 2 * math.pi * 1500.0
-    sample_time: float = 5e-5
-    U_max: float = 750.0 / math.sqrt(3.0)
-    I_max: float = 80.0
+    psi_r_ref: float = param(5.0, unit="Wb", description="Rotor flux command psi_r*")
+    current_bandwidth: float = param(2 * math.pi * 1500.0, unit="rad/s",
+                                     description="Closed-loop bandwidth of the current regulators")
+    sample_time: float = param(5e-5, unit="s", description="Current-control sample time, also the internal step")
+    U_max: float = param(750.0 / math.sqrt(3.0), unit="V", description="Inverter voltage limit (peak phase)")
+    I_max: float = param(80.0, unit="A", description="Stator current limit (peak phase)")
 
     def __post_init__(self):
         _check_finite(self)

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .parameters import ContactParams, ParameterError, RigParams
+from .parameters import ContactParams, ParameterError, RigParams, param
 from .polach import TABLE1, CreepLaw, FrictionInterpolation, optimum_creepage
 
 
@@ -33,10 +33,11 @@ class ReadhesionParams:
     once), so that the estimator sees a slip begin before the torque has run far
     past what the rail carries; 0 (default): no ramp; sample_time [s]."""
 
-    reference_speed: float = 10.0
-    torque_kp: float = 0.0
-    torque_ki: float = 20.0
-    torque_rate: float = 0.0
+    reference_speed: float = param(10.0, unit="m/s", description="Speed at which the optimum creepage is read (Fig. 2)")
+    torque_kp: float = param(0.0, unit="1", description="Proportional gain of the torque PI (Fig. 9)")
+    torque_ki: float = param(20.0, unit="1/s", description="Integral gain of the torque PI (Fig. 9)")
+    torque_rate: float = param(0.0, unit="N.m/s", description="Largest rise rate of the torque command's magnitude "
+                               "(0: no ramp)")
     sample_time: float = 1e-4
 
     def __post_init__(self):

@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .parameters import ContactParams, ParameterError, PolachCondition, RigParams
+from .parameters import ContactParams, ParameterError, PolachCondition, RigParams, param
 from .polach import TABLE1, CreepLaw, FrictionInterpolation
 
 STATE = ("omega_c", "slip", "mu0")
@@ -103,13 +103,15 @@ class SlipObserverTuning:
 
     q_momentum: float = 1e-8
     momentum_error: float = 0.0
-    q_slip: float = 1e-6
+    q_slip: float = param(1e-6, unit="rad2/s2",
+                          description="Process noise variance of the slip velocity per sample [(rad/s)^2]")
     q_mu0: float = 1e-6
     r_speed: float = 1e-6
     mu0_start: float = 0.55
     mu0_std: float = 0.2
     mu0_range: tuple = (0.01, 1.0)
-    mu0_relax_time: float = 0.02
+    mu0_relax_time: float = param(0.02, unit="s", description="Time constant of the friction estimate's return "
+                                  "to mu0_start while the contact is not saturated")
     mu0_hold: float = 0.02
     idle_torque: float = 10.0
     driven_share: float = 0.5
