@@ -249,9 +249,8 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         T_limit, _, self.creepage_opt = self._limit.limit(est.mu, est.mu0, est.creepage,
                                                           est.creep_force)  # eq. 4-1, 4-2
         self.T_e_limit = min(T_limit, self.T_max)
-        unlimited = speed.unlimited(self.omega_ref, omega)
         command = speed.sample(self.omega_ref, omega, limit=self.T_e_limit)  # command saturator
-        self.readhesion_active = bool(abs(unlimited) > self.T_e_limit)
+        self.readhesion_active = bool(abs(speed.unlimited) > self.T_e_limit)
         return self._trim.sample(command, est.T_e, self.T_e_limit)
 
     # ---- FMU state ------------------------------------------------------------------

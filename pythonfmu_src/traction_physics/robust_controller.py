@@ -101,9 +101,8 @@ class RobustController:
         if not enabled:  # plain field-oriented control: the estimates run, nothing limits
             command = self.speed.sample(omega_ref, omega_motor)
             return Decision(command, torque, est, _unlimited(limit, self.T_max), False)
-        unlimited = self.speed.unlimited(omega_ref, omega_motor)
         command = self.speed.sample(omega_ref, omega_motor, limit=(limit.negative, limit.positive))
-        self.limited = command != unlimited
+        self.limited = command != self.speed.unlimited
         if fresh:  # the learnt inertia is in the scale's torque units: it moves with it
             # held at the adhesion limit only: at the drive's own limit the machine may
             # give less than the command (its voltage at speed), which is not a scale

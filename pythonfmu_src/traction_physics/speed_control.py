@@ -16,6 +16,8 @@ class SpeedController:
     def __init__(self, params: SpeedLoopParams):
         self.params = params
         self.integ = 0.0
+        #: the command the last sample would have given without any limit [N.m]
+        self.unlimited = 0.0
 
     def get_state(self) -> tuple[float, ...]:
         return (self.integ,)
@@ -23,16 +25,13 @@ class SpeedController:
     def set_state(self, state) -> None:
         (self.integ,) = (float(x) for x in state)
 
-    def unlimited(self, omega_ref: float, omega_motor: float) -> float:
-        """The command this sample would give without any limit [N.m]."""
-        return self.params.K_p * (omega_ref - omega_motor) + self.integ
-
     def sample(self, omega_ref: float, omega_motor: float, limit=None) -> float:
         """One sample: speed command and measured motor speed [rad/s] -> T_e* [N.m].
 
         ``limit`` [N.m], if given, replaces T_max for this sample (the re-adhesion
         controller's command saturator): one magnitude, or (braking, driving)
-        magnitudes; the anti-windup works against it.
+        magnitudes; the anti-windup works against it. ``unlimited`` is then the
+        command before the limit.
         """
         p = self.params
         if limit is None:
@@ -42,7 +41,7 @@ class SpeedController:
         else:
             low, high = -limit, limit
         error = omega_ref - omega_motor
-        unlimited = p.K_p * error + self.integ
+        self.unlimited = unlimited = p.K_p * error + self.integ
         limited = max(low, min(high, unlimited))
         self.integ += p.K_i * p.sample_time * (error + (limited - unlimited) / p.K_p)
         return limited
