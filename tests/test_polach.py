@@ -4,9 +4,8 @@ import math
 import pytest
 
 from traction_physics.parameters import ContactParams, ParameterError, PolachCondition
-from traction_physics.polach import (TABLE1, TABLE1_LITERAL, CreepLaw, creep_force,
-                                     creep_force_and_slopes, creepage, optimum_creepage, polach_force,
-                                     table1, traction_coefficient)
+from traction_physics.polach import (TABLE1, TABLE1_LITERAL, CreepLaw, creep_force, creepage,
+                                     optimum_creepage, polach_force, table1, traction_coefficient)
 
 CONTACT = ContactParams()
 F_N = 5000.0
@@ -89,13 +88,11 @@ def test_small_creepage_stiffness_is_kalker_linear_theory():
 @pytest.mark.parametrize("dv, V", [(-0.02, 0.2), (0.003, 0.25), (-1e-5, 0.2), (0.05, -0.3),
                                    (-0.001, 0.004)])
 def test_force_slopes_match_finite_differences(dv, V):
-    cond = TABLE1["low"]
-    F, s_dv, s_V = creep_force_and_slopes(cond, CONTACT, F_N, dv, V)
+    law, cond = CreepLaw(CONTACT, F_N), TABLE1["low"]
+    F, s_dv, s_V, _ = law.partials(cond, dv, V)
     h = 1e-8
-    num_dv = (creep_force_and_slopes(cond, CONTACT, F_N, dv + h, V)[0]
-              - creep_force_and_slopes(cond, CONTACT, F_N, dv - h, V)[0]) / (2 * h)
-    num_V = (creep_force_and_slopes(cond, CONTACT, F_N, dv, V + h)[0]
-             - creep_force_and_slopes(cond, CONTACT, F_N, dv, V - h)[0]) / (2 * h)
+    num_dv = (law.partials(cond, dv + h, V)[0] - law.partials(cond, dv - h, V)[0]) / (2 * h)
+    num_V = (law.partials(cond, dv, V + h)[0] - law.partials(cond, dv, V - h)[0]) / (2 * h)
     assert s_dv == pytest.approx(num_dv, rel=1e-5, abs=1e-3)
     assert s_V == pytest.approx(num_V, rel=1e-5, abs=1e-3)
     assert F == pytest.approx(creep_force(cond, CONTACT, F_N, V + dv / 2, V - dv / 2))

@@ -66,13 +66,6 @@ def _shape(cond: PolachCondition, eps: float) -> float:
     return ka_eps / (1.0 + ka_eps * ka_eps) + math.atan(cond.k_S * eps)
 
 
-def _shape_slope(cond: PolachCondition, eps: float) -> float:
-    """d/d(eps) of the bracket of eq. 2-8."""
-    ka_eps2 = (cond.k_A * eps) ** 2
-    ks_eps2 = (cond.k_S * eps) ** 2
-    return cond.k_A * (1.0 - ka_eps2) / (1.0 + ka_eps2) ** 2 + cond.k_S / (1.0 + ks_eps2)
-
-
 def polach_force(cond: PolachCondition, contact: ContactParams, F_N: float,
                  gamma: float, V: float) -> float:
     """Polach's creep force magnitude-with-sign of gamma, eq. 2-8 and 2-9 [N].
@@ -90,18 +83,6 @@ def creep_force(cond: PolachCondition, contact: ContactParams, F_N: float,
     V = 0.5 * (v_roller + v_wheel)
     gamma = creepage(v_roller, v_wheel, contact.creep_speed_floor)
     return -polach_force(cond, contact, F_N, gamma, max(abs(V), contact.creep_speed_floor))
-
-
-def creep_force_and_slopes(cond: PolachCondition, contact: ContactParams, F_N: float,
-                           dv: float, V: float) -> tuple[float, float, float]:
-    """Creep force F on the roller with dF/d(dv) at fixed V and dF/dV at fixed dv.
-
-    dv = v_roller - v_wheel [m/s], V the mean surface speed of eq. 2-11 [m/s];
-    below ``creep_speed_floor`` |V| is held at the floor (and dF/dV = 0).
-    ``CreepLaw.partials`` for one call; callers that ask every step keep a CreepLaw.
-    """
-    force, slope_dv, slope_V, _ = CreepLaw(contact, F_N).partials(cond, dv, V)
-    return force, slope_dv, slope_V
 
 
 class CreepLaw:
@@ -123,7 +104,7 @@ class CreepLaw:
 
         dv = v_roller - v_wheel [m/s], V the mean surface speed of eq. 2-11 [m/s]; below
         the creep speed floor |V| is held at the floor (and dF/dV = 0). The bracket of
-        eq. 2-8 and its slope in eps are written out here (``_shape``, ``_shape_slope``).
+        eq. 2-8 and its slope in eps are written out here (the bracket alone: ``_shape``).
         """
         floor = self.speed_floor
         V_eff = max(abs(V), floor)

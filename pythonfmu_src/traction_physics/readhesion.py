@@ -58,7 +58,6 @@ class TorqueLimit:
 
     def __init__(self, rig: RigParams, contact: ContactParams, params: ReadhesionParams,
                  table: dict = TABLE1):
-        self.rig, self.contact, self.table = rig, contact, table
         self._friction = FrictionInterpolation(table)
         self._law = CreepLaw(contact, rig.F_N)
         points = sorted((c.mu0, optimum_creepage(c, contact, rig.F_N, params.reference_speed)[0])
@@ -101,8 +100,6 @@ class TorqueLimit:
 class TorqueTrim:
     """The smoothing of Fig. 9: the PI on the error between the limited command and the
     estimated torque, then a ramp on the rise of the command's magnitude."""
-
-    STATE = ("integ", "last")
 
     def __init__(self, params: ReadhesionParams):
         self.params = params

@@ -11,19 +11,11 @@ class SpeedController:
     the integrator tracks the value that keeps the output at the limit.
     """
 
-    STATE = ("integ",)
-
     def __init__(self, params: SpeedLoopParams):
         self.params = params
         self.integ = 0.0
         #: the command the last sample would have given without any limit [N.m]
         self.unlimited = 0.0
-
-    def get_state(self) -> tuple[float, ...]:
-        return (self.integ,)
-
-    def set_state(self, state) -> None:
-        (self.integ,) = (float(x) for x in state)
 
     def sample(self, omega_ref: float, omega_motor: float, limit=None) -> float:
         """One sample: speed command and measured motor speed [rad/s] -> T_e* [N.m].
