@@ -65,24 +65,86 @@ def test_optimum_moves_to_large_creepage_at_rig_speed():
     assert 0.10 <= gamma_opt <= 0.40
 
 
-def test_literal_reading_swaps_A_and_B():
-    for name in TABLE1:
-        assert TABLE1_LITERAL[name].A == pytest.approx(
-            {"dry": 0.6, "wet": 0.2, "low": 0.2, "very_low": 0.1}[name])
-        assert TABLE1_LITERAL[name].B == 0.4
-        assert TABLE1[name].A == 0.4
-        assert TABLE1[name].B == TABLE1_LITERAL[name].A
-    assert table1("low", "literal") is TABLE1_LITERAL["low"]
+#: Zhao & Liang, Table 1 ("Parameters of Polach model under different friction
+#: coefficients"), copied from the paper: k_A, k_S, mu0, "B", "D" per condition.
+PAPER_TABLE1 = {
+    "dry": dict(k_A=1.00, k_S=0.40, mu0=0.55, B=0.40, D=0.60),
+    "wet": dict(k_A=1.00, k_S=0.40, mu0=0.30, B=0.40, D=0.20),
+    "low": dict(k_A=1.00, k_S=0.40, mu0=0.06, B=0.40, D=0.20),
+    "very_low": dict(k_A=1.00, k_S=0.40, mu0=0.03, B=0.40, D=0.10),
+}
 
 
-def test_small_creepage_stiffness_is_kalker_linear_theory():
-    # dF/dgamma at 0 = (k_A + k_S) k_c (2/pi) / ... = G a b C11 pi/4 (k_A+k_S) 2/pi
-    cond = TABLE1["dry"]
+@pytest.mark.parametrize("name", sorted(PAPER_TABLE1))
+def test_both_readings_of_table_1_are_the_papers_numbers(name):
+    """Eq. 2-10 as printed, mu = mu0 ((1 - D) exp(-B gamma V) + D): the literal reading takes
+    A = D and B = B; Polach's (Wear 2005, his A = mu_inf / mu0 = 0.4) swaps them."""
+    row = PAPER_TABLE1[name]
+    literal, polach = TABLE1_LITERAL[name], TABLE1[name]
+    for cond in (literal, polach):
+        assert (cond.mu0, cond.k_A, cond.k_S) == (row["mu0"], row["k_A"], row["k_S"])
+    assert (literal.A, literal.B) == (row["D"], row["B"])
+    assert (polach.A, polach.B) == (row["B"], row["D"])
+    assert table1(name, "literal") is literal and table1(name) is polach
+
+
+@pytest.mark.parametrize("name", sorted(TABLE1))
+def test_traction_coefficient_falls_from_mu0_at_no_slip_to_A_mu0_at_large_slip(name):
+    """Eq. 2-10: mu(w=0) = mu0, mu -> A mu0 as w -> infinity, falling monotonically, even in w."""
+    cond = TABLE1[name]
+    assert traction_coefficient(cond, 0.0) == pytest.approx(cond.mu0, rel=1e-15)
+    assert traction_coefficient(cond, 1e3) == pytest.approx(cond.A * cond.mu0, rel=1e-12)
+    speeds = [0.0, 0.1, 1.0, 5.0, 20.0]
+    values = [traction_coefficient(cond, w) for w in speeds]
+    assert all(a > b for a, b in zip(values, values[1:]))
+    assert traction_coefficient(cond, -3.0) == traction_coefficient(cond, 3.0)
+
+
+def test_creep_force_is_odd_in_creepage_and_creepage_antisymmetric():
+    cond = TABLE1["wet"]
+    for gamma in (1e-4, 0.01, 0.2):
+        assert polach_force(cond, CONTACT, F_N, -gamma, 10.0) == -polach_force(cond, CONTACT, F_N, gamma, 10.0)
+    assert creepage(0.3, 0.2) == -creepage(0.2, 0.3)
+    assert creepage(0.25, 0.25) == 0.0
+    assert creep_force(cond, CONTACT, F_N, 0.25, 0.25) == 0.0
+
+
+@pytest.mark.parametrize("name", sorted(TABLE1))
+def test_optimum_creepage_is_where_the_force_curve_is_flat(name):
+    """The peak of eq. 2-8 with eq. 2-10 at 10 m/s: dF/dgamma = 0 there, checked by central
+    differences of the force itself (not the optimiser), to the optimiser's tolerance."""
+    cond = TABLE1[name]
+    gamma_opt, F_max = optimum_creepage(cond, CONTACT, F_N, 10.0)
+    h = 1e-4 * gamma_opt
+    slope = (polach_force(cond, CONTACT, F_N, gamma_opt + h, 10.0)
+             - polach_force(cond, CONTACT, F_N, gamma_opt - h, 10.0)) / (2 * h)
+    initial_slope = polach_force(cond, CONTACT, F_N, 1e-9, 10.0) / 1e-9
+    assert abs(slope) < 1e-5 * initial_slope
+    # the peak lies below the friction limit mu0 F_N and above the sliding one A mu0 F_N
+    assert cond.A * cond.mu0 * F_N < F_max < cond.mu0 * F_N
+
+
+def test_without_falling_friction_the_curve_has_no_peak():
+    """B = 0: mu = mu0 whatever the slip, and eq. 2-8 rises monotonically to mu0 F_N (the
+    bracket's slope k_A (1 - k_A^2 e^2) / (1 + k_A^2 e^2)^2 + k_S / (1 + k_S^2 e^2) > 0 for
+    k_S <= k_A), so the optimum is the end of the search range."""
+    cond = PolachCondition(mu0=0.3, A=0.4, B=0.0)
+    gamma_opt, F_end = optimum_creepage(cond, CONTACT, F_N, 10.0, gamma_max=0.5)
+    assert gamma_opt == 0.5
+    assert F_end < cond.mu0 * F_N
+    assert F_end == pytest.approx(cond.mu0 * F_N, rel=0.05)
+
+
+@pytest.mark.parametrize("name", sorted(TABLE1))
+def test_small_creepage_stiffness_is_kalker_linear_theory(name):
+    """Eq. 2-8 for small eps: F = (2 F_N mu / pi)(k_A + k_S) eps, with eps of eq. 2-9,
+    eps = G pi a b C11 gamma / (4 F_N mu): dF/dgamma(0) = (k_A + k_S) G a b C11 / 2,
+    the same whatever the friction (Kalker's linear theory, reduced by Polach's k_A, k_S)."""
+    cond = TABLE1[name]
     gamma = 1e-7
     slope = polach_force(cond, CONTACT, F_N, gamma, 10.0) / gamma
-    expected = 2 / math.pi * (cond.k_A + cond.k_S) * CONTACT.stiffness
-    assert slope == pytest.approx(expected, rel=1e-5)
-    assert expected == pytest.approx(3.86e5, rel=0.01)  # the measured value of the design notes
+    c = CONTACT
+    assert slope == pytest.approx((cond.k_A + cond.k_S) * c.G * c.a * c.b * c.C11 / 2, rel=1e-5)
 
 
 @pytest.mark.parametrize("dv, V", [(-0.02, 0.2), (0.003, 0.25), (-1e-5, 0.2), (0.05, -0.3),
