@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .parameters import ContactParams, ParameterError, RigParams
+from .parameters import ContactParams, ParameterError, RigParams, param
 from .polach import TABLE1, CreepLaw, FrictionInterpolation, optimum_creepage
 
 
@@ -33,10 +33,11 @@ class ReadhesionParams:
     once), so that the estimator sees a slip begin before the torque has run far
     past what the rail carries; 0 (default): no ramp; sample_time [s]."""
 
-    reference_speed: float = 10.0
-    torque_kp: float = 0.0
-    torque_ki: float = 20.0
-    torque_rate: float = 0.0
+    reference_speed: float = param(10.0, unit="m/s", description="Speed at which the optimum creepage is read (Fig. 2)")
+    torque_kp: float = param(0.0, unit="1", description="Proportional gain of the torque PI (Fig. 9)")
+    torque_ki: float = param(20.0, unit="1/s", description="Integral gain of the torque PI (Fig. 9)")
+    torque_rate: float = param(0.0, unit="N.m/s", description="Largest rise rate of the torque command's magnitude "
+                               "(0: no ramp)")
     sample_time: float = 1e-4
 
     def __post_init__(self):
@@ -57,7 +58,6 @@ class TorqueLimit:
 
     def __init__(self, rig: RigParams, contact: ContactParams, params: ReadhesionParams,
                  table: dict = TABLE1):
-        self.rig, self.contact, self.table = rig, contact, table
         self._friction = FrictionInterpolation(table)
         self._law = CreepLaw(contact, rig.F_N)
         points = sorted((c.mu0, optimum_creepage(c, contact, rig.F_N, params.reference_speed)[0])
@@ -100,8 +100,6 @@ class TorqueLimit:
 class TorqueTrim:
     """The smoothing of Fig. 9: the PI on the error between the limited command and the
     estimated torque, then a ramp on the rise of the command's magnitude."""
-
-    STATE = ("integ", "last")
 
     def __init__(self, params: ReadhesionParams):
         self.params = params
