@@ -300,7 +300,7 @@ def main() -> None:
     unknown = [e for e in engines if e not in ENGINES]
     if unknown or "ours" not in engines:
         parser.error(f"--engines: expected 'ours' and any of {', '.join(ENGINES)}, got {args.engines!r}")
-    from cosim.scenario.resolve import load_scenario
+    from cosim.scenario.load import load_scenario
 
     from cosim.scenario.model import Overrides
 

@@ -31,7 +31,7 @@ from cosim.analysis.compare import Tolerances, compare_files
 from cosim.errors import CosimError
 from cosim.master.run import run_scenario
 from cosim.scenario.model import Overrides, Scenario
-from cosim.scenario.resolve import load_scenario
+from cosim.scenario.load import load_scenario
 from engines import EngineError
 from scenario_copy import retarget
 

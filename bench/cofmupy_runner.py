@@ -30,7 +30,7 @@ from typing import Optional
 
 from cosim.scenario import signals
 from cosim.scenario.model import NS, Overrides, Scenario
-from cosim.scenario.resolve import load_scenario
+from cosim.scenario.load import load_scenario
 from cosim.scenario.schedules import TIME_TOLERANCE
 from cofmupy_env import ensure_venv
 from engines import EngineError, command_line, last_line

@@ -36,7 +36,7 @@ def replay(scenario_path: Path, csv: Path, instance: str = "controller") -> dict
     """{"median_us", "mean_us", "p90_us", "steps", "max_torque_difference"} of one replay."""
     from fmpy import extract
 
-    from cosim.scenario.resolve import load_scenario
+    from cosim.scenario.load import load_scenario
     from cosim.master.simulator import Simulator
 
     scenario = load_scenario(scenario_path)

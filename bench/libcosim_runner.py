@@ -24,7 +24,7 @@ from cosim.interop.libcosim_logs import read_libcosim_logs
 from cosim.analysis.csvio import write_csv_atomically
 from cosim.interop.export import export_osp
 from cosim.scenario.model import NS, Overrides
-from cosim.scenario.resolve import load_scenario
+from cosim.scenario.load import load_scenario
 from engines import EngineError, Stopwatch, command_line, package_versions, result
 from scenario_copy import retarget
 
