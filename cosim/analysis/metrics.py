@@ -148,10 +148,6 @@ def phase_of(frame: pd.DataFrame, time: float):
     return None
 
 
-def fmt_percent(value: float) -> str:
-    return "n/a" if value is None or math.isnan(value) else f"{100 * value:.2f} %"
-
-
 # ---- robustness criteria (docs/robustness.md) ------------------------------------------
 # Each criterion of the robustness campaign is one function of a result table (the criteria
 # that compare a run with control against the same case without call it on each); each returns

@@ -200,7 +200,7 @@ class Execution:
         return row
 
     # ---- the loop ---------------------------------------------------------------
-    def run(self, observers: list, timeout: Optional[float] = None,
+    def run(self, observers: list[Observer], timeout: Optional[float] = None,
             progress_every: int = 1000, stop=None) -> RunStatus:
         """Step to the stop time, emitting rows on the output grid; end early on an FMU error,
         a non-finite output, the wall-clock ``timeout`` or a signal recorded in ``stop.received``

@@ -38,14 +38,13 @@ _CONTROL, _STEP = 1.0, 2.0  # request kinds (the block's first double)
 _HEADER = struct.Struct("3d")  # the start of a request: kind, time, step size
 
 
-def _request(n_inputs: int) -> struct.Struct:
-    """The request at the block's start: kind, time, step size, the inputs."""
-    return struct.Struct(f"3d{n_inputs}d")
+def _layout(n_values: int) -> struct.Struct:
+    """A message in the shared block: three doubles, then ``n_values``. The request (at the
+    block's start): kind, time, step size, the inputs; the reply (after the request): status
+    (0 ok), doStep and get/set seconds (sums), the outputs."""
+    return struct.Struct(f"3d{n_values}d")
 
 
-def _reply(n_outputs: int) -> struct.Struct:
-    """The reply after the request: status (0 ok), doStep and get/set seconds (sums), the outputs."""
-    return struct.Struct(f"3d{n_outputs}d")
 _ALIVE_CHECK = 1.0  # [s] between checks that the other process still runs, in a blocking wait
 CLOSE_TIMEOUT = 30.0  # [s] for the FMU's fmi2Terminate and fmi2FreeInstance in its process
 
@@ -144,7 +143,7 @@ class RemoteSimulator:
         """The per-step exchange of these inputs and outputs (one per simulator)."""
         if self._block is not None:
             raise RunError(f"{self.name}: a remote simulator has one exchange")
-        size = _request(len(input_names)).size + _reply(len(output_names)).size
+        size = _layout(len(input_names)).size + _layout(len(output_names)).size
         self._block = shared_memory.SharedMemory(create=True, size=size)
         self._call("exchange", self._block.name, list(input_names), list(output_names))
         return RemoteAdapter(self, input_names, output_names)
@@ -188,8 +187,8 @@ class RemoteAdapter:
         self.sim = sim
         self.input_names = input_names
         self.output_names = output_names
-        self._request = _request(len(input_names))
-        self._reply = _reply(len(output_names))
+        self._request = _layout(len(input_names))
+        self._reply = _layout(len(output_names))
         self._reply_at = self._request.size
         self._inputs: Sequence[float] = [0.0] * len(input_names)
         self._time = 0.0
@@ -297,8 +296,8 @@ class _Server:
         self.block = shared_memory.SharedMemory(name=block_name)
         self.writer = self.sim.batch(input_names, getter=False) if input_names else None
         self.reader = self.sim.batch(output_names, getter=True) if output_names else None
-        self.request = _request(len(input_names))
-        self.reply_struct = _reply(len(output_names))
+        self.request = _layout(len(input_names))
+        self.reply_struct = _layout(len(output_names))
         self.seconds = [0.0, 0.0]
 
     def _call_cpu_seconds(self):

@@ -14,9 +14,9 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
-from traction_physics.parameters import ParameterError, PolachCondition
+from traction_physics.parameters import ParameterError
 from traction_physics.polach import table1
 
 #: Times closer than this to a breakpoint count as the breakpoint [s] (1 ns, as libcosim's clock).
@@ -81,10 +81,3 @@ def paper_friction(reading: str = "polach") -> PiecewiseConstant:
     """Friction of eq. 3-11 with the Table 1 parameters switching with it: dry, wet, low."""
     return PiecewiseConstant((0.0, 1.2, 2.2),
                              tuple(table1(name, reading) for name in ("dry", "wet", "low")))
-
-
-def friction_schedule(times: Sequence[float], conditions: Sequence[PolachCondition | str],
-                      reading: str = "polach") -> PiecewiseConstant:
-    """A friction schedule from Table 1 names or PolachCondition values."""
-    values = tuple(table1(c, reading) if isinstance(c, str) else c for c in conditions)
-    return PiecewiseConstant(tuple(float(t) for t in times), values)
