@@ -347,19 +347,21 @@ def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patte
 
 @main.command()
 @click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--format", "kind", type=click.Choice(["osp"]), default="osp", show_default=True)
+@click.option("--format", "kind", type=click.Choice(["osp", "container"]), default="osp", show_default=True,
+              help="osp: libcosim's system structure and scenario; container: INSTANCES as one FMU.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
-              help="Folder for OspSystemStructure.xml and scenario.yaml.")
-def export(scenario, kind, out):
-    """Export SCENARIO for libcosim (OspSystemStructure.xml plus a libcosim scenario file)."""
-    from cosim.interop.export import export_osp
+              help="Folder for the export.")
+@click.option("--instances", default=None, metavar="A,B",
+              help="With --format container: the instances to put in it (default: the plant's rig and motor).")
+def export(scenario, kind, out, instances):
+    """Export SCENARIO for libcosim (OspSystemStructure.xml and a libcosim scenario), or some of
+    its FMUs as one FMU with the scenario around it (--format container, docs/third-party.md)."""
+    from cosim.interop.export import export_scenario
     from cosim.scenario.load import load_scenario
 
-    loaded = load_scenario(scenario)
-    if loaded.algorithm != "jacobi":
-        click.echo("cosim: note: libcosim's fixedStep algorithm is Jacobi; this scenario runs "
-                   f"{loaded.algorithm} here, so expect step-sized differences", err=True)
-    for path in export_osp(loaded, out):
+    instances = instances.split(",") if instances else None
+    for path in export_scenario(load_scenario(scenario), kind, out, instances,
+                                lambda note: click.echo(f"cosim: note: {note}", err=True)):
         click.echo(f"wrote {path}")
 
 
@@ -387,7 +389,7 @@ COMMAND_SUMMARIES = {
     "reference": "Run the monolithic reference (the ground truth).",
     "build": "Build the FMUs (--native: the C plant); only what changed.",
     "info": "List an FMU's variables with causality, type, unit, start.",
-    "export": "Export a scenario for libcosim (OSP system structure).",
+    "export": "Export a scenario for libcosim, or its plant as one FMU.",
     "libcosim-csv": "Merge libcosim's CSV logs into one result table.",
 }
 for _name, _summary in COMMAND_SUMMARIES.items():

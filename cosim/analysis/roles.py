@@ -66,13 +66,16 @@ def recorded_roles(csv: Path, columns: Iterable[str]) -> dict[str, str]:
 
 
 def to_role_names(columns: Iterable[str], roles: Mapping[str, str]) -> dict[str, str]:
-    """{column: role column} for the columns of instances that play a role."""
-    role_of = {instance: role for role, instance in roles.items()}
+    """{column: role column} for the columns of instances that play a role. A role's instance may
+    be a prefix inside an instance (``plant.rig``: the rig inside a container FMU ``plant``,
+    cosim.interop.container); the longest prefix that matches wins."""
+    prefixes = sorted(((f"{instance}.", role) for role, instance in roles.items()), key=lambda p: -len(p[0]))
     renamed = {}
     for column in columns:
-        instance, dot, variable = str(column).partition(".")
-        if dot and instance in role_of:
-            renamed[column] = f"{role_of[instance]}.{variable}"
+        for prefix, role in prefixes:
+            if str(column).startswith(prefix):
+                renamed[column] = f"{role}.{str(column)[len(prefix):]}"
+                break
     return renamed
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Callable, Optional, Sequence
 from xml.dom import minidom
 from xml.etree.ElementTree import Element, SubElement, tostring
 
@@ -100,3 +101,19 @@ def export_osp(scenario: Scenario, folder: Path) -> tuple[Path, Path]:
     events = folder / "scenario.yaml"
     events.write_text(yaml.safe_dump(scenario_events(scenario), sort_keys=False))
     return structure, events
+
+
+def export_scenario(scenario: Scenario, kind: str, out: Path, instances: Optional[Sequence[str]] = None,
+                    note: Callable[[str], None] = lambda text: None) -> list[Path]:
+    """``cosim export``: ``kind`` "osp" (libcosim) or "container" (``instances`` as one FMU,
+    cosim.interop.container); ``note`` hears what the user should know. The files written."""
+    if kind == "container":
+        from cosim.interop.container import export_container
+
+        return export_container(scenario, out, instances)
+    if instances:
+        raise InputError("--instances goes with --format container")
+    if scenario.algorithm != "jacobi":
+        note(f"libcosim's fixedStep algorithm is Jacobi; this scenario runs {scenario.algorithm} here, "
+             f"so expect step-sized differences")
+    return export_osp(scenario, out)

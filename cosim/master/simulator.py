@@ -90,10 +90,6 @@ class Simulator:
         errors = [text for status, text in self.messages if status >= 3]
         return f": {errors[-1]}" if errors else ""
 
-    def first_error(self) -> str:
-        errors = [text for status, text in self.messages if status >= 3]
-        return errors[0] if errors else ""
-
     # ---- lifecycle -------------------------------------------------------------
     def _checked(self, what: str, function, *args):
         try:
@@ -108,9 +104,9 @@ class Simulator:
         self._checked("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
 
     def exit_initialization(self) -> None:
+        # the status decides (FMI 2.0, 2.1.3): a message logged at "error" by a call that returned
+        # fmi2OK (fmu-manipulation-toolbox's container logs its solver's set-up so) goes to the log
         self._checked("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
-        if any(status >= 3 for status, _ in self.messages):
-            raise RunError(f"{self.name}: initialisation logged an error: {self.first_error()}")
 
     def set_values(self, values: dict[str, object]) -> None:
         """Set variables by name (any type), for parameters and start values."""

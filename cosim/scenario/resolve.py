@@ -44,8 +44,8 @@ class Resolver:
     def roles(self, loaded) -> dict[str, str]:
         """{role: instance}: the document's ``roles``, the rest inferred from the FMUs' outputs."""
         given = self.doc.get("roles", {})
-        for role, instance in given.items():
-            if instance not in self.doc["fmus"]:
+        for role, instance in given.items():  # an instance, or a prefix inside one (plant.rig)
+            if instance.partition(".")[0] not in self.doc["fmus"]:
                 self.problem(f"roles.{role}", f"unknown instance {instance!r}{did_you_mean(instance, self.doc['fmus'])}")
         outputs = {name: [v.name for v in variables_of(md).values() if v.causality == "output"]
                    for name, (_, md) in loaded.items() if name not in given.values()}

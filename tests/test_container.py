@@ -1,0 +1,77 @@
+"""The plant as one FMU (``cosim export --format container``, cosim.interop.container): the motor
+and the rig in fmu-manipulation-toolbox's container, stepped in the scenario's Gauss-Seidel order,
+give our master's run of the three FMUs, and every FMU passes the toolbox's FMI 2.0 checker."""
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from scenario_util import plant_step_document, write_scenario
+
+pytest.importorskip("fmu_manipulation_toolbox")
+
+
+def cosim(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd)
+
+
+@pytest.fixture(scope="module")
+def exported(built_fmus, tmp_path_factory):
+    """plant-step (controller, motor, rig; Gauss-Seidel), run as it is and with its plant exported."""
+    folder = tmp_path_factory.mktemp("container")
+    doc = plant_step_document(built_fmus)
+    doc["output"]["csv"] = str(folder / "three.csv")
+    path = write_scenario(folder, doc)
+    assert cosim("run", "--quiet", path).returncode == 0
+    export = cosim("export", path, "--format", "container", "--out", folder / "export")
+    assert export.returncode == 0, export.stderr
+    run = cosim("run", "--quiet", folder / "export" / "scenario.yaml")
+    assert run.returncode == 0, run.stderr
+    return folder, run
+
+
+def test_the_plant_container_gives_the_gauss_seidel_run_of_the_three_fmus(exported):
+    """Every recorded signal within 1e-9 of its range (the same arithmetic, in the same order:
+    what is left is the container's own copying of doubles, measured 0 to 4e-12)."""
+    folder, _ = exported
+    three = pd.read_csv(folder / "three.csv")
+    container = pd.read_csv(folder / "three-container.csv")
+    container.columns = [c.removeprefix("plant.") for c in container.columns]
+    assert len(container) == len(three) == 401
+    # the rig's torque inputs are the container's internal links (their values are motor.T_e's)
+    assert set(three.columns) - set(container.columns) == {"rig.T_e", "rig.T_e_mean", "rig.T_e_start"}
+    for column in set(three.columns) & set(container.columns):
+        reference, test = three[column].to_numpy(), container[column].to_numpy()
+        scale = max(np.ptp(reference), 1e-12)
+        assert np.max(np.abs(test - reference)) <= 1e-9 * scale, column
+    assert np.ptp(three["rig.creepage"]) > 0.1  # the wheel slips: the case does something
+
+
+def test_the_exported_scenario_reads_the_plant_through_its_roles(exported):
+    folder, run = exported
+    document = yaml.safe_load((folder / "export" / "scenario.yaml").read_text())
+    assert document["roles"] == {"rig": "plant.rig", "controller": "controller", "motor": "plant.motor"}
+    assert set(document["fmus"]) == {"controller", "plant"}
+    assert "peak |creepage|" in run.stdout  # the summary's key figures, through the roles
+
+
+def test_a_container_of_instances_with_different_steps_is_refused(built_fmus, tmp_path):
+    doc = plant_step_document(built_fmus)
+    doc["fmus"]["rig"]["step"] = 5e-5
+    doc["output"]["csv"] = str(tmp_path / "out.csv")
+    result = cosim("export", write_scenario(tmp_path, doc), "--format", "container", "--out", tmp_path / "x")
+    assert result.returncode == 2
+    assert "step at different rates" in result.stderr
+
+
+@pytest.mark.parametrize("name", ["TractionMotor", "RollerRig", "ReadhesionController", "container"])
+def test_every_fmu_passes_the_toolboxs_fmi_2_checker(built_fmus, exported, name):
+    fmu = exported[0] / "export" / "Plant.fmu" if name == "container" else built_fmus[name]
+    result = subprocess.run(["fmutool", "-input", str(fmu), "-check"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    text = result.stdout + result.stderr
+    assert "compliant with FMI-2.0" in text and "No semantic error" in text
