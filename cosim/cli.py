@@ -347,15 +347,16 @@ def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patte
 
 @main.command()
 @click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--format", "kind", type=click.Choice(["osp", "container"]), default="osp", show_default=True,
-              help="osp: libcosim's system structure and scenario; container: INSTANCES as one FMU.")
+@click.option("--format", "kind", type=click.Choice(["osp", "ssp", "container"]), default="osp", show_default=True,
+              help="osp: libcosim's system structure and scenario; ssp: an SSP 1.0 archive (Ecos, libcosim); "
+                   "container: INSTANCES as one FMU.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Folder for the export.")
 @click.option("--instances", default=None, metavar="A,B",
               help="With --format container: the instances to put in it (default: the plant's rig and motor).")
 def export(scenario, kind, out, instances):
-    """Export SCENARIO for libcosim (OspSystemStructure.xml and a libcosim scenario), or some of
-    its FMUs as one FMU with the scenario around it (--format container, docs/third-party.md)."""
+    """Export SCENARIO for libcosim (OspSystemStructure.xml and a libcosim scenario), as an SSP
+    archive, or some of its FMUs as one FMU with the scenario around it (docs/third-party.md)."""
     from cosim.interop.export import export_scenario
     from cosim.scenario.load import load_scenario
 

@@ -105,12 +105,20 @@ def export_osp(scenario: Scenario, folder: Path) -> tuple[Path, Path]:
 
 def export_scenario(scenario: Scenario, kind: str, out: Path, instances: Optional[Sequence[str]] = None,
                     note: Callable[[str], None] = lambda text: None) -> list[Path]:
-    """``cosim export``: ``kind`` "osp" (libcosim) or "container" (``instances`` as one FMU,
-    cosim.interop.container); ``note`` hears what the user should know. The files written."""
+    """``cosim export``: ``kind`` "osp" (libcosim), "ssp" (an SSP 1.0 archive, cosim.interop.ssp) or
+    "container" (``instances`` as one FMU, cosim.interop.container); ``note`` hears what the user
+    should know. The files written."""
     if kind == "container":
         from cosim.interop.container import export_container
 
         return export_container(scenario, out, instances)
+    if instances:
+        raise InputError("--instances goes with --format container")
+    if kind == "ssp":
+        from cosim.interop.ssp import export_ssp
+
+        note("Ecos and libcosim couple Jacobi-style: compare with cosim run --algorithm jacobi")
+        return [export_ssp(scenario, out)]
     if instances:
         raise InputError("--instances goes with --format container")
     if scenario.algorithm != "jacobi":
