@@ -373,7 +373,12 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state)
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
 {
     tp_instance* inst = c;
-    if (!inst || !state) return fmi2Error;
+    if (!inst) return fmi2Error;
+    if (!state) {
+        log_message(inst, fmi2Error, "%s: fmi2SetFMUstate: the state is NULL (none was got with fmi2GetFMUstate)",
+                    inst->name);
+        return fmi2Error;
+    }
     memcpy(inst->core, state, inst->core_size);
     return fmi2OK;
 }
@@ -470,6 +475,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                     inst->name, t, h);
         return fmi2Error;
     }
+    if (!(fabs(t - core->time) <= 1e-9 * fmax(1.0, fabs(core->time)))) { /* FMI 2.0, 4.2.4 */
+        log_message(inst, fmi2Error,
+                    "%s: fmi2DoStep from t=%.17g s, but the last step ended at t=%.17g s: communication points "
+                    "follow on (or the FMU state is restored first)", inst->name, t, core->time);
+        return fmi2Error;
+    }
     char message[2 * TP_MESSAGE_SIZE];
     if (check_finite(inst, TP_INPUT, "input", t, message, sizeof message)) return fail(inst, message);
     tp_error err = {{0}, {0}};
@@ -493,10 +504,11 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status* value)
 {
-    (void)s;
-    if (!c || !value) return fmi2Error;
-    *value = ((tp_instance*)c)->core->failed ? fmi2Discard : fmi2OK;
-    return fmi2OK;
+    (void)s, (void)value;
+    tp_instance* inst = c;
+    if (inst) log_message(inst, fmi2Error, "%s: fmi2GetStatus: no asynchronous step is pending (doStep is synchronous)",
+                          inst->name);
+    return fmi2Error;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real* value)

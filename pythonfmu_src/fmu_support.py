@@ -17,7 +17,7 @@ from dataclasses import fields
 from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
@@ -116,6 +116,8 @@ class FmuShell:
         self._real_setters: dict = {}
         self._fixed: set[str] = set()  # parameters that may not change after initialisation
         self._initialised = self._terminated = False  # past fmi2ExitInitializationMode, fmi2Terminate
+        self._in_initialisation = False  # between fmi2EnterInitializationMode and its exit
+        self._next_time = 0.0  # where the next fmi2DoStep must start (the last one's end)
         # the inputs' and outputs' values as one tuple, made at exit of initialisation
         self._input_values = self._output_values = _values_getter(())
         self._field_names: dict = {}  # (dataclass, prefix) -> the names _declare_fields declared
@@ -187,6 +189,26 @@ class FmuShell:
                         for vr, problem in zip(key, problems)]
             getter = self._real_getters[key] = _values_getter(tuple(self.vars[vr].local_name for vr in key))
         return list(map(float, getter(self)))
+
+    def get_integer(self, vrs):
+        return self._get_checked(vrs, Integer, "fmi2GetInteger", 0)
+
+    def get_boolean(self, vrs):
+        return self._get_checked(vrs, Boolean, "fmi2GetBoolean", False)
+
+    def get_string(self, vrs):
+        return self._get_checked(vrs, String, "fmi2GetString", "")
+
+    def _get_checked(self, vrs, kind, call: str, default):
+        """The values of ``vrs``; a reference that is no ``kind`` of ours gives ``default``, logged
+        and latched (pythonfmu turns an exception here into fmi2Fatal)."""
+        values = []
+        for vr in vrs:
+            problem = self._reference_problem(vr, kind, call)
+            if problem:
+                self._fail(problem)
+            values.append(default if problem else getattr(self, self.vars[vr].local_name))
+        return values
 
     def set_real(self, vrs, values):
         key = tuple(vrs)
@@ -293,14 +315,29 @@ class FmuShell:
 
     # ---- lifecycle ---------------------------------------------------------------
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        if self._initialised or self._in_initialisation:
+            self._fail("fmi2SetupExperiment is allowed only before fmi2EnterInitializationMode")
+            return
         self._start_time = float(start_time)
+
+    def enter_initialization_mode(self):
+        if self._initialised or self._in_initialisation:
+            self._fail("fmi2EnterInitializationMode is allowed only once, before initialisation")
+            return
+        self._in_initialisation = True
 
     # No exception may leave these methods: pythonfmu 0.7 turns it into fmi2Fatal and
     # releases the instance's Python objects twice when the host then frees the
     # instance, which corrupts the interpreter (docs/fmus.md). Failures are logged at
     # error level and latched instead; the next doStep reports them.
     def exit_initialization_mode(self):
+        if not self._in_initialisation:
+            self._fail("fmi2ExitInitializationMode is allowed only in initialisation mode "
+                       "(after fmi2EnterInitializationMode)")
+            return
+        self._in_initialisation = False
         self._initialised = True
+        self._next_time = self._start_time
         self._real_setters.clear()  # the lists of references set from now on are checked again
         try:
             self._input_values = _values_getter(tuple(self._inputs))
@@ -323,6 +360,9 @@ class FmuShell:
             self.log(f"{self.instance_name}: refusing to step at t={current_time:.9g} s after "
                      f"an earlier failure: {self._failure}", Fmi2Status.error)
             return False
+        refusal = self._step_refusal(current_time, step_size)
+        if refusal:
+            return self._fail(refusal)
         try:
             self._check_finite(current_time, self._inputs, self._input_values(self), "input")
             self._advance(current_time, step_size)
@@ -332,7 +372,19 @@ class FmuShell:
             return self._fail(str(exc))
         except Exception as exc:  # noqa: BLE001 - see above
             return self._fail(f"step from t={current_time:.9g} s failed: {type(exc).__name__}: {exc}")
+        self._next_time = current_time + step_size
         return True
+
+    def _step_refusal(self, current_time: float, step_size: float) -> str:
+        """Why fmi2DoStep(current_time, step_size) breaks FMI 2.0's rules (4.2.4), or ""."""
+        if not self._initialised:
+            return "fmi2DoStep is not allowed before fmi2ExitInitializationMode"
+        if not (step_size > 0 and math.isfinite(step_size)):
+            return f"fmi2DoStep: the communication step size must be a number > 0, got {step_size!r}"
+        if not abs(current_time - self._next_time) <= 1e-9 * max(1.0, abs(self._next_time)):
+            return (f"fmi2DoStep from t={current_time!r} s, but the last step ended at t={self._next_time!r} s: "
+                    f"communication points follow on (or the FMU state is restored first)")
+        return ""
 
     def _fail(self, message: str) -> bool:
         """Log at error level, refuse further steps, and report the failed step."""
@@ -376,6 +428,7 @@ class FmuShell:
         state["_internal"] = [float(v) for v in self._internal_state()] if self._started else None
         state["_extra"] = self._extra_state() if self._started else None
         state["_failed"] = self._failed
+        state["_next_time"] = self._next_time
         return state
 
     def _set_fmu_state(self, state):
@@ -383,8 +436,10 @@ class FmuShell:
         internal = state.pop("_internal", None)
         extra = state.pop("_extra", None)
         failed = state.pop("_failed", False)
+        next_time = state.pop("_next_time", self._next_time)
         super()._set_fmu_state(state)
         self._failed = failed
+        self._next_time = next_time
         if internal is not None and self._started:
             self._restore_internal_state(internal)
             self._restore_extra_state(extra)

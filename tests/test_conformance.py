@@ -1,0 +1,89 @@
+"""Conformance: each FMU driven through the FMI 2.0 state machine with wrong calls and bad
+arguments (tests/conformance_probe.py: 30 cases, each in a fresh instance, in a process of its
+own so that a crash is a result), the Python FMUs and the native plant. Every misuse is answered
+by an error status and a logged message, nothing crashes, no output changes.
+
+Where pythonfmu 0.7's C layer decides the returned status (docs/fmus.md, "Misuse"), the answer
+is the logged message and the next fmi2DoStep's refusal: its get, set, setup and initialisation
+calls return fmi2OK whatever the slave does, its doStep reports a refusal as fmi2Discard, and
+a NULL or foreign FMU state is fmi2Fatal. A non-finite input is answered, by both builds, by the
+next doStep, which names the input and the time.
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+PROBE = Path(__file__).resolve().parent / "conformance_probe.py"
+DEFERRED = {"set Real NaN on an input", "set Real infinity on an input"}  # answered by the next doStep
+PYTHONFMU_OK = {"get Real, unknown reference", "set Real, unknown reference", "get Integer, unknown reference",
+                "set Integer, unknown reference", "get Boolean, unknown reference", "set Boolean, unknown reference",
+                "get String, unknown reference", "set Real on an output", "set a fixed parameter in step mode",
+                "get Real of a non-Real variable", "set Real of a non-Real variable",
+                "setup experiment in step mode", "enter initialisation in step mode",
+                "exit initialisation in step mode", "exit initialisation before entering it"}
+ERROR = 3
+
+
+@pytest.fixture(scope="module")
+def probed(built_fmus, request):
+    """{(build, FMU): {case: result}}: the Python FMUs, and the native plant where it builds."""
+    fmus = {("python", name): path for name, path in built_fmus.items()}
+    try:
+        fmus.update({("native", name): path for name, path in request.getfixturevalue("native_fmus").items()})
+    except pytest.skip.Exception:
+        pass
+    results = {}
+    for key, path in fmus.items():
+        run = subprocess.run([sys.executable, str(PROBE), str(path)], capture_output=True, text=True, timeout=600)
+        assert run.returncode == 0, f"{key}: the probe crashed (rc {run.returncode}): {run.stderr[-2000:]}"
+        results[key] = json.loads(run.stdout)
+    return results
+
+
+def test_at_least_25_distinct_misuse_cases_on_every_fmu(probed):
+    assert all(len(cases) >= 25 for cases in probed.values()), {k: len(v) for k, v in probed.items()}
+
+
+def _answered(build: str, case: str, result: dict) -> str:
+    """Why the FMU's answer to ``case`` falls short, or ""."""
+    if not result["outputs_unchanged"]:
+        return "an output changed"
+    if case in DEFERRED:
+        if result["next_step"] is None or result["next_step"] < 2 or not result["next_step_errors"]:
+            return f"the next doStep passed (status {result['next_step']}) or logged nothing"
+        return ""
+    if not result["errors_logged"]:
+        return "nothing was logged at error level"
+    if result["status"] >= ERROR:
+        return ""
+    if build == "python" and case in PYTHONFMU_OK and result["status"] == 0:
+        refused = result["next_step"] is None or result["next_step"] >= 2
+        return "" if refused else "pythonfmu returned fmi2OK and the next doStep passed"
+    if build == "python" and case.startswith("do step") and result["status"] == 2:
+        return ""  # pythonfmu reports a doStep that returns False as fmi2Discard
+    return f"status {result['status']}"
+
+
+def test_every_misuse_is_answered_by_an_error_and_a_message_and_changes_no_output(probed):
+    short = {f"{build} {name}: {case}": why for (build, name), cases in probed.items()
+             for case, result in cases.items() if (why := _answered(build, case, result))}
+    assert short == {}
+
+
+def test_the_native_plant_answers_every_immediate_misuse_with_fmi2error(probed):
+    native = {key: cases for key, cases in probed.items() if key[0] == "native"}
+    if not native:
+        pytest.skip("no native build here")
+    for key, cases in native.items():
+        weaker = {case: r["status"] for case, r in cases.items() if case not in DEFERRED and r["status"] != ERROR}
+        assert weaker == {}, key
+
+
+def test_the_messages_name_the_call_and_the_rule(probed):
+    cases = probed[("python", "RollerRig")]
+    assert "no variable has value reference 999999" in cases["get Integer, unknown reference"]["errors_logged"][0]
+    assert "the last step ended at t=0.0001 s" in cases["do step, a gap in the communication points"]["errors_logged"][0]
+    assert "input T_e is nan" in cases["set Real NaN on an input"]["next_step_errors"][0]
