@@ -345,6 +345,8 @@ class FmuShell:
             self._start()
             self._started = True
             self._check_finite(self._start_time, self._outputs, self._output_values(self))
+        except ModuleNotFoundError as exc:  # the host's Python lacks a package the model needs
+            self._fail(f"initialisation failed: {exc}: {missing_package_hint(exc.name)}")
         except Exception as exc:  # noqa: BLE001 - see above
             self._fail(f"initialisation failed: {exc}")
 
@@ -443,6 +445,17 @@ class FmuShell:
         if internal is not None and self._started:
             self._restore_internal_state(internal)
             self._restore_extra_state(extra)
+
+
+def missing_package_hint(module: str) -> str:
+    """What to do when ``module`` cannot be imported: a Python FMU runs in the host process's own
+    Python, so that Python must have the package (docs/third-party.md, "What a host needs")."""
+    import platform
+    import sys
+
+    package = (module or "").split(".")[0]
+    return (f"this FMU runs in the host's Python ({platform.python_version()}, {sys.prefix}), which must "
+            f"provide {package}: {sys.prefix}/bin/python -m pip install {package}")
 
 
 class SampleClock:

@@ -83,6 +83,11 @@ def _model_description(where: str, given: str, path: Path, problem):
     if version != "2.0":
         problem(where, f"{given} is an FMI {version} FMU; only FMI 2.0 is supported")
         return None
+    missing = _missing_pythonfmu_script(path, names)
+    if missing:
+        problem(where, f"{given} is a PythonFMU FMU without {missing}; pythonfmu 0.7 crashes the host "
+                       f"on one (in fmi2Instantiate), so it is refused: rebuild it (cosim build)")
+        return None
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain exceptions for malformed XML
@@ -92,6 +97,24 @@ def _model_description(where: str, given: str, path: Path, problem):
         problem(where, f"{given} is a model-exchange-only FMU; a co-simulation FMU is needed")
         return None
     return md
+
+
+def _missing_pythonfmu_script(path: Path, names: list[str]) -> str:
+    """For an FMU made by PythonFMU: the resource its binary needs and the archive lacks
+    (``resources/slavemodule.txt``, or the script it names), else ""."""
+    from xml.etree import ElementTree
+
+    with zipfile.ZipFile(path) as archive, archive.open("modelDescription.xml") as xml:
+        for _, element in ElementTree.iterparse(xml, events=("start",)):
+            tool = element.get("generationTool", "")
+            break
+    if not tool.startswith("PythonFMU"):
+        return ""
+    if "resources/slavemodule.txt" not in names:
+        return "resources/slavemodule.txt"
+    with zipfile.ZipFile(path) as archive:
+        module = archive.read("resources/slavemodule.txt").decode("utf-8", errors="replace").strip()
+    return "" if f"resources/{module}.py" in names else f"resources/{module}.py"
 
 
 def fmi_version(fmu: Path) -> str:

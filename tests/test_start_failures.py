@@ -1,0 +1,59 @@
+"""A start that cannot work is loud (docs/third-party.md, "When a start fails"): a host Python
+without scipy, an FMU without its resources, a GUID of another build. Each ends in one line that
+names the cause and the fix, exit code 1 or 2, and no crash."""
+import os
+import subprocess
+import sys
+import zipfile
+
+import pytest
+import yaml
+
+from scenario_util import plant_step_document, write_scenario
+
+
+def _run(path, **env):
+    return subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet", str(path)], capture_output=True,
+                          text=True, env={**os.environ, **env})
+
+
+def test_a_host_python_without_scipy_stops_the_run_naming_the_package_and_the_fix(built_fmus, tmp_path):
+    """The FMUs run in the host's own Python; here a scipy that cannot be imported stands in for none."""
+    fake = tmp_path / "no-scipy" / "scipy"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ModuleNotFoundError(\"No module named 'scipy'\", name='scipy')\n")
+    doc = plant_step_document(built_fmus)
+    doc["output"]["csv"] = str(tmp_path / "out.csv")
+    result = _run(write_scenario(tmp_path, doc), PYTHONPATH=str(fake.parent))
+    assert result.returncode == 1
+    line = result.stderr.strip().splitlines()[-1]
+    assert "No module named 'scipy'" in line and "python -m pip install scipy" in line
+    assert "Traceback" not in result.stderr
+
+
+def test_an_fmu_without_its_resources_is_refused_before_it_can_crash_the_host(built_fmus, tmp_path):
+    broken = tmp_path / "RollerRig.fmu"
+    with zipfile.ZipFile(built_fmus["RollerRig"]) as source, zipfile.ZipFile(broken, "w") as target:
+        for item in source.infolist():
+            if not item.filename.startswith("resources/"):
+                target.writestr(item, source.read(item))
+    doc = plant_step_document(built_fmus)
+    doc["fmus"]["rig"]["path"] = str(broken)
+    doc["output"]["csv"] = str(tmp_path / "out.csv")
+    result = _run(write_scenario(tmp_path, doc))
+    assert result.returncode == 2, result.stderr  # (pythonfmu 0.7 segfaults in fmi2Instantiate on it)
+    assert "fmus.rig.path" in result.stderr and "without resources/slavemodule.txt" in result.stderr
+    assert "rebuild it (cosim build)" in result.stderr
+
+
+def test_a_wrong_guid_is_refused_by_the_native_fmu_naming_both(tmp_path, request):
+    native = request.getfixturevalue("native_fmus")["RollerRig"]
+    from fmpy import extract, read_model_description
+
+    from cosim.errors import RunError
+    from cosim.master.simulator import Simulator
+
+    md = read_model_description(str(native))
+    md.guid = "{00000000-0000-0000-0000-000000000000}"
+    with pytest.raises(RunError, match=r"GUID \{00000000-0000-0000-0000-000000000000\} does not match"):
+        Simulator("rig", md, extract(str(native)))
