@@ -35,6 +35,7 @@ STEP_TORQUE = 852.0  # N.m: what the speed PI asks for a pi rad/s step (the driv
 def _slave(cls, name, **parameters):
     slave = cls(instance_name=name)
     slave.setup_experiment(0.0)
+    slave.enter_initialization_mode()
     for key, value in parameters.items():
         setattr(slave, key, value)
     return slave

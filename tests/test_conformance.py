@@ -87,3 +87,61 @@ def test_the_messages_name_the_call_and_the_rule(probed):
     assert "no variable has value reference 999999" in cases["get Integer, unknown reference"]["errors_logged"][0]
     assert "the last step ended at t=0.0001 s" in cases["do step, a gap in the communication points"]["errors_logged"][0]
     assert "input T_e is nan" in cases["set Real NaN on an input"]["next_step_errors"][0]
+
+
+# ---- the same misuse from a plain C host (no Python in the process) --------------------
+
+def _misuse_host(folder: Path, flags=()) -> Path:
+    import fmpy
+
+    host = folder / "misuse"
+    subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", *flags, "-o", str(host),
+                    str(Path(__file__).resolve().parent / "c_host" / "misuse.c"),
+                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-ldl", "-lm"], check=True)
+    return host
+
+
+def _misuse_in_c(host: Path, fmu: Path, folder: Path, env: dict) -> dict[str, tuple[int, int, int]]:
+    import zipfile
+
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu))
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(folder)
+
+    def first(causality, type_, variability=None):
+        return next(v.valueReference for v in md.modelVariables if v.causality == causality and v.type == type_
+                    and (variability is None or v.variability == variability))
+
+    integer = next(v.valueReference for v in md.modelVariables if v.type == "Integer")
+    args = [str(host), str(folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"),
+            (folder / "resources").as_uri(), md.guid, str(first("input", "Real")), str(first("output", "Real")),
+            str(first("parameter", "Real", "fixed")), str(integer)]
+    run = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "Sanitizer" not in run.stderr and "runtime error" not in run.stderr, run.stderr
+    lines = [line.split("\t") for line in run.stdout.splitlines()]
+    return {case: (int(status), int(logged), int(unchanged)) for case, status, logged, unchanged in lines}
+
+
+@pytest.mark.parametrize("sanitized", [False, True], ids=["plain", "asan-ubsan"])
+def test_a_plain_c_host_gets_fmi2error_and_a_message_for_every_misuse_of_the_native_plant(
+        native_fmus, tmp_path, sanitized):
+    import shutil
+
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    flags = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined") \
+        if sanitized else ()
+    host = _misuse_host(tmp_path, flags)
+    env = {"PATH": "/nonexistent", "LANG": "C", "ASAN_OPTIONS": "detect_leaks=1"}  # nothing of Python
+    for name, fmu in native_fmus.items():
+        if sanitized:
+            from cosim.build.native_build import build_native
+
+            fmu, _ = build_native(name, tmp_path / "sanitized", extra_flags=flags)
+        results = _misuse_in_c(host, fmu, tmp_path / name, env)
+        assert len(results) >= 25
+        short = {case: r for case, r in results.items() if r != (ERROR, r[1], 1) or r[1] < 1}
+        assert short == {}, name
