@@ -131,29 +131,6 @@ def build(names, out, source, force, native):
         click.echo(f"{path}  {state}  ({kind}sources sha256:{digest(path)})")
 
 
-def _parse_assignments(values, option: str) -> dict[str, str]:
-    result = {}
-    for text in values:
-        name, eq, value = text.partition("=")
-        if not eq or not name or not value:
-            raise InputError(f"{option} {text!r}: expected NAME=VALUE")
-        result[name.strip()] = value.strip()
-    return result
-
-
-def _overrides(set_values, stop_time, steps, out, native_plant=False, algorithm=None):
-    from cosim.scenario.model import Overrides
-
-    step_values = {}
-    for name, value in _parse_assignments(steps, "--step").items():
-        try:
-            step_values[name] = float(value)
-        except ValueError:
-            raise InputError(f"--step {name}={value}: expected a number of seconds") from None
-    return Overrides(set=_parse_assignments(set_values, "--set"), stop_time=stop_time,
-                     steps=step_values, out=out, native_plant=native_plant, algorithm=algorithm)
-
-
 def _echo_warnings(warnings) -> None:
     for w in warnings:
         click.echo(f"cosim: warning: {w}", err=True)
@@ -185,7 +162,9 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
 
     from cosim.sweep.sweep_file import is_sweep
 
-    overrides = _overrides(set_values, stop_time, steps, out, native_plant, algorithm)
+    from cosim.scenario.model import Overrides
+
+    overrides = Overrides.from_options(set_values, stop_time, steps, out, native_plant, algorithm)
     progress = False if quiet else None
     if is_sweep(scenario):
         raise InputError(f"{scenario}: this is a sweep (it names a scenario and the values to run it with): "
@@ -240,7 +219,9 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, q
     from cosim.sweep.sweep_file import load_sweep
     from cosim.sweep.runner import DaskWorkers, LocalWorkers, plan_sweep, run_pending
 
-    loaded = load_sweep(sweep_file, out, _parse_assignments(fmus, "--fmu"))
+    from cosim.scenario.model import parse_assignments
+
+    loaded = load_sweep(sweep_file, out, parse_assignments(fmus, "--fmu"))
     _echo_warnings(loaded.scenario.warnings)
     plan = plan_sweep(loaded, rerun)
     click.echo(f"{loaded.name}: {len(loaded.cases)} cases of {loaded.scenario.path}; "
@@ -330,14 +311,18 @@ def plot(csv, columns, out):
               help="Half-height of the tube in the signal's unit (the larger applies).")
 @click.option("--signals", "patterns", multiple=True, metavar="PATTERN",
               help="Compare only columns matching these wildcards (repeatable; default all).")
+@click.option("--exclude", multiple=True, metavar="PATTERN",
+              help="Leave out columns matching these wildcards (repeatable), e.g. inputs another tool logs.")
+@click.option("--skip-first", is_flag=True,
+              help="Leave out each file's first row (libcosim logs inputs as 0 before their first exchange).")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Draw each failing signal with its tube into this folder.")
-def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patterns, plot_dir):
+def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patterns, exclude, skip_first, plot_dir):
     """Compare TEST against REFERENCE signal by signal; exit 0 if every signal passes, 1 if not."""
     from cosim.analysis.compare import Tolerances, compare_files
 
     tol = Tolerances(time=time_tolerance, relative=rel_tolerance, absolute=abs_tolerance)
-    results = compare_files(reference, test, tol, patterns or ("*",), plot_dir)
+    results = compare_files(reference, test, tol, patterns or ("*",), plot_dir, exclude, skip_first)
     failed = [r for r in results if not r.passed]
     for r in results:
         click.echo(r.verdict())

@@ -137,3 +137,19 @@ def test_a_bad_libcosim_log_is_a_one_line_input_error(tmp_path, content):
     lines = result.output.strip().splitlines()
     assert len(lines) == 1 and "rig_20261216_141708_358271.csv" in lines[0] and "report" not in lines[0], lines
     assert not (tmp_path / "out.csv").exists()
+
+
+def test_excluded_signals_and_a_skipped_first_row_are_left_out(reference, tmp_path):
+    """As libcosim logs it: an input 0 in the first row (before its first exchange), and a signal
+    the two tools record differently."""
+    t = np.linspace(0.0, 1.0, 1001)
+    wave = np.sin(2 * np.pi * t)
+    step = np.where(t < 0.5, 0.0, 1.0)
+    step[0] = 7.0  # the first row only
+    test = write(tmp_path / "test.csv", t, step=step, wave=wave + 1.0)
+    code, out = compare(reference, test)
+    assert code == 1 and "0 of 2 signals pass" in out
+    code, out = compare(reference, test, "--skip-first", "--exclude", "wav*")
+    assert code == 0 and "1 of 1 signals pass" in out and "wave" not in out
+    code, out = compare(reference, test, "--exclude", "*")
+    assert code == 2 and "no column matches * but not *" in out

@@ -69,6 +69,12 @@ def _read(path: Path) -> pd.DataFrame:
     return frame
 
 
+def _after_first_row(frame: pd.DataFrame, path: Path) -> pd.DataFrame:
+    if len(frame) < 3:
+        raise InputError(f"{path}: needs at least two rows after the first, has {len(frame) - 1}")
+    return frame.iloc[1:].reset_index(drop=True)
+
+
 def _funnel(x_ref, y_ref, x_test, y_test, tol: Tolerances, workdir: Path):
     import pyfunnel
 
@@ -89,10 +95,18 @@ def _inside_pointwise(y_ref: np.ndarray, y_test: np.ndarray, tol: Tolerances) ->
     return bool(np.all(np.abs(y_test - y_ref) <= half_height))
 
 
+def selected(columns, patterns: Sequence[str] = ("*",), exclude: Sequence[str] = ()) -> list[str]:
+    """The signal columns matching one of ``patterns`` and none of ``exclude``."""
+    def matches(c, ps):
+        return any(fnmatch.fnmatchcase(c, p) for p in ps)
+    return [c for c in columns if c != "time" and matches(c, patterns) and not matches(c, exclude)]
+
+
 def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
-                   patterns: Sequence[str] = ("*",), keep_tubes: bool = False):
-    """One SignalResult per reference column matching ``patterns`` (and the tubes if asked)."""
-    columns = [c for c in reference.columns if c != "time" and any(fnmatch.fnmatchcase(c, p) for p in patterns)]
+                   patterns: Sequence[str] = ("*",), keep_tubes: bool = False, exclude: Sequence[str] = ()):
+    """One SignalResult per reference column matching ``patterns`` and not ``exclude`` (and the
+    tubes if asked)."""
+    columns = selected(reference.columns, patterns, exclude)
     x_ref, x_test = reference["time"].to_numpy(float), test["time"].to_numpy(float)
     span_ok = math.isclose(x_ref[0], x_test[0], abs_tol=1e-9) and math.isclose(x_ref[-1], x_test[-1], abs_tol=1e-9)
     same_grid = bool(np.array_equal(x_ref, x_test))
@@ -135,12 +149,18 @@ def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
 
 
 def compare_files(reference: Path, test: Path, tol: Tolerances = Tolerances(),
-                  patterns: Sequence[str] = ("*",), plot_dir: Optional[Path] = None) -> list[SignalResult]:
-    """Compare two result CSVs; with ``plot_dir``, draw every failing signal there."""
+                  patterns: Sequence[str] = ("*",), plot_dir: Optional[Path] = None,
+                  exclude: Sequence[str] = (), skip_first: bool = False) -> list[SignalResult]:
+    """Compare two result CSVs; with ``plot_dir``, draw every failing signal there. ``exclude``:
+    patterns of signals left out; ``skip_first``: each file's first row left out (another tool's
+    log may hold inputs as 0 before their first exchange: libcosim's does)."""
     ref, tst = _read(reference), _read(test)
-    if not any(c != "time" and any(fnmatch.fnmatchcase(c, p) for p in patterns) for c in ref.columns):
-        raise InputError(f"{reference}: no column matches {', '.join(patterns)}")
-    results, tubes = compare_frames(ref, tst, tol, patterns, keep_tubes=True)
+    if skip_first:
+        ref, tst = (_after_first_row(frame, path) for frame, path in ((ref, reference), (tst, test)))
+    if not selected(ref.columns, patterns, exclude):
+        raise InputError(f"{reference}: no column matches {', '.join(patterns)}"
+                         + (f" but not {', '.join(exclude)}" if exclude else ""))
+    results, tubes = compare_frames(ref, tst, tol, patterns, keep_tubes=True, exclude=exclude)
     if plot_dir is not None:
         for r in results:
             if not r.passed and r.name in tubes:

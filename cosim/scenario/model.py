@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Callable, Optional
 
 from cosim.build.fmu_info import Variable
+from cosim.errors import InputError
 
 NS = 1_000_000_000  # nanoseconds per second
 
@@ -101,6 +102,30 @@ class Overrides:
     fmus: dict[str, Path] = field(default_factory=dict)
     native_plant: bool = False  # --native-plant: the motor and the rig from fmus/native/ (docs/native.md)
     algorithm: Optional[str] = None  # --algorithm: the master algorithm instead of the scenario's
+
+    @classmethod
+    def from_options(cls, set_values=(), stop_time=None, steps=(), out=None, native_plant=False,
+                     algorithm=None) -> "Overrides":
+        """From the command line's texts: ``--set NAME=VALUE`` and ``--step INSTANCE=SECONDS`` lists."""
+        step_values = {}
+        for name, value in parse_assignments(steps, "--step").items():
+            try:
+                step_values[name] = float(value)
+            except ValueError:
+                raise InputError(f"--step {name}={value}: expected a number of seconds") from None
+        return cls(set=parse_assignments(set_values, "--set"), stop_time=stop_time, steps=step_values, out=out,
+                   native_plant=native_plant, algorithm=algorithm)
+
+
+def parse_assignments(values, option: str) -> dict[str, str]:
+    """{NAME: VALUE} of ``option``'s NAME=VALUE texts; InputError naming the option otherwise."""
+    result = {}
+    for text in values:
+        name, eq, value = text.partition("=")
+        if not eq or not name or not value:
+            raise InputError(f"{option} {text!r}: expected NAME=VALUE")
+        result[name.strip()] = value.strip()
+    return result
 
 
 def to_ns(seconds: float) -> Optional[int]:
