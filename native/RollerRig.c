@@ -73,7 +73,7 @@ static int start(tp_instance* inst, tp_error* err)
 {
     RigData* r = inst->data;
     const RigParams rig = {V(R_wheel), V(R_roller), V(gear_ratio), V(J_motor), V(J_wheel), V(J_roller), V(F_N)};
-    const ContactParams contact = {V(G), V(a), V(b), V(C11), V(creep_speed_floor)};
+    const ContactParams contact = {V(contact_G), V(contact_a), V(contact_b), V(contact_C11), V(contact_creep_speed_floor)};
     if (tp_rig_check(&rig, err) || tp_contact_check(&contact, err)) return -1;
     char text[40];
     if (!(V(step_size) > 0 && isfinite(V(step_size))))

@@ -47,7 +47,7 @@ class RollerRig(FmuShell, Fmi2Slave):
         d("mu", "output", "1", "Traction coefficient (eq. 2-10)", 0.0)
         d("adhesion", "output", "1", "Used adhesion creep_force / F_N", 0.0)
         self._declare_fields(RigParams())
-        self._declare_fields(ContactParams())
+        self._declare_fields(ContactParams(), prefix="contact_")  # (A, B are the Polach inputs: no a, b beside them)
         d("omega_motor_start", "parameter", "rad/s", "Motor speed at the start; the roller starts without slip",
           2.0 * math.pi)
         d("torque_profile", "parameter", "1", "Torque over a step: 0 hold T_e; 1 quadratic through "
@@ -57,7 +57,7 @@ class RollerRig(FmuShell, Fmi2Slave):
 
     def _start(self):
         self._rig = self._from_fields(RigParams)
-        self._contact = self._from_fields(ContactParams)
+        self._contact = self._from_fields(ContactParams, prefix="contact_")
         if not (self.step_size > 0 and math.isfinite(self.step_size)):
             raise ValueError(f"parameter step_size must be > 0 s, got {self.step_size!r}")
         if self.torque_profile not in (0, 1):

@@ -53,8 +53,8 @@ def test_parameter_start_values_are_the_documented_parameter_set(plant_fmus):
     r, c, dry = RigParams(), ContactParams(), TABLE1["dry"]
     for name in ("R_wheel", "R_roller", "gear_ratio", "J_motor", "J_wheel", "J_roller", "F_N"):
         assert float(rig[name]) == getattr(r, name)
-    for name in ("G", "a", "b", "C11", "creep_speed_floor"):
-        assert float(rig[name]) == getattr(c, name)
+    for name in ("G", "a", "b", "C11", "creep_speed_floor"):  # prefixed: no a, b beside the inputs A, B
+        assert float(rig[f"contact_{name}"]) == getattr(c, name)
     for name in ("mu0", "A", "B", "k_A", "k_S"):
         assert float(rig[name]) == getattr(dry, name)
     ctrl = _starts(plant_fmus["ReadhesionController"])
@@ -169,3 +169,16 @@ def test_every_unit_defined_is_used_by_a_real_variable(plant_fmus, name):
     md = read_model_description(plant_fmus[name])
     used = {v.unit for v in md.modelVariables if v.type == "Real"}
     assert {u.name for u in md.unitDefinitions} == used
+
+
+@pytest.mark.parametrize("name", ["TractionMotor", "RollerRig", "ReadhesionController"])
+def test_no_two_variable_names_differ_only_by_case(plant_fmus, name):
+    """Some hosts fold case (a Windows file of signals, Modelica tools' lookups): the rig's contact
+    semi-axes are contact_a and contact_b beside its Polach inputs A and B."""
+    from fmpy import read_model_description
+
+    names = [v.name for v in read_model_description(str(plant_fmus[name])).modelVariables]
+    folded = {}
+    for n in names:
+        folded.setdefault(n.lower(), []).append(n)
+    assert [group for group in folded.values() if len(group) > 1] == []

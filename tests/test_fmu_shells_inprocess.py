@@ -77,19 +77,19 @@ class Shell:
 
 # ---- the declarations come from the dataclasses ------------------------------------------------
 @pytest.mark.parametrize("cls, dataclasses", [
-    (RollerRig, (RigParams, ContactParams)),
-    (TractionMotor, (MachineParams, FocParams)),
+    (RollerRig, ((RigParams, ""), (ContactParams, "contact_"))),
+    (TractionMotor, ((MachineParams, ""), (FocParams, ""))),
 ])
 def test_parameters_are_declared_from_the_dataclass_fields(cls, dataclasses):
     slave = cls(instance_name="x")
     by_name = {v.name: v for v in slave.vars.values()}
-    for dc in dataclasses:
+    for dc, prefix in dataclasses:
         for f in fields(dc):
-            variable = by_name[f.name]
+            variable = by_name[prefix + f.name]
             assert variable.causality.name == "parameter"
             assert variable.description == f.metadata["description"]
-            assert slave._units[f.name] == f.metadata["unit"]
-            assert getattr(slave, f.name) == f.default
+            assert slave._units[prefix + f.name] == f.metadata["unit"]
+            assert getattr(slave, prefix + f.name) == f.default
             assert isinstance(variable, Integer if f.type == "int" else Real)
 
 
@@ -105,7 +105,7 @@ def test_controller_model_parameters_are_prefixed_and_worded_for_the_estimator()
 
 
 def test_changed_parameters_reach_the_physics_through_the_dataclasses():
-    rig = Shell(RollerRig, R_wheel=0.12, F_N=4000.0, C11=4.0)
+    rig = Shell(RollerRig, R_wheel=0.12, F_N=4000.0, contact_C11=4.0)
     assert rig.slave._rig == RigParams(R_wheel=0.12, F_N=4000.0)
     assert rig.slave._contact == ContactParams(C11=4.0)
     motor = Shell(TractionMotor, pole_pairs=3, I_max=90.0)
