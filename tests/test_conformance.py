@@ -10,6 +10,7 @@ a NULL or foreign FMU state is fmi2Fatal. A non-finite input is answered, by bot
 next doStep, which names the input and the time.
 """
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -114,7 +115,7 @@ def _misuse_in_c(host: Path, fmu: Path, folder: Path, env: dict) -> dict[str, tu
         return next(v.valueReference for v in md.modelVariables if v.causality == causality and v.type == type_
                     and (variability is None or v.variability == variability))
 
-    integer = next(v.valueReference for v in md.modelVariables if v.type == "Integer")
+    integer = next(v.valueReference for v in md.modelVariables if v.type in ("Integer", "Boolean"))
     args = [str(host), str(folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"),
             (folder / "resources").as_uri(), md.guid, str(first("input", "Real")), str(first("output", "Real")),
             str(first("parameter", "Real", "fixed")), str(integer)]
@@ -144,4 +145,27 @@ def test_a_plain_c_host_gets_fmi2error_and_a_message_for_every_misuse_of_the_nat
         results = _misuse_in_c(host, fmu, tmp_path / name, env)
         assert len(results) >= 25
         short = {case: r for case, r in results.items() if r != (ERROR, r[1], 1) or r[1] < 1}
+        assert short == {}, name
+
+
+def test_a_plain_c_host_gets_an_answer_to_every_misuse_of_the_python_fmus(built_fmus, tmp_path):
+    """The same 29 calls on the Python FMUs from the C host (libpython preloaded, as a non-Python
+    host must): none crashes, each logs at error level and changes no output; the statuses are
+    pythonfmu's (the module docstring)."""
+    import shutil
+    import sysconfig
+
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    host = _misuse_host(tmp_path)
+    libpython = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
+    env = {**os.environ, "LD_PRELOAD": str(libpython), "PYTHONPATH": sysconfig.get_paths()["purelib"]}
+    for name, fmu in built_fmus.items():
+        results = _misuse_in_c(host, fmu, tmp_path / name, env)
+        assert len(results) >= 25
+        short = {}
+        for case, (status, logged, unchanged) in results.items():
+            pythonfmu_status = (case in PYTHONFMU_OK and status == 0) or (case.startswith("do step") and status == 2)
+            if not (unchanged and logged >= 1 and (status >= ERROR or pythonfmu_status)):
+                short[case] = (status, logged, unchanged)
         assert short == {}, name

@@ -57,3 +57,26 @@ def test_a_wrong_guid_is_refused_by_the_native_fmu_naming_both(tmp_path, request
     md.guid = "{00000000-0000-0000-0000-000000000000}"
     with pytest.raises(RunError, match=r"GUID \{00000000-0000-0000-0000-000000000000\} does not match"):
         Simulator("rig", md, extract(str(native)))
+
+
+def test_in_fmpy_the_reason_reaches_a_logger_with_debug_logging_on(built_fmus, tmp_path):
+    """fmpy's simulate_fmu instantiates with loggingOn = debug_logging (default False), and pythonfmu
+    0.7 then passes no message at all: the run stops after one row, silently. With
+    debug_logging=True the host's logger gets the FMU's line (docs/third-party.md)."""
+    fake = tmp_path / "no-scipy" / "scipy"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ModuleNotFoundError(\"No module named 'scipy'\", name='scipy')\n")
+    script = (
+        "import sys\n"
+        "from fmpy import simulate_fmu\n"
+        "seen = []\n"
+        "def logger(c, instance, status, category, message):\n"
+        "    seen.append((status, message.decode()))\n"
+        f"rows = simulate_fmu({str(built_fmus['ReadhesionController'])!r}, stop_time=0.001, step_size=1e-4,\n"
+        "                    logger=logger, debug_logging=sys.argv[1] == 'on')\n"
+        "print(len(rows), [m for s, m in seen if s >= 3][:1])\n")
+    runs = {flag: subprocess.run([sys.executable, "-c", script, flag], capture_output=True, text=True,
+                                 env={**os.environ, "PYTHONPATH": str(fake.parent)}) for flag in ("off", "on")}
+    assert runs["off"].returncode == 0 and runs["off"].stdout.strip() == "2 []"
+    assert runs["on"].returncode == 0 and "No module named 'scipy'" in runs["on"].stdout
+    assert "pip install scipy" in runs["on"].stdout

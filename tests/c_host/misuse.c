@@ -4,6 +4,7 @@
  * (tests/test_conformance.py reads it; the Python twin of this host is tests/conformance_probe.py).
  *
  * usage: misuse LIBRARY RESOURCE_URI GUID REAL_INPUT_VR REAL_OUTPUT_VR FIXED_REAL_PARAMETER_VR INTEGER_VR
+ * (a pythonfmu FMU needs libpython preloaded and its packages on PYTHONPATH, as for host.c)
  */
 #include <dlfcn.h>
 #include <math.h>
@@ -193,5 +194,8 @@ int main(int argc, char** argv)
                before == after || (isnan(before) && isnan(after)));
         api.free_instance(c);
     }
+    /* a pythonfmu FMU: release its interpreter state before exit (as host.c does; docs/fmus.md) */
+    void (*release)(void) = (void (*)(void))dlsym(library, "finalizePythonInterpreter");
+    if (release) release();
     return 0;
 }
