@@ -68,9 +68,13 @@ def test_a_container_of_instances_with_different_steps_is_refused(built_fmus, tm
     assert "step at different rates" in result.stderr
 
 
-@pytest.mark.parametrize("name", ["TractionMotor", "RollerRig", "ReadhesionController", "container"])
-def test_every_fmu_passes_the_toolboxs_fmi_2_checker(built_fmus, exported, name):
-    fmu = exported[0] / "export" / "Plant.fmu" if name == "container" else built_fmus[name]
+@pytest.mark.parametrize("name", ["TractionMotor", "RollerRig", "ReadhesionController", "container",
+                                  "native TractionMotor", "native RollerRig"])
+def test_every_fmu_passes_the_toolboxs_fmi_2_checker(built_fmus, exported, name, request):
+    if name.startswith("native "):
+        fmu = request.getfixturevalue("native_fmus")[name.split()[1]]
+    else:
+        fmu = exported[0] / "export" / "Plant.fmu" if name == "container" else built_fmus[name]
     result = subprocess.run(["fmutool", "-input", str(fmu), "-check"], capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
     text = result.stdout + result.stderr

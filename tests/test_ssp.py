@@ -24,14 +24,12 @@ def cosim(*args):
     return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True)
 
 
-@pytest.fixture(scope="module")
-def exported(built_fmus, tmp_path_factory):
-    """paper-with-controller, 1.5 s, on the session's FMUs: exported, and run here under Jacobi."""
-    folder = tmp_path_factory.mktemp("ssp")
+def _export_and_run(built_fmus, folder, stop_time):
+    """paper-with-controller to ``stop_time`` on the session's FMUs: exported, and run here under Jacobi."""
     doc = yaml.safe_load((PROJECT / "scenarios" / "paper-with-controller.yaml").read_text())
     for spec in doc["fmus"].values():
         spec["path"] = str(built_fmus[spec.pop("build")])
-    doc.update(stop_time=PART, algorithm="jacobi")
+    doc.update(stop_time=stop_time, algorithm="jacobi")
     doc["output"].update(csv=str(folder / "ours.csv"), figures=[])
     path = write_scenario(folder, doc, "paper.yaml")
     export = cosim("export", path, "--format", "ssp", "--out", folder)
@@ -40,10 +38,15 @@ def exported(built_fmus, tmp_path_factory):
     return folder / "paper-with-controller.ssp", pd.read_csv(folder / "ours.csv")
 
 
-def _assert_matches(theirs: pd.DataFrame, ours: pd.DataFrame) -> None:
+@pytest.fixture(scope="module")
+def exported(built_fmus, tmp_path_factory):
+    return _export_and_run(built_fmus, tmp_path_factory.mktemp("ssp"), PART)
+
+
+def _assert_matches(theirs: pd.DataFrame, ours: pd.DataFrame, stop_time: float = PART) -> None:
     theirs = theirs.assign(time=theirs["time"].round(9))
     joined = ours.assign(time=ours["time"].round(9)).merge(theirs, on="time", suffixes=("", "_theirs"))
-    assert len(joined) >= round(PART / STEP)  # every step compared
+    assert len(joined) >= round(stop_time / STEP)  # every step compared
     for signal in SIGNALS:
         scale = np.ptp(ours[signal])
         worst = np.max(np.abs(joined[signal] - joined[f"{signal}_theirs"]))
@@ -87,3 +90,15 @@ def test_a_scenario_with_events_is_refused_naming_the_key(built_fmus, tmp_path):
     doc["events"] = [{"time": 0.1, "variable": "rig.mu0", "action": "override", "value": 0.2}]
     result = cosim("export", write_scenario(tmp_path, doc), "--format", "ssp", "--out", tmp_path)
     assert result.returncode == 2 and "events: an SSP has no events" in result.stderr
+
+
+@pytest.mark.slow
+def test_the_whole_paper_scenario_runs_in_both_hosts_as_in_our_master(built_fmus, tmp_path):
+    """The same over all 3.5 s (three friction phases, seven speed steps)."""
+    try:
+        load_ecospy()
+    except (ImportError, OSError) as exc:
+        pytest.skip(f"ecospy: {exc}")
+    ssp, ours = _export_and_run(built_fmus, tmp_path, 3.5)
+    _assert_matches(run_in_libcosim(ssp, 3.5, STEP, SIGNALS), ours, 3.5)
+    _assert_matches(run_in_ecos(ssp, 3.5, STEP, SIGNALS), ours, 3.5)
