@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import pytest
 import yaml
@@ -80,3 +81,36 @@ def test_in_fmpy_the_reason_reaches_a_logger_with_debug_logging_on(built_fmus, t
     assert runs["off"].returncode == 0 and runs["off"].stdout.strip() == "2 []"
     assert runs["on"].returncode == 0 and "No module named 'scipy'" in runs["on"].stdout
     assert "pip install scipy" in runs["on"].stdout
+
+
+def test_in_libcosim_and_ecos_the_host_python_without_scipy(built_fmus, tmp_path):
+    """The paper scenario's SSP archive run with scipy unimportable: libcosim prints the FMU's line
+    at error level and stops at the first step; Ecos goes on with the controller frozen (its
+    command stays 0) and shows nothing, since it ignores a failed doStep (docs/third-party.md)."""
+    from test_ssp import _export_and_run
+
+    ssp, _ = _export_and_run(built_fmus, tmp_path, 0.01)
+    fake = tmp_path / "no-scipy" / "scipy"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ModuleNotFoundError(\"No module named 'scipy'\", name='scipy')\n")
+    script = (
+        "import sys\n"
+        f"sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})\n"
+        "from ssp_hosts import run_in_ecos, run_in_libcosim\n"
+        "run = run_in_libcosim if sys.argv[1] == 'libcosim' else run_in_ecos\n"
+        f"frame = run({str(ssp)!r}, 0.01, 1e-4, ['controller.T_e_ref'])\n"
+        "print('rows', len(frame), 'largest command', frame['controller.T_e_ref'].abs().max())\n")
+    env = {**os.environ, "PYTHONPATH": str(fake.parent)}
+    libcosim = subprocess.run([sys.executable, "-c", script, "libcosim"], capture_output=True, text=True, env=env)
+    assert libcosim.returncode != 0 and "libcosim: a step failed" in libcosim.stderr
+    shown = libcosim.stdout + libcosim.stderr  # (libcosim's log goes to standard output)
+    assert "No module named 'scipy'" in shown and "pip install scipy" in shown
+    try:
+        from ssp_hosts import load_ecospy
+
+        load_ecospy()
+    except (ImportError, OSError) as exc:
+        pytest.skip(f"ecospy: {exc}")
+    ecos = subprocess.run([sys.executable, "-c", script, "ecos"], capture_output=True, text=True, env=env)
+    assert ecos.returncode == 0 and "rows 101 largest command 0.0" in ecos.stdout
+    assert "scipy" not in ecos.stdout + ecos.stderr
