@@ -64,3 +64,17 @@ def test_roles_are_inferred_from_outputs_and_ambiguity_leaves_a_role_out():
                         "c": ["T_e_ref", "mu0_est", "T_e_est"]}) == {"rig": "a", "controller": "c", "motor": "b"}
     two_motors = infer_roles({"m1": ["T_e"], "m2": ["T_e"]})
     assert "motor" not in two_motors
+
+
+def test_a_friction_ramp_is_summarised_in_one_line_not_one_per_sample(tmp_path):
+    n = 300
+    time = np.arange(n) * 1e-4
+    mu0 = np.clip(0.3 - (time - 0.01) * 15.0, 0.06, 0.3)  # a ramp: a new value every sample, then 0.06
+    frame = pd.DataFrame({"time": time, "rig.mu0": mu0, "rig.creepage": np.linspace(0, 0.05, n),
+                          "rig.creep_force": np.full(n, 100.0), "motor.T_e": np.full(n, 50.0)})
+    csv = tmp_path / "ramp.csv"
+    frame.to_csv(csv, index=False)
+    lines = key_figures.phase_lines_of_file(csv)
+    assert len(lines) == 1 and lines[0].startswith("mu0 varying, ")
+    assert "from 0.06 to 0.3" in lines[0] and "peak |creepage| 5.00 %" in lines[0]
+    assert lines == key_figures.phase_lines(frame)

@@ -137,7 +137,7 @@ def phase_lines_of_file(csv: Path) -> list[str]:
                 last[3:] = [max(a, b) for a, b in zip(last[3:], phase[3:])]
             else:
                 phases.append(phase)
-    return [_line(*phase) for phase in phases]
+    return _lines(phases)
 
 
 def phase_peaks(frame: pd.DataFrame) -> list[list[float]]:
@@ -151,8 +151,22 @@ def phase_peaks(frame: pd.DataFrame) -> list[list[float]]:
 
 
 def phase_lines(frame: pd.DataFrame) -> list[str]:
-    """One line per friction phase: peak |creepage|, peak creep force, peak |T_e|."""
-    return [_line(*phase) for phase in phase_peaks(frame)]
+    """One line per friction phase: peak |creepage|, peak creep force, peak |T_e| (one line for
+    the whole run where mu0 changes more often than ``MAX_PHASE_LINES`` times: a ramp, a table)."""
+    return _lines(phase_peaks(frame))
+
+
+#: Friction phases a summary lists one by one; a run with more (mu0 a ramp or a table) gets one line
+MAX_PHASE_LINES = 8
+
+
+def _lines(phases: list[list[float]]) -> list[str]:
+    if len(phases) <= MAX_PHASE_LINES:
+        return [_line(*phase) for phase in phases]
+    low, high = min(p[2] for p in phases), max(p[2] for p in phases)
+    peaks = [max(p[k] for p in phases) for k in (3, 4, 5)]
+    return [f"mu0 varying, {len(phases)} values from {low:.3g} to {high:.3g} ({phases[0][0]:.3g}-{phases[-1][1]:.3g} s): "
+            f"peak |creepage| {100 * peaks[0]:.2f} %, peak creep force {peaks[1]:.0f} N, peak |T_e| {peaks[2]:.0f} N.m"]
 
 
 def _line(t0: float, t1: float, mu0: float, creepage: float, force: float, torque: float) -> str:
