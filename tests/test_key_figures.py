@@ -78,3 +78,4 @@ def test_a_friction_ramp_is_summarised_in_one_line_not_one_per_sample(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("mu0 varying, ")
     assert "from 0.06 to 0.3" in lines[0] and "peak |creepage| 5.00 %" in lines[0]
     assert lines == key_figures.phase_lines(frame)
+    assert not any(name.startswith("peak_creepage_phase") for name in key_figures.key_figures(csv))

@@ -93,7 +93,7 @@ def key_figures(csv: Path) -> dict[str, float]:
 def _peak_creepage(frame: pd.DataFrame) -> dict[str, float]:
     peaks = [peak for _, peak in metrics.peak_creepage(frame)]
     figures = {"peak_creepage": max(peaks)}
-    if len(peaks) > 1:
+    if 1 < len(peaks) <= MAX_PHASE_LINES:  # (a ramp or table of mu0: the run's peak only)
         figures.update({PHASE_FIGURE.format(k): peak for k, peak in enumerate(peaks, start=1)})
     return figures
 
