@@ -17,6 +17,7 @@ place of the instances it holds (instance ``plant``), runnable as it is (``cosim
 from __future__ import annotations
 
 import copy
+import logging
 import os
 import shutil
 import tempfile
@@ -87,7 +88,14 @@ def build_container(scenario: Scenario, chosen: list[str], fmu_path: Path) -> Pa
             for var, value in fmu.parameters.items():
                 node.add_start_value(embedded[name], var, _start_text(fmu.variables[var].type, value))
         fmu_path.parent.mkdir(parents=True, exist_ok=True)
-        node.make_fmu(Path(folder))
+        # its warnings are about what is meant: outputs of the embedded FMUs left unexposed, the
+        # motor-rig loop initialised once in order (docs/third-party.md)
+        toolbox_log = logging.getLogger("fmu_manipulation_toolbox")
+        level, toolbox_log.level = toolbox_log.level, logging.ERROR
+        try:
+            node.make_fmu(Path(folder))
+        finally:
+            toolbox_log.setLevel(level)
         shutil.move(str(Path(folder) / fmu_path.name), fmu_path)
     return fmu_path
 
