@@ -344,7 +344,12 @@ def export(scenario, kind, out, instances):
     archive, or some of its FMUs as one FMU with the scenario around it (docs/third-party.md)."""
     from cosim.interop.export import export_scenario
     from cosim.scenario.load import load_scenario
+    from cosim.sweep.study import is_study
+    from cosim.sweep.sweep_file import is_sweep
 
+    if is_sweep(scenario) or is_study(scenario):
+        raise InputError(f"{scenario}: this is a {'sweep' if is_sweep(scenario) else 'study'}, not a scenario: "
+                         f"export one of the scenarios it runs")
     instances = instances.split(",") if instances else None
     for path in export_scenario(load_scenario(scenario), kind, out, instances,
                                 lambda note: click.echo(f"cosim: note: {note}", err=True)):
@@ -375,7 +380,7 @@ COMMAND_SUMMARIES = {
     "reference": "Run the monolithic reference (the ground truth).",
     "build": "Build the FMUs (--native: the C plant); only what changed.",
     "info": "List an FMU's variables with causality, type, unit, start.",
-    "export": "Export a scenario for libcosim, or its plant as one FMU.",
+    "export": "Export for libcosim or Ecos, or the plant as one FMU.",
     "libcosim-csv": "Merge libcosim's CSV logs into one result table.",
 }
 for _name, _summary in COMMAND_SUMMARIES.items():

@@ -252,3 +252,21 @@ def test_a_role_naming_an_unknown_instance_is_refused(built_fmus, tmp_path):
     result = cosim("validate", str(_scenario(built_fmus, tmp_path, roles={"rig": "rgi"})))
     assert result.returncode == 2
     assert "roles.rig: unknown instance 'rgi' (did you mean 'rig'?)" in result.stderr
+
+
+@pytest.mark.parametrize("roles, fragment", [
+    ({"rig": "controller"}, "roles.rig: controller has no output creep_force, creepage, omega_roller: not a rig"),
+    ({"rig": "rig", "motor": "rig"}, "roles: an instance plays one role at most"),
+    ({"rig": "rig.creepage"}, "roles.rig: rig.creepage has no output"),
+])
+def test_a_role_given_to_an_instance_that_cannot_play_it_is_refused(built_fmus, tmp_path, roles, fragment):
+    result = cosim("validate", str(_scenario(built_fmus, tmp_path, roles=roles)))
+    assert result.returncode == 2 and fragment in result.stderr, result.stderr
+
+
+def test_export_of_a_study_says_so_in_one_line(tmp_path):
+    result = cosim("export", str(PROJECT / "scenarios" / "paper.yaml"), "--format", "ssp", "--out", str(tmp_path))
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        f"cosim: error: {PROJECT / 'scenarios' / 'paper.yaml'}: this is a study, not a scenario: "
+        f"export one of the scenarios it runs"]

@@ -79,3 +79,15 @@ def test_every_fmu_passes_the_toolboxs_fmi_2_checker(built_fmus, exported, name,
     assert result.returncode == 0, result.stdout + result.stderr
     text = result.stdout + result.stderr
     assert "compliant with FMI-2.0" in text and "No semantic error" in text
+
+
+def test_a_scenario_with_events_exports_with_its_events_on_the_container(built_fmus, tmp_path):
+    doc = plant_step_document(built_fmus)
+    doc["events"] = [{"time": 0.02, "variable": "rig.mu0", "action": "override", "value": 0.3}]
+    doc["output"]["csv"] = str(tmp_path / "out.csv")
+    result = cosim("export", write_scenario(tmp_path, doc), "--format", "container", "--out", tmp_path / "x")
+    assert result.returncode == 0, result.stderr
+    assert "rig.T_e, rig.T_e_mean, rig.T_e_start: internal links of the container" in result.stderr
+    exported = yaml.safe_load((tmp_path / "x" / "scenario.yaml").read_text())
+    assert exported["events"][0]["variable"] == "plant.rig.mu0"
+    assert cosim("run", "--quiet", tmp_path / "x" / "scenario.yaml").returncode == 0

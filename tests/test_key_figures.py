@@ -79,3 +79,11 @@ def test_a_friction_ramp_is_summarised_in_one_line_not_one_per_sample(tmp_path):
     assert "from 0.06 to 0.3" in lines[0] and "peak |creepage| 5.00 %" in lines[0]
     assert lines == key_figures.phase_lines(frame)
     assert not any(name.startswith("peak_creepage_phase") for name in key_figures.key_figures(csv))
+
+
+def test_a_role_is_left_to_the_user_where_two_instances_could_play_it():
+    from cosim.analysis.roles import role_candidates
+
+    candidates = role_candidates({"front": ["creepage", "creep_force", "omega_roller"],
+                                  "rear": ["creepage", "creep_force", "omega_roller"], "m": ["T_e"]})
+    assert candidates["rig"] == ["front", "rear"] and candidates["motor"] == ["m"]

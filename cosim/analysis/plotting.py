@@ -23,6 +23,10 @@ def _label(column: str, spec: dict) -> str:
     return f"{column} x {factor:g}" if factor not in (None, 1) else column
 
 
+#: Friction changes a figure marks; a mu0 that changes more often (a ramp, a table) is not marked
+MAX_MARKED_CHANGES = 8
+
+
 def mark_friction_changes(ax, frame: pd.DataFrame, roles: Optional[Mapping[str, str]] = None) -> None:
     """Dotted lines where the rig's mu0 changes, with its new value (``roles``: the frame's
     {role: instance}; default: the frame is in role names, cosim.analysis.roles)."""
@@ -31,6 +35,8 @@ def mark_friction_changes(ax, frame: pd.DataFrame, roles: Optional[Mapping[str, 
         return
     mu0 = frame[column].to_numpy()
     changes = [k for k in range(1, len(mu0)) if mu0[k] != mu0[k - 1]]
+    if len(changes) > MAX_MARKED_CHANGES:  # a ramp or a table of mu0: marks would hide the lines
+        return
     for k in changes:
         t = frame["time"].iloc[k]
         ax.axvline(t, color="grey", lw=0.8, ls=":")

@@ -32,17 +32,22 @@ SIGNATURES = {
 }
 
 
-def infer_roles(variables: Mapping[str, Iterable[str]]) -> dict[str, str]:
-    """{role: instance} from each instance's variable names: a role goes to the one instance that
-    has its signature; a role two instances could play, or none, is left out."""
-    roles, taken = {}, set()
+def role_candidates(variables: Mapping[str, Iterable[str]]) -> dict[str, list[str]]:
+    """{role: the instances that could play it}, from each instance's variable names: those with
+    the role's signature and no role of their own yet (a role with one candidate takes it)."""
+    candidates, taken = {}, set()
     for role in ROLES:
-        candidates = [name for name, names in variables.items()
-                      if name not in taken and SIGNATURES[role] <= set(names)]
-        if len(candidates) == 1:
-            roles[role] = candidates[0]
-            taken.add(candidates[0])
-    return roles
+        candidates[role] = [name for name, names in variables.items()
+                            if name not in taken and SIGNATURES[role] <= set(names)]
+        if len(candidates[role]) == 1:
+            taken.add(candidates[role][0])
+    return candidates
+
+
+def infer_roles(variables: Mapping[str, Iterable[str]]) -> dict[str, str]:
+    """{role: instance}: a role goes to the one instance that has its signature; a role two
+    instances could play, or none, is left out."""
+    return {role: names[0] for role, names in role_candidates(variables).items() if len(names) == 1}
 
 
 def roles_of_columns(columns: Iterable[str]) -> dict[str, str]:

@@ -43,6 +43,9 @@ def chosen_instances(scenario: Scenario, instances: Optional[Sequence[str]]) -> 
             raise InputError(f"{scenario.path}: no instance plays the plant's {' and '.join(missing)} role; "
                              f"name the instances (--instances) or the roles (roles:)")
         instances = [scenario.roles[role] for role in PLANT_ROLES]
+    instances = [name.strip() for name in instances]
+    if not all(instances) or len(set(instances)) != len(instances):
+        raise InputError(f"--instances {','.join(instances)}: expected distinct instance names, comma-separated")
     unknown = [name for name in instances if name not in scenario.fmus]
     if unknown:
         raise InputError(f"--instances: unknown instance {unknown[0]!r}; the scenario has {', '.join(scenario.fmus)}")
@@ -135,7 +138,7 @@ def container_scenario(scenario: Scenario, chosen: list[str], fmu_path: Path, fo
         if isinstance(spec, dict) and "csv" in spec:
             spec["csv"]["file"] = moved(spec["csv"]["file"])
     for event in doc.get("events", []):
-        event["target"] = _port(event["target"], chosen)
+        event["variable"] = _port(event["variable"], chosen)
     doc["roles"] = {role: (f"{CONTAINER_INSTANCE}.{name}" if name in chosen else name)
                     for role, name in scenario.roles.items()}
     output = doc.setdefault("output", {})
@@ -147,12 +150,18 @@ def container_scenario(scenario: Scenario, chosen: list[str], fmu_path: Path, fo
     return doc
 
 
-def export_container(scenario: Scenario, out: Path, instances: Optional[Sequence[str]] = None) -> list[Path]:
+def export_container(scenario: Scenario, out: Path, instances: Optional[Sequence[str]] = None,
+                     note=lambda text: None) -> list[Path]:
     """``out/Plant.fmu`` (the container) and ``out/scenario.yaml`` (the scenario around it)."""
     chosen = chosen_instances(scenario, instances)
     fmu_path = Path(out) / "Plant.fmu"
+    document = container_scenario(scenario, chosen, fmu_path, Path(out))  # (before the build: no half export)
+    linked = sorted(".".join(c.target) for c in scenario.connections if c.source[0] in chosen and c.target[0] in chosen)
+    recorded = {".".join(column) for column in scenario.output.columns}
+    if recorded & set(linked):
+        note(f"{', '.join(sorted(recorded & set(linked)))}: internal links of the container, "
+             f"not recorded in its run (their values are their sources')")
     build_container(scenario, chosen, fmu_path)
-    document = container_scenario(scenario, chosen, fmu_path, Path(out))
     scenario_file = Path(out) / "scenario.yaml"
     scenario_file.write_text(yaml.safe_dump(document, sort_keys=False))
     return [fmu_path, scenario_file]

@@ -111,14 +111,19 @@ def export_scenario(scenario: Scenario, kind: str, out: Path, instances: Optiona
     if kind == "container":
         from cosim.interop.container import export_container
 
-        return export_container(scenario, out, instances)
+        return export_container(scenario, out, instances, note)
     if instances:
         raise InputError("--instances goes with --format container")
     if kind == "ssp":
         from cosim.interop.ssp import export_ssp
 
-        note("Ecos and libcosim couple Jacobi-style: compare with cosim run --algorithm jacobi")
-        return [export_ssp(scenario, out)]
+        written = [export_ssp(scenario, out)]
+        if scenario.algorithm != "jacobi":
+            note("Ecos and libcosim couple Jacobi-style: compare with cosim run --algorithm jacobi")
+        if len({f.step_ns for f in scenario.fmus.values()}) > 1 or scenario.start_ns:
+            note("Ecos steps every component at its one step size from t = 0 (it ignores the archive's step "
+                 "hints and start time): run this archive in libcosim")
+        return written
     if instances:
         raise InputError("--instances goes with --format container")
     if scenario.algorithm != "jacobi":

@@ -93,7 +93,7 @@ def system_structure(scenario: Scenario, sources: dict[str, str], source_name: s
         register_namespace(prefix, uri)
     varying = [s for s in scenario.inputs if not isinstance(s.signal, signals.Constant)]
     root = Element(_q("ssd", "SystemStructureDescription"), {"name": scenario.name, "version": "1.0"})
-    system = SubElement(root, _q("ssd", "System"), {"name": scenario.name, "description": scenario.description[:200]})
+    system = SubElement(root, _q("ssd", "System"), {"name": scenario.name, "description": " ".join(scenario.description.split())})
     elements = SubElement(system, _q("ssd", "Elements"))
     feeds = [(("y%d" % k, "output"), s.target) for k, s in enumerate(varying, start=1)]
     if varying:

@@ -12,7 +12,7 @@ from typing import Any, Optional
 
 from traction_physics.parameters import ParameterError
 
-from cosim.analysis.roles import infer_roles
+from cosim.analysis.roles import SIGNATURES, role_candidates
 from cosim.build.fmu_info import Variable, variables_of
 from cosim.problems import did_you_mean
 from cosim.scenario import signals
@@ -42,15 +42,30 @@ class Resolver:
 
     # -- roles
     def roles(self, loaded) -> dict[str, str]:
-        """{role: instance}: the document's ``roles``, the rest inferred from the FMUs' outputs."""
+        """{role: instance}: the document's ``roles`` (an instance, or a prefix inside one: plant.rig,
+        checked against its outputs), the rest inferred from the FMUs' outputs."""
         given = self.doc.get("roles", {})
-        for role, instance in given.items():  # an instance, or a prefix inside one (plant.rig)
-            if instance.partition(".")[0] not in self.doc["fmus"]:
-                self.problem(f"roles.{role}", f"unknown instance {instance!r}{did_you_mean(instance, self.doc['fmus'])}")
         outputs = {name: [v.name for v in variables_of(md).values() if v.causality == "output"]
-                   for name, (_, md) in loaded.items() if name not in given.values()}
-        inferred = {role: instance for role, instance in infer_roles(outputs).items() if role not in given}
-        return {**inferred, **given}
+                   for name, (_, md) in loaded.items()}
+        for role, instance in given.items():
+            base, _, inner = instance.partition(".")
+            if base not in self.doc["fmus"]:
+                self.problem(f"roles.{role}", f"unknown instance {instance!r}{did_you_mean(instance, self.doc['fmus'])}")
+            elif base in outputs:
+                names = {n[len(inner) + 1:] for n in outputs[base] if n.startswith(inner + ".")} if inner \
+                    else set(outputs[base])
+                missing = sorted(SIGNATURES[role] - names)
+                if missing:
+                    self.problem(f"roles.{role}", f"{instance} has no output {', '.join(missing)}: not a {role}")
+        if len(set(given.values())) < len(given):
+            self.problem("roles", "an instance plays one role at most")
+        candidates = role_candidates({n: o for n, o in outputs.items() if n not in given.values()})
+        for role, names in candidates.items():
+            if role not in given and len(names) > 1:
+                self.warnings.append(f"{' and '.join(names)} could each be the {role}: name it under roles: "
+                                     f"(key figures need the {role})")
+        return {**{role: names[0] for role, names in candidates.items() if len(names) == 1 and role not in given},
+                **given}
 
     # -- times and steps
     def times(self, loaded) -> tuple[int, int, int, dict[str, int]]:
