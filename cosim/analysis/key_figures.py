@@ -76,8 +76,8 @@ def figure_order(name: str) -> tuple[int, int]:
 def key_figures(csv: Path) -> dict[str, float]:
     """Every key figure (FIGURES) the columns of ``csv`` allow, read through its roles, in
     recorded units (creepage [1], t90 [s])."""
-    header = role_columns_of(csv)
     frame = read_role_table(csv, COLUMNS)
+    header = set(frame.columns)  # the COLUMNS the result has
     figures = {}
     if _CREEPAGE <= header:
         figures.update(_peak_creepage(frame))

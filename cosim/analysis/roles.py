@@ -84,12 +84,19 @@ def to_role_names(columns: Iterable[str], roles: Mapping[str, str]) -> dict[str,
     return renamed
 
 
+def _as_read(columns: Iterable[str], roles: Mapping[str, str]) -> dict[str, str]:
+    """{column kept: its name as read}: the role instances' columns in role names, ``time``, and
+    the other columns unless they would clash with a role column (an instance named ``rig`` that
+    is not the rig)."""
+    renamed = to_role_names(columns, roles)
+    taken = set(renamed.values())
+    return {c: renamed.get(c, c) for c in columns if c in renamed or c == "time" or c not in taken}
+
+
 def role_view(frame: pd.DataFrame, roles: Mapping[str, str]) -> pd.DataFrame:
-    """``frame`` with its role instances' columns in role names; the other columns dropped where
-    they would clash with a role column (an instance named ``rig`` that is not the rig)."""
-    renamed = to_role_names(frame.columns, roles)
-    kept = [c for c in frame.columns if c in renamed or c == "time" or c not in renamed.values()]
-    return frame[kept].rename(columns=renamed)
+    """``frame`` with its role instances' columns in role names (``_as_read``)."""
+    names = _as_read(frame.columns, roles)
+    return frame[list(names)].rename(columns=names)
 
 
 def read_role_table(csv: Path, wanted: Optional[Iterable[str]] = None,
@@ -98,19 +105,16 @@ def read_role_table(csv: Path, wanted: Optional[Iterable[str]] = None,
     ``time``; ``roles`` default to the result's own (``recorded_roles``). Extra keywords go to
     ``pandas.read_csv`` (``chunksize`` gives an iterator of role-named chunks)."""
     header = list(pd.read_csv(csv, nrows=0).columns)
-    roles = recorded_roles(csv, header) if roles is None else roles
-    renamed = to_role_names(header, roles)
+    names = _as_read(header, recorded_roles(csv, header) if roles is None else roles)
     wanted = None if wanted is None else set(wanted) | {"time"}
-    usecols = [c for c in header if (wanted is None or renamed.get(c, c) in wanted)
-               and (c in renamed or c == "time" or c not in renamed.values())]
-    table = pd.read_csv(csv, usecols=usecols, **read_csv)
+    table = pd.read_csv(csv, usecols=[c for c, name in names.items() if wanted is None or name in wanted],
+                        **read_csv)
     if "chunksize" in read_csv:
-        return (chunk.rename(columns=renamed) for chunk in table)
-    return table.rename(columns=renamed)
+        return (chunk.rename(columns=names) for chunk in table)
+    return table.rename(columns=names)
 
 
 def role_columns_of(csv: Path) -> set[str]:
     """The column names of a result CSV as ``read_role_table`` gives them."""
     header = list(pd.read_csv(csv, nrows=0).columns)
-    renamed = to_role_names(header, recorded_roles(csv, header))
-    return {renamed.get(c, c) for c in header if c in renamed or c == "time" or c not in renamed.values()}
+    return set(_as_read(header, recorded_roles(csv, header)).values())

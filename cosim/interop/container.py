@@ -26,8 +26,9 @@ from typing import Optional, Sequence
 
 import yaml
 
+from cosim.analysis.csvio import write_atomically
 from cosim.errors import InputError
-from cosim.scenario.model import NS, Scenario
+from cosim.scenario.model import NS, Connection, Scenario
 
 #: The container's instance name in the exported scenario
 CONTAINER_INSTANCE = "plant"
@@ -62,6 +63,11 @@ def _start_text(kind: str, value) -> str:
     return str(int(value)) if kind == "Integer" else repr(float(value))
 
 
+def internal_links(scenario: Scenario, chosen: list[str]) -> list[Connection]:
+    """The connections among the ``chosen`` instances: the container's internal links."""
+    return [c for c in scenario.connections if c.source[0] in chosen and c.target[0] in chosen]
+
+
 def build_container(scenario: Scenario, chosen: list[str], fmu_path: Path) -> Path:
     """The container FMU of the ``chosen`` instances at ``fmu_path``."""
     try:
@@ -73,7 +79,7 @@ def build_container(scenario: Scenario, chosen: list[str], fmu_path: Path) -> Pa
     node = AssemblyNode(fmu_path.name, step_size=scenario.fmus[chosen[0]].step_ns / NS,
                         sequential=scenario.algorithm == "gauss-seidel", mt=False, auto_link=False,
                         auto_input=False, auto_output=False, auto_parameter=False)
-    internal = [c for c in scenario.connections if c.source[0] in chosen and c.target[0] in chosen]
+    internal = internal_links(scenario, chosen)
     linked = {c.target for c in internal}
     with tempfile.TemporaryDirectory() as folder:
         for name in chosen:
@@ -156,12 +162,12 @@ def export_container(scenario: Scenario, out: Path, instances: Optional[Sequence
     chosen = chosen_instances(scenario, instances)
     fmu_path = Path(out) / "Plant.fmu"
     document = container_scenario(scenario, chosen, fmu_path, Path(out))  # (before the build: no half export)
-    linked = sorted(".".join(c.target) for c in scenario.connections if c.source[0] in chosen and c.target[0] in chosen)
-    recorded = {".".join(column) for column in scenario.output.columns}
-    if recorded & set(linked):
-        note(f"{', '.join(sorted(recorded & set(linked)))}: internal links of the container, "
-             f"not recorded in its run (their values are their sources')")
+    linked = {".".join(c.target) for c in internal_links(scenario, chosen)}
+    dropped = sorted(linked & {".".join(column) for column in scenario.output.columns})
+    if dropped:
+        note(f"{', '.join(dropped)}: internal links of the container, not recorded in its run "
+             f"(their values are their sources')")
     build_container(scenario, chosen, fmu_path)
     scenario_file = Path(out) / "scenario.yaml"
-    scenario_file.write_text(yaml.safe_dump(document, sort_keys=False))
+    write_atomically(scenario_file, lambda stream: stream.write(yaml.safe_dump(document, sort_keys=False)))
     return [fmu_path, scenario_file]

@@ -18,6 +18,7 @@ events is refused.
 """
 from __future__ import annotations
 
+import os
 import tempfile
 import zipfile
 from pathlib import Path
@@ -34,6 +35,8 @@ NAMESPACES = {
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
 }
+for _prefix, _uri in NAMESPACES.items():  # ElementTree writes these prefixes, which both hosts need
+    register_namespace(_prefix, _uri)
 PARAMETER_SET = "initialValues"
 SOURCE = "SignalSource"
 SOURCE_OUTPUTS = 8  # SignalSource.OUTPUTS
@@ -87,18 +90,21 @@ def _component(system: Element, name: str, source: str, connectors: dict, parame
     _osp_annotation(component, "StepSizeHint", {"value": repr(step)})
 
 
+def varying_inputs(scenario: Scenario) -> list[InputSignal]:
+    """The inputs the signal source carries: those not constant."""
+    return [s for s in scenario.inputs if not isinstance(s.signal, signals.Constant)]
+
+
 def system_structure(scenario: Scenario, sources: dict[str, str], source_name: str) -> Element:
     """The ssd document; ``sources``: {instance: FMU path in the archive}."""
-    for prefix, uri in NAMESPACES.items():
-        register_namespace(prefix, uri)
-    varying = [s for s in scenario.inputs if not isinstance(s.signal, signals.Constant)]
+    varying = varying_inputs(scenario)
     root = Element(_q("ssd", "SystemStructureDescription"), {"name": scenario.name, "version": "1.0"})
     system = SubElement(root, _q("ssd", "System"), {"name": scenario.name, "description": " ".join(scenario.description.split())})
     elements = SubElement(system, _q("ssd", "Elements"))
-    feeds = [(("y%d" % k, "output"), s.target) for k, s in enumerate(varying, start=1)]
+    feeds = [(f"y{k}", s.target) for k, s in enumerate(varying, start=1)]  # (source output, the input it drives)
     if varying:
         tables = {f"table_y{k}": ("String", input_table(scenario, s)) for k, s in enumerate(varying, start=1)}
-        _component(elements, source_name, f"resources/{SOURCE}.fmu", {v: (kind, "Real") for (v, kind), _ in feeds},
+        _component(elements, source_name, f"resources/{SOURCE}.fmu", {y: ("output", "Real") for y, _ in feeds},
                    {**tables, "eps": ("Real", scenario.base_ns / NS / 2)}, scenario.base_ns / NS)
     constants = {s.target: s.signal.value for s in scenario.inputs if isinstance(s.signal, signals.Constant)}
     for name in scenario.order:
@@ -111,7 +117,7 @@ def system_structure(scenario: Scenario, sources: dict[str, str], source_name: s
         _component(elements, name, sources[name], connectors, values, fmu.step_ns / NS)
     connections = SubElement(system, _q("ssd", "Connections"))
     links = [(c.source, c.target) for c in scenario.connections]
-    links += [((source_name, output), target) for (output, _), target in feeds]
+    links += [((source_name, output), target) for output, target in feeds]
     for (a, b), (c, d) in links:
         SubElement(connections, _q("ssd", "Connection"),
                    {"startElement": a, "startConnector": b, "endElement": c, "endConnector": d})
@@ -122,37 +128,41 @@ def system_structure(scenario: Scenario, sources: dict[str, str], source_name: s
     return root
 
 
-def _archive_sources(scenario: Scenario) -> dict[str, str]:
-    """{instance: resources/<file>}; one copy of an FMU file two instances share."""
+def _archive_sources(scenario: Scenario) -> dict[str, tuple[Path, str]]:
+    """{instance: (FMU file, resources/<file> in the archive)}; one copy of a file two instances share."""
     sources, taken = {}, {}
     for name in scenario.order:
         path = scenario.fmus[name].path.resolve()
         if path not in taken:
             stem = path.stem if path.stem not in {Path(p).stem for p in taken.values()} | {SOURCE} else f"{name}-{path.stem}"
             taken[path] = f"resources/{stem}.fmu"
-        sources[name] = taken[path]
+        sources[name] = (path, taken[path])
     return sources
 
 
 def export_ssp(scenario: Scenario, out: Path) -> Path:
-    """``out/<scenario name>.ssp``."""
+    """``out/<scenario name>.ssp``, written whole or not at all."""
     if scenario.events:
         raise InputError(f"{scenario.path}: events: an SSP has no events (override, bias, reset); "
                          f"export without them, or use --format osp (libcosim's scenario carries them)")
-    varying = [s for s in scenario.inputs if not isinstance(s.signal, signals.Constant)]
+    varying = varying_inputs(scenario)
     if len(varying) > SOURCE_OUTPUTS:
         raise InputError(f"{scenario.path}: inputs: {len(varying)} time-varying inputs; an SSP export carries "
                          f"at most {SOURCE_OUTPUTS} (the signal source's outputs)")
     source_name = next(n for n in ("signals", "signal_source", "cosim_signals") if n not in scenario.fmus)
     sources = _archive_sources(scenario)
-    document = tostring(system_structure(scenario, sources, source_name), encoding="unicode")
+    document = tostring(system_structure(scenario, {n: entry for n, (_, entry) in sources.items()}, source_name),
+                        encoding="unicode")
     archive = Path(out) / f"{scenario.name}.ssp"
     archive.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory() as folder, zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as ssp:
-        ssp.writestr("SystemStructure.ssd", '<?xml version="1.0" encoding="UTF-8"?>\n' + document + "\n")
-        for path, entry in {scenario.fmus[n].path.resolve(): sources[n] for n in scenario.order}.items():
-            ssp.write(path, entry, compress_type=zipfile.ZIP_STORED)
-        if varying:
-            source, _ = build(SOURCE, Path(folder))
-            ssp.write(source, f"resources/{SOURCE}.fmu", compress_type=zipfile.ZIP_STORED)
+    with tempfile.TemporaryDirectory(dir=archive.parent) as folder:
+        part = Path(folder) / archive.name
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as ssp:
+            ssp.writestr("SystemStructure.ssd", '<?xml version="1.0" encoding="UTF-8"?>\n' + document + "\n")
+            for path, entry in dict.fromkeys(sources.values()):  # (in the scenario's order, each file once)
+                ssp.write(path, entry, compress_type=zipfile.ZIP_STORED)
+            if varying:
+                source, _ = build(SOURCE, Path(folder))
+                ssp.write(source, f"resources/{SOURCE}.fmu", compress_type=zipfile.ZIP_STORED)
+        os.replace(part, archive)
     return archive

@@ -1,9 +1,10 @@
-"""One co-simulation run of a resolved scenario: set up, initialise, step, record, close.
+"""One co-simulation run of a resolved scenario: set up, initialise, step, record.
 
 The loop itself is short (``Execution.run``): apply the scenario events due at
 this tick, record a row when the output grid says so, let the algorithm step.
-Recording and progress are observers; events are a manipulator. Every FMU is
-terminated and freed on every path out, errors and interrupts included.
+Recording and progress are observers; events are a manipulator. Closing the FMUs,
+on every path out, errors and interrupts included, is ``master.run``'s
+(``master.simulator.close_all``).
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from cosim.master.algorithm import ALGORITHMS, FromOutput, FromSignal, Node, Non
 from cosim.errors import RunError
 from cosim.scenario.model import Scenario
 from cosim.scenario.signals import Constant
-from cosim.master.simulator import Simulator, close_all
+from cosim.master.simulator import Simulator
 
 
 class Observer(Protocol):
@@ -295,7 +296,3 @@ class Execution:
         t = self.algorithm.time(k)
         for o in observers:
             o.on_row(t, values)
-
-    def close(self) -> list[str]:
-        """Terminate and free every FMU; returns the problems met while doing so."""
-        return close_all(self.simulators)

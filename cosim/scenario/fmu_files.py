@@ -76,14 +76,15 @@ def _model_description(where: str, given: str, path: Path, problem):
         problem(where, f"{given} is not an FMU (no modelDescription.xml)")
         return None
     try:
-        version = fmi_version(path)
+        attributes = root_attributes(path)
     except Exception as exc:  # ElementTree.ParseError, or a damaged archive member
         problem(where, f"{given}: unreadable modelDescription.xml ({exc})")
         return None
+    version = attributes.get("fmiVersion", "(unstated)")
     if version != "2.0":
         problem(where, f"{given} is an FMI {version} FMU; only FMI 2.0 is supported")
         return None
-    missing = _missing_pythonfmu_script(path, names)
+    missing = _missing_pythonfmu_script(path, names, attributes.get("generationTool", ""))
     if missing:
         problem(where, f"{given} is a PythonFMU FMU without {missing}; pythonfmu 0.7 crashes the host "
                        f"on one (in fmi2Instantiate), so it is refused: rebuild it (cosim build)")
@@ -99,16 +100,10 @@ def _model_description(where: str, given: str, path: Path, problem):
     return md
 
 
-def _missing_pythonfmu_script(path: Path, names: list[str]) -> str:
+def _missing_pythonfmu_script(path: Path, names: list[str], generation_tool: str) -> str:
     """For an FMU made by PythonFMU: the resource its binary needs and the archive lacks
     (``resources/slavemodule.txt``, or the script it names), else ""."""
-    from xml.etree import ElementTree
-
-    with zipfile.ZipFile(path) as archive, archive.open("modelDescription.xml") as xml:
-        for _, element in ElementTree.iterparse(xml, events=("start",)):
-            tool = element.get("generationTool", "")
-            break
-    if not tool.startswith("PythonFMU"):
+    if not generation_tool.startswith("PythonFMU"):
         return ""
     if "resources/slavemodule.txt" not in names:
         return "resources/slavemodule.txt"
@@ -117,12 +112,13 @@ def _missing_pythonfmu_script(path: Path, names: list[str]) -> str:
     return "" if f"resources/{module}.py" in names else f"resources/{module}.py"
 
 
-def fmi_version(fmu: Path) -> str:
-    """The fmiVersion attribute of an FMU's modelDescription.xml, read before fmpy parses it
-    (fmpy's FMI 2.0 reader fails on FMI 3.0 variables before it reports the version)."""
+def root_attributes(fmu: Path) -> dict[str, str]:
+    """The attributes of an FMU's modelDescription.xml root (fmiVersion, generationTool, ...), read
+    before fmpy parses it (fmpy's FMI 2.0 reader fails on FMI 3.0 variables before it reports the
+    version)."""
     from xml.etree import ElementTree
 
     with zipfile.ZipFile(fmu) as archive, archive.open("modelDescription.xml") as xml:
         for _, element in ElementTree.iterparse(xml, events=("start",)):
-            return element.get("fmiVersion", "(unstated)")
-    return "(unstated)"
+            return dict(element.attrib)
+    return {}

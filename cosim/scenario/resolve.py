@@ -12,7 +12,7 @@ from typing import Any, Optional
 
 from traction_physics.parameters import ParameterError
 
-from cosim.analysis.roles import SIGNATURES, role_candidates
+from cosim.analysis.roles import SIGNATURES, role_candidates, to_role_names
 from cosim.build.fmu_info import Variable, variables_of
 from cosim.problems import did_you_mean
 from cosim.scenario import signals
@@ -48,13 +48,12 @@ class Resolver:
         outputs = {name: [v.name for v in variables_of(md).values() if v.causality == "output"]
                    for name, (_, md) in loaded.items()}
         for role, instance in given.items():
-            base, _, inner = instance.partition(".")
+            base = instance.partition(".")[0]
             if base not in self.doc["fmus"]:
                 self.problem(f"roles.{role}", f"unknown instance {instance!r}{did_you_mean(instance, self.doc['fmus'])}")
-            elif base in outputs:
-                names = {n[len(inner) + 1:] for n in outputs[base] if n.startswith(inner + ".")} if inner \
-                    else set(outputs[base])
-                missing = sorted(SIGNATURES[role] - names)
+            elif base in outputs:  # the outputs as the role reads them (to_role_names: a prefix, plant.rig, too)
+                as_role = to_role_names((f"{base}.{n}" for n in outputs[base]), {role: instance})
+                missing = sorted(SIGNATURES[role] - {c.partition(".")[2] for c in as_role.values()})
                 if missing:
                     self.problem(f"roles.{role}", f"{instance} has no output {', '.join(missing)}: not a {role}")
         if len(set(given.values())) < len(given):
