@@ -3,12 +3,18 @@ fresh instance, and print what each call returned, what was logged and whether a
 as JSON (run as a process of its own by tests/test_conformance.py, so a crash is a result too).
 
 usage: python conformance_probe.py FMU [CASE ...]
+
+A case answered by fmi2Fatal ends the process: FMI 2.0 (section 2.1.3) lets a host call nothing
+more on any instance after it, so its outputs are not read again ("outputs_unchanged": null), the
+results so far are printed, and the process ends with os._exit (no library destructor runs). The
+caller runs the remaining cases in a new process (tests/test_conformance.py).
 """
 from __future__ import annotations
 
 import ctypes
 import json
 import math
+import os
 import sys
 from ctypes import byref, c_char, c_double, c_int, c_size_t, c_uint, c_void_p, POINTER
 
@@ -18,6 +24,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackLoggerTYPE)
 
 H = 1e-4
+FATAL = 4
 UNKNOWN_VR = 999_999
 
 
@@ -170,8 +177,11 @@ def run_case(path, unzip, md, state, call):
     before = d.outputs()[1] if state != "instantiated" else None
     logged = len(d.messages)
     status = call(d)
-    after = d.outputs()[1] if state != "instantiated" else None
     messages = [m for s, m in d.messages[logged:] if s >= 3]
+    if status == FATAL:  # no further call to any instance (FMI 2.0, 2.1.3)
+        return {"status": status, "errors_logged": messages, "outputs_unchanged": None,
+                "next_step": None, "next_step_errors": []}
+    after = d.outputs()[1] if state != "instantiated" else None
     logged = len(d.messages)
     next_step = d.step() if state == "step" else None
     next_messages = [m for s, m in d.messages[logged:] if s >= 3]
@@ -186,8 +196,13 @@ def main():
     md = read_model_description(path)
     unzip = extract(path)
     found = cases(md)
-    wanted = sys.argv[2:] or list(found)
-    print(json.dumps({name: run_case(path, unzip, md, *found[name]) for name in wanted}))
+    results = {}
+    for name in sys.argv[2:] or list(found):
+        results[name] = run_case(path, unzip, md, *found[name])
+        if results[name]["status"] == FATAL:
+            print(json.dumps(results), flush=True)
+            os._exit(0)
+    print(json.dumps(results))
 
 
 if __name__ == "__main__":

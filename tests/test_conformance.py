@@ -25,7 +25,9 @@ PYTHONFMU_OK = {"get Real, unknown reference", "set Real, unknown reference", "g
                 "get Real of a non-Real variable", "set Real of a non-Real variable",
                 "setup experiment in step mode", "enter initialisation in step mode",
                 "exit initialisation in step mode", "exit initialisation before entering it"}
+PYTHONFMU_FATAL = {"set FMU state to null", "deserialise garbage as FMU state"}  # the C layer's own
 ERROR = 3
+FATAL = 4  # after it a host calls nothing more (FMI 2.0, 2.1.3): outputs are not read again
 
 
 @pytest.fixture(scope="module")
@@ -36,11 +38,21 @@ def probed(built_fmus, request):
         fmus.update({("native", name): path for name, path in request.getfixturevalue("native_fmus").items()})
     except pytest.skip.Exception:
         pass
-    results = {}
-    for key, path in fmus.items():
-        run = subprocess.run([sys.executable, str(PROBE), str(path)], capture_output=True, text=True, timeout=600)
+    return {key: _probe(key, path) for key, path in fmus.items()}
+
+
+def _probe(key, path) -> dict:
+    """Every case of the probe on one FMU; a process per run up to each fmi2Fatal (the probe's docstring)."""
+    from conformance_probe import cases
+    from fmpy import read_model_description
+
+    results, names = {}, list(cases(read_model_description(str(path))))
+    while len(results) < len(names):
+        rest = [name for name in names if name not in results]
+        run = subprocess.run([sys.executable, str(PROBE), str(path), *rest], capture_output=True, text=True,
+                             timeout=600)
         assert run.returncode == 0, f"{key}: the probe crashed (rc {run.returncode}): {run.stderr[-2000:]}"
-        results[key] = json.loads(run.stdout)
+        results.update(json.loads(run.stdout))
     return results
 
 
@@ -50,6 +62,9 @@ def test_at_least_25_distinct_misuse_cases_on_every_fmu(probed):
 
 def _answered(build: str, case: str, result: dict) -> str:
     """Why the FMU's answer to ``case`` falls short, or ""."""
+    if result["outputs_unchanged"] is None:  # not read after fmi2Fatal
+        fatal = build == "python" and case in PYTHONFMU_FATAL and result["status"] == FATAL
+        return "" if fatal and result["errors_logged"] else f"status {result['status']} and no output read after it"
     if not result["outputs_unchanged"]:
         return "an output changed"
     if case in DEFERRED:
@@ -102,7 +117,10 @@ def _misuse_host(folder: Path, flags=()) -> Path:
     return host
 
 
-def _misuse_in_c(host: Path, fmu: Path, folder: Path, env: dict) -> dict[str, tuple[int, int, int]]:
+def _misuse_in_c(host: Path, fmu: Path, folder: Path, env: dict) -> dict[str, tuple[int, int, int | None]]:
+    """case -> (status, messages logged at error level, output unchanged: 1, 0, or None when not
+    read); a case answered by fmi2Fatal ends its process (tests/c_host/misuse.c), the next one
+    starts a new process."""
     import zipfile
 
     from fmpy import read_model_description
@@ -119,11 +137,16 @@ def _misuse_in_c(host: Path, fmu: Path, folder: Path, env: dict) -> dict[str, tu
     args = [str(host), str(folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"),
             (folder / "resources").as_uri(), md.guid, str(first("input", "Real")), str(first("output", "Real")),
             str(first("parameter", "Real", "fixed")), str(integer)]
-    run = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120)
-    assert run.returncode == 0, run.stderr
-    assert "Sanitizer" not in run.stderr and "runtime error" not in run.stderr, run.stderr
-    lines = [line.split("\t") for line in run.stdout.splitlines()]
-    return {case: (int(status), int(logged), int(unchanged)) for case, status, logged, unchanged in lines}
+    results = {}
+    while True:
+        run = subprocess.run([*args, str(len(results))], capture_output=True, text=True, env=env, timeout=120)
+        assert run.returncode == 0, run.stderr
+        assert "Sanitizer" not in run.stderr and "runtime error" not in run.stderr, run.stderr
+        lines = [line.split("\t") for line in run.stdout.splitlines()]
+        results.update({case: (int(status), int(logged), None if unchanged == "-" else int(unchanged))
+                        for case, status, logged, unchanged in lines})
+        if not lines or int(lines[-1][1]) != FATAL:
+            return results
 
 
 @pytest.mark.parametrize("sanitized", [False, True], ids=["plain", "asan-ubsan"])
@@ -151,7 +174,8 @@ def test_a_plain_c_host_gets_fmi2error_and_a_message_for_every_misuse_of_the_nat
 def test_a_plain_c_host_gets_an_answer_to_every_misuse_of_the_python_fmus(built_fmus, tmp_path):
     """The same 29 calls on the Python FMUs from the C host (libpython preloaded, as a non-Python
     host must): none crashes, each logs at error level and changes no output; the statuses are
-    pythonfmu's (the module docstring)."""
+    pythonfmu's (the module docstring). After pythonfmu's fmi2Fatal the host reads nothing more
+    (FMI 2.0, 2.1.3): going on crashed about 1 run in 40 at interpreter exit, in CI too."""
     import shutil
     import sysconfig
 
@@ -166,6 +190,7 @@ def test_a_plain_c_host_gets_an_answer_to_every_misuse_of_the_python_fmus(built_
         short = {}
         for case, (status, logged, unchanged) in results.items():
             pythonfmu_status = (case in PYTHONFMU_OK and status == 0) or (case.startswith("do step") and status == 2)
-            if not (unchanged and logged >= 1 and (status >= ERROR or pythonfmu_status)):
+            fatal_unread = unchanged is None and status == FATAL and case in PYTHONFMU_FATAL
+            if not ((unchanged or fatal_unread) and logged >= 1 and (status >= ERROR or pythonfmu_status)):
                 short[case] = (status, logged, unchanged)
         assert short == {}, name

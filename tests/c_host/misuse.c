@@ -3,8 +3,16 @@
  *     <case>\t<status returned>\t<messages logged at error level>\t<output unchanged: 1 or 0>
  * (tests/test_conformance.py reads it; the Python twin of this host is tests/conformance_probe.py).
  *
- * usage: misuse LIBRARY RESOURCE_URI GUID REAL_INPUT_VR REAL_OUTPUT_VR FIXED_REAL_PARAMETER_VR INTEGER_VR
+ * usage: misuse LIBRARY RESOURCE_URI GUID REAL_INPUT_VR REAL_OUTPUT_VR FIXED_REAL_PARAMETER_VR INTEGER_VR [FIRST]
  * (a pythonfmu FMU needs libpython preloaded and its packages on PYTHONPATH, as for host.c)
+ *
+ * FIRST: the index of the first case to run (default 0). A case answered by fmi2Fatal ends the
+ * run, as FMI 2.0 (section 2.1.3) asks of a host: "it is not possible to call any other function
+ * for any of the FMU instances", so the output is not read again ("-" in the last column), the
+ * instance is not freed, and the process ends with _Exit, running none of the library's
+ * destructors. The caller starts a new process at the next case. (pythonfmu 0.7 releases its
+ * Python objects when it turns an exception into fmi2Fatal and again in fmi2FreeInstance; a host
+ * that goes on calling corrupts the interpreter: about 1 in 40 such runs crashed at exit.)
  */
 #include <dlfcn.h>
 #include <math.h>
@@ -142,8 +150,8 @@ static void* symbol(void* library, const char* name)
 
 int main(int argc, char** argv)
 {
-    if (argc != 8) {
-        fprintf(stderr, "usage: misuse LIBRARY RESOURCE_URI GUID INPUT_VR OUTPUT_VR FIXED_VR INTEGER_VR\n");
+    if (argc != 8 && argc != 9) {
+        fprintf(stderr, "usage: misuse LIBRARY RESOURCE_URI GUID INPUT_VR OUTPUT_VR FIXED_VR INTEGER_VR [FIRST]\n");
         return 2;
     }
     void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
@@ -157,6 +165,7 @@ int main(int argc, char** argv)
     output_vr = (fmi2ValueReference)atoi(argv[5]);
     fixed_vr = (fmi2ValueReference)atoi(argv[6]);
     integer_vr = (fmi2ValueReference)atoi(argv[7]);
+    const size_t first = argc == 9 ? (size_t)atoi(argv[8]) : 0;
     api.instantiate = symbol(library, "fmi2Instantiate");
     api.free_instance = symbol(library, "fmi2FreeInstance");
     api.setup = symbol(library, "fmi2SetupExperiment");
@@ -178,7 +187,7 @@ int main(int argc, char** argv)
     api.set_state = symbol(library, "fmi2SetFMUstate");
     api.deserialize = symbol(library, "fmi2DeSerializeFMUstate");
 
-    for (size_t k = 0; k < sizeof CASES / sizeof CASES[0]; ++k) {
+    for (size_t k = first; k < sizeof CASES / sizeof CASES[0]; ++k) {
         fmi2Component c = start(CASES[k].state);
         if (!c) {
             fprintf(stderr, "fmi2Instantiate failed\n");
@@ -189,6 +198,11 @@ int main(int argc, char** argv)
         errors_logged = 0;
         const fmi2Status status = CASES[k].call(c);
         const int logged = errors_logged;
+        if (status == fmi2Fatal) { /* no further call to any instance (FMI 2.0, 2.1.3) */
+            printf("%s\t%d\t%d\t-\n", CASES[k].name, (int)status, logged);
+            fflush(stdout);
+            _Exit(0);
+        }
         if (CASES[k].state != INSTANTIATED) api.get_real(c, &output_vr, 1, &after);
         printf("%s\t%d\t%d\t%d\n", CASES[k].name, (int)status, logged,
                before == after || (isnan(before) && isnan(after)));
