@@ -55,3 +55,81 @@ void tp_creep_law_partials(const CreepLaw* law, const PolachCondition* cond, dou
     *slope_V = sV;
     *slope_mu0 = dforce_dmu * shape_factor;
 }
+
+/* the bracket of eq. 2-8: k_A eps / (1 + (k_A eps)^2) + arctan(k_S eps) (_shape) */
+static double shape(const PolachCondition* cond, double eps)
+{
+    const double ka_eps = cond->k_A * eps;
+    return ka_eps / (1.0 + ka_eps * ka_eps) + atan(cond->k_S * eps);
+}
+
+double tp_polach_force(const PolachCondition* cond, const ContactParams* contact, double F_N, double gamma, double V)
+{
+    const double mu = tp_traction_coefficient(cond, gamma * V);
+    const double eps = tp_contact_stiffness(contact) * gamma / (F_N * mu); /* eq. 2-9 */
+    return 2.0 * F_N * mu / TP_PI * shape(cond, eps);                      /* eq. 2-8 */
+}
+
+double tp_creep_law_optimum_force(const CreepLaw* law, const PolachCondition* cond, double mu, double gamma_opt)
+{
+    const double eps = law->stiffness * gamma_opt / (law->F_N * mu); /* eq. 2-9 at gamma_opt */
+    return 2.0 * law->F_N * mu / TP_PI * shape(cond, eps);
+}
+
+/* TABLE1 of polach.py, mu0 ascending: very_low, low, wet, dry (k_A 1, k_S 0.4: the defaults) */
+const PolachCondition TP_TABLE1_BY_MU0[TP_TABLE1_SIZE] = {
+    {0.03, 0.40, 0.10, 1.0, 0.4},
+    {0.06, 0.40, 0.20, 1.0, 0.4},
+    {0.30, 0.40, 0.20, 1.0, 0.4},
+    {0.55, 0.40, 0.60, 1.0, 0.4},
+};
+
+void tp_friction_interpolation_init(FrictionInterpolation* f, const PolachCondition* by_mu0, int n)
+{
+    f->n_segments = n - 1;
+    f->first = by_mu0[0];
+    f->last = by_mu0[n - 1];
+    for (int k = 0; k + 1 < n; ++k) {
+        const PolachCondition *lo = &by_mu0[k], *hi = &by_mu0[k + 1];
+        const double span = hi->mu0 - lo->mu0;
+        const double a[4] = {lo->A, lo->B, lo->k_A, lo->k_S}, b[4] = {hi->A, hi->B, hi->k_A, hi->k_S};
+        f->upper[k] = hi->mu0;
+        f->lower[k] = lo->mu0;
+        for (int j = 0; j < 4; ++j) {
+            f->values[k][j] = a[j];
+            f->slopes[k][j] = (b[j] - a[j]) / span;
+        }
+    }
+    f->has_last = 0;
+}
+
+static PolachCondition held(double mu0, const PolachCondition* end)
+{
+    const PolachCondition c = {mu0, end->A, end->B, end->k_A, end->k_S};
+    return c;
+}
+
+static PolachCondition interpolate(const FrictionInterpolation* f, double mu0)
+{
+    if (!(mu0 > 0.0 && isfinite(mu0)) || mu0 <= f->first.mu0) return held(mu0, &f->first);
+    for (int k = 0; k < f->n_segments; ++k) {
+        if (mu0 <= f->upper[k]) {
+            const double w = mu0 - f->lower[k];
+            const double* v = f->values[k];
+            const double* d = f->slopes[k];
+            const PolachCondition c = {mu0, v[0] + w * d[0], v[1] + w * d[1], v[2] + w * d[2], v[3] + w * d[3]};
+            return c;
+        }
+    }
+    return held(mu0, &f->last);
+}
+
+PolachCondition tp_friction_interpolation(FrictionInterpolation* f, double mu0)
+{
+    if (!f->has_last || mu0 != f->last_mu0) {
+        f->last_answer = interpolate(f, mu0);
+        f->last_mu0 = mu0;
+        f->has_last = 1;
+    }
+    return f->last_answer;
+}
