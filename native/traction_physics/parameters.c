@@ -81,7 +81,47 @@ double tp_machine_R_sigma(const MachineParams* p) { return p->R_s + p->R_r * pow
 double tp_machine_torque_constant(const MachineParams* p) { return 1.5 * p->pole_pairs * p->L_m / p->L_r; }
 
 double tp_rig_J_eqv(const RigParams* p) { return p->J_motor + p->J_wheel / pow(p->gear_ratio, 2); }
+double tp_rig_J_total(const RigParams* p)
+{
+    const double ratio = p->R_wheel / (p->gear_ratio * p->R_roller);
+    return tp_rig_J_eqv(p) + p->J_roller * pow(ratio, 2);
+}
 double tp_rig_M_wheel(const RigParams* p) { return pow(p->gear_ratio, 2) * tp_rig_J_eqv(p) / pow(p->R_wheel, 2); }
 double tp_rig_M_roller(const RigParams* p) { return p->J_roller / pow(p->R_roller, 2); }
 
 double tp_contact_stiffness(const ContactParams* p) { return p->G * TP_PI * p->a * p->b * p->C11 / 4.0; }
+
+static int speed_pi_gains(double bandwidth, double inertia, double* K_p, double* K_i, tp_error* err)
+{
+    char b[40], j[40];
+    if (!(bandwidth > 0 && inertia > 0))
+        return tp_fail(err, "ParameterError", "speed_pi_gains needs bandwidth > 0 and inertia > 0, got %s and %s",
+                       tp_repr(bandwidth, b, sizeof b), tp_repr(inertia, j, sizeof j));
+    *K_p = bandwidth * inertia;
+    *K_i = *K_p * bandwidth / 3.0;
+    return 0;
+}
+
+int tp_speed_loop(double sample_time, double T_max, double inertia, double bandwidth, double K_p, double K_i,
+                  SpeedLoopParams* out, tp_error* err)
+{
+    char a[40], b[40];
+    if ((K_p != 0.0) != (K_i != 0.0))
+        return tp_fail(err, "ParameterError", "speed loop gains K_p and K_i must both be given or both be 0 "
+                       "(derived), got K_p=%s, K_i=%s", tp_repr(K_p, a, sizeof a), tp_repr(K_i, b, sizeof b));
+    if (K_p == 0.0) {
+        if (!(isfinite(sample_time) && sample_time > 0))
+            return tp_fail(err, "ParameterError", "speed loop sample_time must be > 0 s, got %s",
+                           tp_repr(sample_time, a, sizeof a));
+        if (bandwidth * sample_time > TP_BANDWIDTH_PER_RATE * (1.0 + 1e-12)) /* (the default loop exactly) */
+            bandwidth = TP_BANDWIDTH_PER_RATE / sample_time;
+        if (speed_pi_gains(bandwidth, inertia, &K_p, &K_i, err)) return -1;
+    }
+    const SpeedLoopParams p = {K_p, K_i, T_max, sample_time};
+    static const char* const names[] = {"K_p", "K_i", "T_max", "sample_time"};
+    const double values[] = {p.K_p, p.K_i, p.T_max, p.sample_time};
+    if (check_finite(err, "SpeedLoopParams", names, values, 4) || check_positive(err, "SpeedLoopParams", names, values, 4))
+        return -1;
+    *out = p;
+    return 0;
+}

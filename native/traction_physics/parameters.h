@@ -33,6 +33,19 @@ typedef struct {
     double psi_r_ref, current_bandwidth, sample_time, U_max, I_max;
 } FocParams;
 
+/* Discrete speed PI that turns the speed error into T_e* (Fig. 8). */
+typedef struct {
+    double K_p, K_i, T_max, sample_time;
+} SpeedLoopParams;
+
+#define TP_SPEED_LOOP_BANDWIDTH (2 * 3.141592653589793 * 300.0) /* SPEED_LOOP_BANDWIDTH [rad/s] */
+#define TP_BANDWIDTH_PER_RATE (TP_SPEED_LOOP_BANDWIDTH * 1e-4)  /* BANDWIDTH_PER_RATE */
+
+/* speed_loop: K_p, K_i as given, or (both 0) from bandwidth (at most BANDWIDTH_PER_RATE /
+ * sample_time) on inertia, K_p = bandwidth J, K_i = K_p bandwidth / 3 (speed_pi_gains) */
+int tp_speed_loop(double sample_time, double T_max, double inertia, double bandwidth, double K_p, double K_i,
+                  SpeedLoopParams* out, tp_error* err);
+
 int tp_machine_check(const MachineParams* p, tp_error* err);
 int tp_rig_check(const RigParams* p, tp_error* err);
 int tp_contact_check(const ContactParams* p, tp_error* err);
@@ -45,6 +58,7 @@ double tp_machine_R_sigma(const MachineParams* p);         /* R_s + R_r (L_m/L_r
 double tp_machine_torque_constant(const MachineParams* p); /* 3/2 n_p L_m / L_r */
 
 double tp_rig_J_eqv(const RigParams* p);    /* J_motor + J_wheel / i^2 */
+double tp_rig_J_total(const RigParams* p);  /* J_eqv + J_roller (R_wheel / (i R_roller))^2 */
 double tp_rig_M_wheel(const RigParams* p);  /* i^2 J_eqv / R_wheel^2 */
 double tp_rig_M_roller(const RigParams* p); /* J_roller / R_roller^2 */
 
