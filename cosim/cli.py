@@ -113,7 +113,7 @@ def reference(out, stop_time, output_interval, reading, method, rtol, plot):
               default=None, help="Folder with the FMU sources (default: the installed pythonfmu_src).")
 @click.option("--force", is_flag=True, help="Rebuild even when up to date.")
 @click.option("--native", is_flag=True,
-              help="Build the native (C) plant FMUs into OUT/native/ instead (docs/native.md).")
+              help="Build the native (C) FMUs (motor, rig, controller) into OUT/native/ instead (docs/native.md).")
 def build(names, out, source, force, native):
     """Build the FMUs (all three, or the NAMES given), rebuilding only what changed."""
     if native:
@@ -152,11 +152,15 @@ def _echo_warnings(warnings) -> None:
 @click.option("--native-plant", is_flag=True,
               help="Run the motor and the rig as their native (C) builds, fmus/native/; the result "
                    "CSV's name gains -native-plant (docs/native.md).")
+@click.option("--native", is_flag=True,
+              help="Run every FMU that has a native (C) build as that build (motor, rig, controller: no "
+                   "Python in any FMU); the result CSV's name gains -native (docs/native.md).")
 @click.option("--profile", is_flag=True,
               help="Also say where the wall time went: each FMU's doStep, get/set, the master.")
 @click.option("--algorithm", type=click.Choice(["gauss-seidel", "jacobi"]), default=None,
               help="The master algorithm instead of the scenario's (jacobi: as libcosim's fixedStep).")
-def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant, profile, algorithm):
+def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant, native, profile,
+        algorithm):
     """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
     from cosim.sweep.study import is_study, run_study
 
@@ -164,15 +168,16 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
 
     from cosim.scenario.model import Overrides
 
-    overrides = Overrides.from_options(set_values, stop_time, steps, out, native_plant, algorithm)
+    overrides = Overrides.from_options(set_values, stop_time, steps, out, native_plant, algorithm, native)
     progress = False if quiet else None
     if is_sweep(scenario):
         raise InputError(f"{scenario}: this is a sweep (it names a scenario and the values to run it with): "
                          f"run it with cosim sweep {scenario}")
     if is_study(scenario):
-        if native_plant:
-            raise InputError(f"{scenario}: --native-plant runs one scenario, not a study; for example "
-                             f"cosim run scenarios/paper-with-controller.yaml --native-plant")
+        if native_plant or native:
+            option = "--native" if native else "--native-plant"
+            raise InputError(f"{scenario}: {option} runs one scenario, not a study; for example "
+                             f"cosim run scenarios/paper-with-controller.yaml {option}")
         result = run_study(scenario, overrides, force=force, progress=progress, timeout=timeout,
                            echo=click.echo, warn=_echo_warnings, profile=profile)
         sys.exit(0 if result else 1)
@@ -378,7 +383,7 @@ COMMAND_SUMMARIES = {
     "compare": "Compare two result CSVs signal by signal in a tube.",
     "plot": "Plot columns of a result CSV against time.",
     "reference": "Run the monolithic reference (the ground truth).",
-    "build": "Build the FMUs (--native: the C plant); only what changed.",
+    "build": "Build the FMUs (--native: the C builds); only what changed.",
     "info": "List an FMU's variables with causality, type, unit, start.",
     "export": "Export for libcosim or Ecos, or the plant as one FMU.",
     "libcosim-csv": "Merge libcosim's CSV logs into one result table.",

@@ -30,8 +30,10 @@ H = 1e-4
 DRIVE = {
     "TractionMotor": {"T_e_ref": 250.0, "omega_motor": 6.283185307179586},
     "RollerRig": {"T_e": 300.0, "T_e_mean": 300.0, "T_e_start": 300.0, "mu0": 0.06, "B": 0.2},
+    "ReadhesionController": {"omega_ref": 6.283185307179586, "omega_motor": 6.28, "i_a": 13.85, "i_b": -6.9,
+                             "i_c": -6.95, "u_a": 50.0, "u_b": -25.0, "u_c": -25.0},
 }
-OUTPUT = {"TractionMotor": "T_e", "RollerRig": "creepage"}
+OUTPUT = {"TractionMotor": "T_e", "RollerRig": "creepage", "ReadhesionController": "T_e_ref"}
 
 
 def _has_compiler() -> bool:
@@ -264,11 +266,22 @@ def test_no_c_compiler_is_a_one_line_error_naming_the_fix(tmp_path):
     assert not list(tmp_path.glob("native/*.fmu"))
 
 
-def test_the_controller_has_no_native_build_yet(tmp_path):
-    result = _cosim("build", "--native", "ReadhesionController", "--out", tmp_path)
-    assert result.returncode != 0 and "'ReadhesionController' has no native build" in result.stderr
+def test_a_name_without_a_native_build_is_refused(tmp_path):
+    result = _cosim("build", "--native", "SignalSource", "--out", tmp_path)
+    assert result.returncode != 0 and "'SignalSource' has no native build" in result.stderr
     with pytest.raises(InputError, match="has no native build"):
-        build_native("ReadhesionController", tmp_path)
+        build_native("SignalSource", tmp_path)
+
+
+@needs_compiler
+def test_native_option_takes_every_native_build_and_names_its_results(tmp_path):
+    result = _cosim("run", PROJECT / "scenarios" / "paper.yaml", "--native")
+    assert result.returncode != 0 and "--native runs one scenario" in result.stderr
+    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
+    loaded = load_scenario(tmp_path / "scenarios" / "plant-step.yaml",
+                           __import__("cosim.scenario.model", fromlist=["Overrides"]).Overrides(native=True))
+    assert {f.path.parent.name for f in loaded.fmus.values()} == {"native"}
+    assert loaded.output.csv.name == "plant-step-native.csv"
 
 
 @needs_compiler

@@ -1,5 +1,5 @@
-"""Building the native (C) FMUs of the plant: ``native/`` compiled into
-``fmus/native/TractionMotor.fmu`` and ``fmus/native/RollerRig.fmu``.
+"""Building the native (C) FMUs: ``native/`` compiled into ``fmus/native/TractionMotor.fmu``,
+``fmus/native/RollerRig.fmu`` and ``fmus/native/ReadhesionController.fmu``.
 
 The C models are software-in-the-loop twins of the Python ones (docs/native.md):
 one declaration, the Python shell's ``_declare`` calls, gives both. The Python FMU
@@ -29,12 +29,16 @@ from xml.etree import ElementTree
 from cosim.errors import InputError, RunError
 from cosim.build.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
 
-NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig")
+NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController")
+PLANT_FMU_NAMES = ("TractionMotor", "RollerRig")  # --native-plant: these native, the controller Python
 SHARED_SOURCES = ("fmu_shell.c", "fmu_shell.h")
 #: The physics modules each model compiles (native/traction_physics/<module>.c)
 MODEL_PHYSICS = {
     "TractionMotor": ("errors", "parameters", "clarke", "machine", "foc"),
     "RollerRig": ("errors", "parameters", "polach", "mechanics"),
+    "ReadhesionController": ("errors", "parameters", "polach", "machine", "clarke", "random", "speed_control",
+                             "optimum", "estimator", "readhesion", "flux_observer", "rigid_body", "slip_observer",
+                             "adhesion_limit", "robust_controller"),
 }
 #: -ffp-contract=off: no fused multiply-add, so the C arithmetic rounds as Python's does
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off",

@@ -7,7 +7,7 @@ import zipfile
 from pathlib import Path
 from typing import Any, Callable
 
-from cosim.build.native_build import NATIVE_FMU_NAMES
+from cosim.build.native_build import NATIVE_FMU_NAMES, PLANT_FMU_NAMES
 from cosim.problems import did_you_mean
 from cosim.scenario.model import NATIVE_FOLDER, Overrides
 
@@ -20,7 +20,7 @@ def load_fmus(document: dict, path: Path, overrides: Overrides, build: bool,
         where = f"fmus.{name}.path"
         replaced = overrides.fmus.get(name)
         fmu_path = Path(replaced).resolve() if replaced else (path.parent / spec["path"]).resolve()
-        if overrides.native_plant and not replaced and spec.get("build") in NATIVE_FMU_NAMES:
+        if not replaced and _native(overrides, spec.get("build")):
             fmu_path = fmu_path.parent / NATIVE_FOLDER / fmu_path.name
         if spec.get("build") and not replaced and build:
             if not _build(name, spec["build"], fmu_path, problem):
@@ -29,6 +29,14 @@ def load_fmus(document: dict, path: Path, overrides: Overrides, build: bool,
         if md is not None:
             loaded[name] = (fmu_path, md)
     return loaded
+
+
+def _native(overrides: Overrides, fmu_name) -> bool:
+    """Whether a project FMU comes from fmus/native/: with --native if it has a native build, with
+    --native-plant if it is the plant's (the motor or the rig)."""
+    if fmu_name not in NATIVE_FMU_NAMES:
+        return False
+    return overrides.native or (overrides.native_plant and fmu_name in PLANT_FMU_NAMES)
 
 
 def _build(name: str, fmu_name: str, path: Path, problem) -> bool:

@@ -101,11 +101,12 @@ class Overrides:
     out: Optional[Path] = None
     fmus: dict[str, Path] = field(default_factory=dict)
     native_plant: bool = False  # --native-plant: the motor and the rig from fmus/native/ (docs/native.md)
+    native: bool = False  # --native: every FMU with a native build (motor, rig, controller) from fmus/native/
     algorithm: Optional[str] = None  # --algorithm: the master algorithm instead of the scenario's
 
     @classmethod
     def from_options(cls, set_values=(), stop_time=None, steps=(), out=None, native_plant=False,
-                     algorithm=None) -> "Overrides":
+                     algorithm=None, native=False) -> "Overrides":
         """From the command line's texts: ``--set NAME=VALUE`` and ``--step INSTANCE=SECONDS`` lists."""
         step_values = {}
         for name, value in parse_assignments(steps, "--step").items():
@@ -114,7 +115,7 @@ class Overrides:
             except ValueError:
                 raise InputError(f"--step {name}={value}: expected a number of seconds") from None
         return cls(set=parse_assignments(set_values, "--set"), stop_time=stop_time, steps=step_values, out=out,
-                   native_plant=native_plant, algorithm=algorithm)
+                   native_plant=native_plant, algorithm=algorithm, native=native)
 
 
 def parse_assignments(values, option: str) -> dict[str, str]:

@@ -2,6 +2,13 @@
 
 #include <math.h>
 
+void tp_abc_to_alpha_beta(double x_a, double x_b, double x_c, double* x_alpha, double* x_beta)
+{
+    const double inv_sqrt3 = 1.0 / sqrt(3.0);
+    *x_alpha = (2.0 * x_a - x_b - x_c) / 3.0;
+    *x_beta = (x_b - x_c) * inv_sqrt3;
+}
+
 void tp_alpha_beta_to_abc(double x_alpha, double x_beta, double* x_a, double* x_b, double* x_c)
 {
     const double sqrt3_2 = sqrt(3.0) / 2.0;

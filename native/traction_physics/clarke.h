@@ -2,6 +2,8 @@
 #ifndef TRACTION_PHYSICS_CLARKE_H
 #define TRACTION_PHYSICS_CLARKE_H
 
+/* Clarke transform: (2/3)(x_a - (x_b + x_c)/2), (x_b - x_c)/sqrt(3) */
+void tp_abc_to_alpha_beta(double x_a, double x_b, double x_c, double* x_alpha, double* x_beta);
 /* Inverse Clarke transform (zero sequence zero) */
 void tp_alpha_beta_to_abc(double x_alpha, double x_beta, double* x_a, double* x_b, double* x_c);
 /* Stationary -> synchronous frame at angle theta (given as cos, sin) */

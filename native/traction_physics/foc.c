@@ -2,13 +2,13 @@
 
 #include <math.h>
 
+#include "pyfloat.h"
+
 #include "clarke.h"
 
 #define TP_TWO_PI (2.0 * 3.141592653589793)
 
 /* Python's max(a, b) returns a unless b > a (NaN-propagation as Python's). */
-static double py_max(double a, double b) { return b > a ? b : a; }
-static double py_min(double a, double b) { return b < a ? b : a; }
 
 void tp_foc_init(FieldOrientedControl* foc, const MachineParams* machine, const FocParams* params)
 {
@@ -19,7 +19,7 @@ void tp_foc_init(FieldOrientedControl* foc, const MachineParams* machine, const 
     foc->K_p = alpha * sigma * machine->L_s;        /* internal-model design (Harnefors & Nee 1998) */
     foc->K_i_d = alpha * tp_machine_R_sigma(machine);
     foc->K_i_q = alpha * machine->R_s;
-    foc->flux_drop = machine->L_m * machine->R_r / pow(machine->L_r, 2);
+    foc->flux_drop = machine->L_m * machine->R_r / py_pow(machine->L_r, 2);
     foc->sigma_L_s = sigma * machine->L_s;
     foc->L_m = machine->L_m;
     foc->Lm_over_Lr = machine->L_m / machine->L_r;
@@ -30,7 +30,7 @@ void tp_foc_init(FieldOrientedControl* foc, const MachineParams* machine, const 
     foc->psi_floor = 0.05 * params->psi_r_ref;
     foc->U_max = params->U_max;
     foc->i_d_ref = params->psi_r_ref / foc->L_m; /* the flux current of psi_r* */
-    foc->i_q_max = sqrt(py_max(pow(params->I_max, 2) - pow(foc->i_d_ref, 2), 0.0));
+    foc->i_q_max = sqrt(py_max(py_pow(params->I_max, 2) - py_pow(foc->i_d_ref, 2), 0.0));
     tp_foc_reset_magnetised(foc);
 }
 

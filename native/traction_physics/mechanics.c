@@ -1,12 +1,12 @@
 #include "mechanics.h"
 
 #include <math.h>
+
+#include "pyfloat.h"
 #include <stdio.h>
 
 #define TP_PI 3.141592653589793
 
-static double py_min(double a, double b) { return b < a ? b : a; }
-static double py_max(double a, double b) { return b > a ? b : a; }
 
 RigOutputs tp_rig_outputs(const RigParams* rig, const ContactParams* contact, const PolachCondition* cond,
                           double omega_motor, double omega_roller, double force)

@@ -23,6 +23,8 @@ typedef struct {
     double G, a, b, C11, creep_speed_floor;
 } ContactParams;
 
+#define TP_CREEP_SPEED_FLOOR 0.01 /* ContactParams().creep_speed_floor [m/s] */
+
 /* One friction condition in Polach's notation: mu = mu0 ((1 - A) exp(-B w) + A). */
 typedef struct {
     double mu0, A, B, k_A, k_S;

@@ -2,9 +2,10 @@
 
 #include <math.h>
 
+#include "pyfloat.h"
+
 #define TP_PI 3.141592653589793
 
-static double py_max(double a, double b) { return b > a ? b : a; }
 
 double tp_creepage(double v_roller, double v_wheel, double speed_floor)
 {

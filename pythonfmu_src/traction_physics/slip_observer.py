@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import plain_products as plain
 from .parameters import ContactParams, ParameterError, PolachCondition, RigParams, param
 from .polach import TABLE1, CreepLaw, FrictionInterpolation
 
@@ -241,7 +242,7 @@ class SlipObserver:
         Fm = np.array(((1.0, 0.0, 0.0),  # the Jacobian of the prediction
                        (-c * F_c * D, D, -c * F_mu0 * D),
                        (0.0, 0.0, 1.0 - relax)))
-        P = Fm @ self.P @ Fm.T  # eq. 3-6
+        P = np.array(plain.sandwich(Fm.tolist(), self.P.tolist()))  # eq. 3-6 (plain_products: in C's order)
         # an error of the gain moves omega_c by itself and s by it / rho (through the slip
         # equation's relaxation D): one noise, correlated
         g_var = gain_variance + (t.momentum_error * gain) ** 2
@@ -332,14 +333,14 @@ class SlipObserver:
             else:
                 P[S, S] += excess / (1.0 - self._rho) ** 2
             residual, S_var = self._innovation(omega_motor)
-        PHt = P @ H
+        PHt = np.array(plain.matvec(P.tolist(), H.tolist()))
         K = PHt / S_var  # eq. 3-7
         if self.driven or self._replaying:
             P -= np.outer(K, PHt)  # eq. 3-9
         else:  # mu0 a consider state: not corrected; P by the Joseph form for the gain used
             K[MU0] = 0.0
             A = np.eye(N) - np.outer(K, H)
-            P[...] = A @ P @ A.T + t.r_speed * np.outer(K, K)
+            P[...] = np.array(plain.sandwich(A.tolist(), P.tolist())) + t.r_speed * np.outer(K, K)
         x += K * residual  # eq. 3-8
         P += P.T
         P *= 0.5
@@ -351,7 +352,8 @@ class SlipObserver:
     def _innovation(self, omega_motor: float) -> tuple[float, float]:
         """(z - H x, H P H^T + R)."""
         H = self._H
-        return omega_motor - float(H @ self.x), float(H @ self.P @ H) + self.tuning.r_speed
+        h = H.tolist()
+        return omega_motor - plain.dot(h, self.x.tolist()), plain.quadratic(h, self.P.tolist()) + self.tuning.r_speed
 
     def _suspicious_window(self) -> int:
         """The longest window of the last samples whose normalised innovations sum beyond
