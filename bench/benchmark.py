@@ -5,7 +5,9 @@ time, each engine in its own process (so each has its own peak memory and none w
 another's caches):
 
 - this master, Gauss-Seidel (the scenarios' algorithm), the same on the native (C) motor
-  and rig with the Python controller (``native-plant``, docs/native.md), Jacobi, and Gauss-Seidel with
+  and rig with the Python controller (``native-plant``, docs/native.md), the same with all three
+  FMUs native (``native``: the real-time factor of the whole ``cosim run`` process beside its
+  loop's), Jacobi, and Gauss-Seidel with
   the controller in a process of its own (``parallel``: it steps while the master steps
   motor and rig, and its command reaches the motor one step later), with its CSV written
   as always: wall and CPU time of the loop, real-time factor, the share of wall time
@@ -25,7 +27,7 @@ same round, CPU time beside wall time: the machines are shared, and CPU time mov
 less with the load. ``--rounds N`` repeats the engines in turn and reports medians.
 
     python bench/benchmark.py [--stop-time 3.5] [--rounds 1] [--long-stop-time 60]
-                              [--engines ours,native-plant,jacobi,parallel,libcosim,cofmupy,reference]
+                              [--engines ours,native-plant,native,jacobi,parallel,libcosim,cofmupy,reference]
                               [--out DIR]
 
 writes ``benchmark.json`` (every record) and ``benchmark.md`` (the tables) into DIR
@@ -56,10 +58,13 @@ BENCH = Path(__file__).resolve().parent
 PROJECT = BENCH.parent
 SCENARIOS = {"with controller": PROJECT / "scenarios" / "paper-with-controller.yaml",
              "without controller": PROJECT / "scenarios" / "paper-without-controller.yaml"}
-ENGINES = ("ours", "native-plant", "jacobi", "parallel", "libcosim", "cofmupy", "reference")
+ENGINES = ("ours", "native-plant", "native", "jacobi", "parallel", "libcosim", "cofmupy", "reference")
 OWN_PROCESS = ("controller",)  # the engine "parallel": these instances in processes of their own
 TARGETS = {"real_time_factor": 1.0, "master_share": 0.15, "controller_median_us": 50.0,
-           "long_run_memory_growth": 0.20, "native_plant_real_time_factor": 1.1, "native_plant_master_us": 10.0}
+           "long_run_memory_growth": 0.20, "native_plant_real_time_factor": 1.1, "native_plant_master_us": 10.0,
+           "native_process_real_time_factor": 3.0, "native_process_real_time_factor_stretch": 8.0,
+           "native_controller_median_us": 3.0}
+NATIVE_OPTIONS = {"": [], "plant": ["--native-plant"], "all": ["--native"]}
 BASE_STEP = 1e-4  # [s] the paper scenarios' communication step: a run's steps are its stop time over it
 
 
@@ -83,13 +88,17 @@ def measured(command: list[str], cwd: Path) -> tuple[str, float, str]:
 
 
 def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm: Optional[str],
-         own_process: tuple = (), native_plant: bool = False) -> dict:
-    """This master (``cosim run``) on a copy of ``scenario``: the record, from its metadata.
-    ``native_plant``: the motor and the rig are their native (C) builds (docs/native.md)."""
+         own_process: tuple = (), native: str = "") -> dict:
+    """This master (``cosim run``) on a copy of ``scenario``: the record, from its metadata, and
+    the whole process's wall time (start-up, loading, the run, the summary).
+    ``native``: "plant", the motor and the rig are their native (C) builds; "all", the
+    controller too (docs/native.md)."""
     copy = retarget(scenario, work, fmu_dir, algorithm, own_process)
     csv = copy.with_suffix(".csv")
+    started = time.perf_counter()
     _, peak, _ = measured([sys.executable, "-m", "cosim.cli", "run", str(copy), "--stop-time", repr(stop_time),
-                           "--out", str(csv), "--quiet", *(["--native-plant"] if native_plant else [])], work)
+                           "--out", str(csv), "--quiet", *NATIVE_OPTIONS[native]], work)
+    process_wall = time.perf_counter() - started
     meta = json.loads(csv.with_suffix(".meta.json").read_text())
     if meta["status"] != "completed":
         raise RuntimeError(f"run {meta['status']}: {meta.get('message', '')}")
@@ -99,13 +108,13 @@ def ours(scenario: Path, stop_time: float, fmu_dir: Path, work: Path, algorithm:
     engine = "this master, " + (algorithm or "gauss-seidel")
     if own_process:
         engine += f", {' and '.join(own_process)} in its own process"
-    if native_plant:
-        engine += ", native motor and rig"
+    engine += {"": "", "plant": ", native motor and rig", "all": ", all three FMUs native"}[native]
     steps = round(stop_time / BASE_STEP)
     return {"engine": engine, "wall_time": wall, "master_us_per_step": wall * master / steps * 1e6,
             "controller_doStep_time": meta["fmu_seconds"].get("controller", {}).get("doStep", 0.0),
             "cpu_time": meta["run_cpu_time"], "simulated": stop_time, "real_time_factor": stop_time / wall,
-            "setup_time": meta["wall_time"] - wall, "peak_rss_mib": peak, "doStep_share": do_step,
+            "setup_time": meta["wall_time"] - wall, "process_wall_time": process_wall,
+            "process_real_time_factor": stop_time / process_wall, "peak_rss_mib": peak, "doStep_share": do_step,
             "exchange_share": exchange, "master_share": master,
             "peak_creepage": peak_creepage(result), "csv": str(csv)}
 
@@ -130,7 +139,9 @@ def one_run(engine: str, label: str, stop_time: float, fmu_dir: Path, work: Path
     if engine == "ours":
         return ours(scenario, stop_time, fmu_dir, work, None)
     if engine == "native-plant":
-        return ours(scenario, stop_time, fmu_dir, work, None, native_plant=True)
+        return ours(scenario, stop_time, fmu_dir, work, None, native="plant")
+    if engine == "native":
+        return ours(scenario, stop_time, fmu_dir, work, None, native="all")
     if engine == "jacobi":
         return ours(scenario, stop_time, fmu_dir, work, "jacobi")
     if engine == "parallel":
@@ -213,11 +224,12 @@ def share_table(records: list[dict]) -> list[str]:
     return lines
 
 
-def controller_steps(records: list[dict]) -> Optional[dict]:
+def controller_steps(records: list[dict], native: bool = False) -> Optional[dict]:
+    """The controller FMU's doStep replayed (``native``: its C build) on the inputs of the last run."""
     from controller_replay import replay
 
-    runs = completed(records, "ours", "with controller")
-    return replay(SCENARIOS["with controller"], Path(runs[-1]["csv"])) if runs else None
+    runs = completed(records, "native" if native else "ours", "with controller")
+    return replay(SCENARIOS["with controller"], Path(runs[-1]["csv"]), native=native) if runs else None
 
 
 def long_run(stop_time: float, fmu_dir: Path, out: Path) -> dict:
@@ -247,6 +259,30 @@ def native_plant_verdicts(records: list[dict]) -> list[str]:
         lines.append(f"- native plant, {label}: the master's own time per step {master:.1f} us (target <= "
                      f"{TARGETS['native_plant_master_us']:g} us; all-Python "
                      f"{_median([r['master_us_per_step'] for r in python]):.1f} us)")
+    return lines
+
+
+def native_verdicts(records: list[dict], native_steps: Optional[dict]) -> list[str]:
+    """All three FMUs native: the real-time factor of the whole cosim run process and of its loop,
+    against all-Python in the same rounds; the C controller's doStep through fmpy."""
+    lines = []
+    for label in SCENARIOS:
+        runs, python = completed(records, "native", label), completed(records, "ours", label)
+        if not runs:
+            continue
+        process = _median([r["process_real_time_factor"] for r in runs])
+        lines.append(f"- all native, {label}: real-time factor of the whole cosim run process {process:.2f} "
+                     f"(target >= {TARGETS['native_process_real_time_factor']:g}, stretch "
+                     f"{TARGETS['native_process_real_time_factor_stretch']:g}), of its loop "
+                     f"{_median([r['real_time_factor'] for r in runs]):.2f}; all-Python "
+                     f"{_median([r['process_real_time_factor'] for r in python]):.2f} and "
+                     f"{_median([r['real_time_factor'] for r in python]):.2f}; the master's own time per step "
+                     f"{_median([r['master_us_per_step'] for r in runs]):.1f} us")
+    if native_steps:
+        lines.append(f"- native controller doStep through fmpy: median {native_steps['median_us']:.1f} us, p90 "
+                     f"{native_steps['p90_us']:.1f} us (target median <= {TARGETS['native_controller_median_us']:g} "
+                     f"us); replayed torque command within {native_steps['max_torque_difference']:.2g} N.m of "
+                     f"the recorded one")
     return lines
 
 
@@ -306,22 +342,24 @@ def main() -> None:
 
     for scenario in SCENARIOS.values():
         load_scenario(scenario)  # builds the FMUs into fmus/ if missing or stale: no run times a build
-        if "native-plant" in engines:
-            load_scenario(scenario, Overrides(native_plant=True))  # and the native ones into fmus/native/
+        if "native-plant" in engines or "native" in engines:
+            load_scenario(scenario, Overrides(native=True))  # and the native ones into fmus/native/
     fmu_dir = PROJECT / "fmus"
     started = time.perf_counter()
     records = run_rounds(engines, args.rounds, args.stop_time, fmu_dir, args.out)
     steps = controller_steps(records)
+    native_steps = controller_steps(records, native=True) if "native" in engines else None
     long = long_run(args.long_stop_time, fmu_dir, args.out) if args.long_stop_time > 0 else None
     report = [f"# Benchmark, {time.strftime('%Y-%m-%d %H:%M')}", "",
               f"{args.stop_time:g} s simulated, {args.rounds} round(s), {os.cpu_count()} CPUs, "
               f"Python {platform.python_version()}, load average {os.getloadavg()[0]:.2f} at the end, "
               f"{time.perf_counter() - started:.0f} s in all", "",
               *ratio_table(records, engines), "", "Share of wall time, this master (Gauss-Seidel):", "",
-              *share_table(records), "", *verdicts(records, steps, long)]
+              *share_table(records), "", *verdicts(records, steps, long), *native_verdicts(records, native_steps)]
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "benchmark.json").write_text(json.dumps(
-        {"records": records, "controller_steps": steps, "long_run": long, "stop_time": args.stop_time}, indent=1))
+        {"records": records, "controller_steps": steps, "native_controller_steps": native_steps, "long_run": long,
+         "stop_time": args.stop_time}, indent=1))
     (args.out / "benchmark.md").write_text("\n".join(report) + "\n")
     print("\n".join(report))
 

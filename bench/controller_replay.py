@@ -8,13 +8,15 @@ from t_k (the recorded inputs are those its step used) and times every ``fmi2DoS
 with ``perf_counter``. It also checks that the replayed torque command reproduces the
 recorded one, so the time is that of the same work.
 
-    python bench/controller_replay.py SCENARIO RESULT.csv [--instance controller]
+    python bench/controller_replay.py SCENARIO RESULT.csv [--instance controller] [--native]
 
 prints the median, mean and 90th percentile of doStep [us] and the largest torque
 command difference [N.m]. With ``--baseline SCENARIO2 RESULT2.csv`` it replays both,
 alternately for ``--rounds`` rounds in the same process, and prints the ratio of their
 medians (the cost of one controller against the other, on the same machine at the same
-time), e.g. the robust controller against the paper's published algorithm:
+time), e.g. the native (C) controller against the Python one
+(``--native``, ``--baseline-native`` choose the builds), or the robust controller against
+the paper's published algorithm:
 
     python bench/controller_replay.py scenarios/paper-with-controller.yaml RESULT.csv \
         --baseline scenarios/paper-method.yaml RESULT_OF_PAPER_METHOD.csv
@@ -32,14 +34,16 @@ import numpy as np
 import pandas as pd
 
 
-def replay(scenario_path: Path, csv: Path, instance: str = "controller") -> dict:
-    """{"median_us", "mean_us", "p90_us", "steps", "max_torque_difference"} of one replay."""
+def replay(scenario_path: Path, csv: Path, instance: str = "controller", native: bool = False) -> dict:
+    """{"median_us", "mean_us", "p90_us", "steps", "max_torque_difference"} of one replay;
+    ``native``: the controller's native (C) build, fmus/native/ (docs/native.md)."""
     from fmpy import extract
 
     from cosim.scenario.load import load_scenario
+    from cosim.scenario.model import Overrides
     from cosim.master.simulator import Simulator
 
-    scenario = load_scenario(scenario_path)
+    scenario = load_scenario(scenario_path, Overrides(native=native))
     fmu = scenario.fmus[instance]
     inputs = [v for v, var in fmu.variables.items() if var.causality == "input" and var.type == "Real"]
     frame = pd.read_csv(csv, usecols=["time", *(f"{instance}.{v}" for v in inputs), f"{instance}.T_e_ref"])
@@ -80,17 +84,19 @@ def main() -> None:
     parser.add_argument("scenario", type=Path)
     parser.add_argument("csv", type=Path, help="a closed-loop result of SCENARIO")
     parser.add_argument("--instance", default="controller")
+    parser.add_argument("--native", action="store_true", help="replay the native (C) build of the FMU")
+    parser.add_argument("--baseline-native", action="store_true", help="the baseline on the native build")
     parser.add_argument("--baseline", nargs=2, type=Path, metavar=("SCENARIO", "CSV"),
                         help="replay this too and print the ratio of the medians")
     parser.add_argument("--rounds", type=int, default=3, help="alternate replays per scenario (with --baseline)")
     args = parser.parse_args()
     if args.baseline is None:
-        print(_line(replay(args.scenario, args.csv, args.instance)))
+        print(_line(replay(args.scenario, args.csv, args.instance, args.native)))
         return
     subject, baseline = [], []
     for _ in range(args.rounds):  # alternately, so that both see the machine's same load
-        baseline.append(replay(*args.baseline, args.instance))
-        subject.append(replay(args.scenario, args.csv, args.instance))
+        baseline.append(replay(*args.baseline, args.instance, args.baseline_native))
+        subject.append(replay(args.scenario, args.csv, args.instance, args.native))
     for name, runs in (("baseline", baseline), ("subject", subject)):
         best = min(runs, key=lambda r: r["median_us"])
         print(f"{name:8s} ({runs[0]['steps']} steps, best of {len(runs)}): {_line(best)}")

@@ -201,6 +201,17 @@ static void sample_robust(tp_instance* inst, double omega, double i_alpha, doubl
     V(slip_detected) = fabs(est->creepage) > d.limit.creepage_target ? 1.0 : 0.0;
 }
 
+/* The robust method's physics has no error path where the Python raises: a friction
+ * estimate that is not positive and finite (PolachCondition's check); reported here, for
+ * the sample in which it first appeared, with the Python's message. */
+static int robust_refusal(RobustController* robust, tp_error* err)
+{
+    const FrictionInterpolation* tables[] = {&robust->observer.friction, &robust->limiter.friction};
+    for (int k = 0; k < 2; ++k)
+        if (tables[k]->refused) return tp_polach_condition_check(&tables[k]->refused_condition, err);
+    return 0;
+}
+
 /* Speed PI, saturated at the re-adhesion limit, then the torque PI (Fig. 9). */
 static int command(tp_instance* inst, const Estimates* est, double omega, double* out, tp_error* err)
 {
@@ -273,7 +284,7 @@ static int sample(tp_instance* inst, tp_error* err)
     tp_abc_to_alpha_beta(u_abc[0], u_abc[1], u_abc[2], &u_alpha, &u_beta);
     if (c->method == ROBUST) {
         sample_robust(inst, omega, i_alpha, i_beta, u_alpha, u_beta, fresh);
-        return 0;
+        return robust_refusal(&c->robust, err);
     }
     return sample_paper(inst, omega, i_alpha, i_beta, u_alpha, u_beta, err);
 }

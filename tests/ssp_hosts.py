@@ -7,6 +7,7 @@ import ctypes
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 
@@ -69,3 +70,17 @@ def run_in_ecos(ssp: Path, stop_time: float, step: float, signals: list[str]) ->
     return pd.DataFrame(rows, columns=["time", *signals])
 
 
+
+
+def assert_matches(theirs: pd.DataFrame, ours: pd.DataFrame, signals: list[str], stop_time: float, step: float,
+                   slip: float = 0.01) -> None:
+    """Every step of ``theirs`` against ``ours`` (joined on time to the nanosecond): each signal within
+    1e-6 of its range in ours, and ours saw a creepage beyond ``slip`` (the case tests something)."""
+    theirs = theirs.assign(time=theirs["time"].round(9))
+    joined = ours.assign(time=ours["time"].round(9)).merge(theirs, on="time", suffixes=("", "_theirs"))
+    assert len(joined) >= round(stop_time / step)  # every step compared
+    for signal in signals:
+        scale = np.ptp(ours[signal])
+        worst = np.max(np.abs(joined[signal] - joined[f"{signal}_theirs"]))
+        assert worst <= 1e-6 * scale, f"{signal}: {worst:.3g} against {1e-6 * scale:.3g}"
+    assert ours["rig.creepage"].abs().max() > slip

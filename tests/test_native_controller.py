@@ -52,3 +52,30 @@ def test_the_paper_scenario_all_native_matches_all_python_within_1e_6_of_range(n
     print(f"{name}: worst {column} {worst:.3g} of its range")
     assert worst <= 1e-6, (column, worst)
     assert native["rig.creepage"].abs().max() > 0.04  # the run went through the slip episodes
+
+
+def test_the_campaigns_scorecard_is_the_same_on_the_native_controller(tmp_path, built_fmus, native_fmus):
+    """The cut-down robustness campaign (tests/test_robustness_campaign.py: nominal and noise-1,
+    0.6 s) unchanged, once with the Python controller and once with --fmu controller=<native>."""
+    import subprocess
+    import sys
+
+    import numpy as np
+    import pandas as pd
+
+    from test_robustness_campaign import _campaign
+
+    path = _campaign(tmp_path, built_fmus)
+    cards = {}
+    for build, extra in (("python", []), ("native", ["--fmu", f"controller={native_fmus['ReadhesionController']}"])):
+        out = tmp_path / build
+        result = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep", str(path), "--workers", "2", "--out",
+                                 str(out), "--quiet", *extra], capture_output=True, text=True)
+        assert "Traceback" not in result.stderr and result.returncode in (0, 1), result.stderr
+        cards[build] = pd.read_csv(out / "scorecard.csv", keep_default_na=False)
+    python, native = cards["python"], cards["native"]
+    assert list(python.columns) == list(native.columns) and list(python["case"]) == list(native["case"])
+    flags = ["passed", *(c for c in python.columns if c.endswith("_pass"))]
+    assert python[flags].equals(native[flags])
+    values = [c for c in python.columns if python[c].dtype.kind == "f"]
+    assert values and np.allclose(python[values], native[values], rtol=1e-9, atol=0, equal_nan=True)

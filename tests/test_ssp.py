@@ -7,13 +7,12 @@ import sys
 import zipfile
 from xml.etree import ElementTree
 
-import numpy as np
 import pandas as pd
 import pytest
 import yaml
 
 from scenario_util import PROJECT, write_scenario
-from ssp_hosts import load_ecospy, run_in_ecos, run_in_libcosim
+from ssp_hosts import assert_matches, load_ecospy, run_in_ecos, run_in_libcosim
 
 PART, STEP = 1.5, 1e-4
 SIGNALS = ["rig.omega_motor", "rig.omega_roller", "rig.creepage", "rig.creep_force", "motor.T_e",
@@ -44,14 +43,7 @@ def exported(built_fmus, tmp_path_factory):
 
 
 def _assert_matches(theirs: pd.DataFrame, ours: pd.DataFrame, stop_time: float = PART) -> None:
-    theirs = theirs.assign(time=theirs["time"].round(9))
-    joined = ours.assign(time=ours["time"].round(9)).merge(theirs, on="time", suffixes=("", "_theirs"))
-    assert len(joined) >= round(stop_time / STEP)  # every step compared
-    for signal in SIGNALS:
-        scale = np.ptp(ours[signal])
-        worst = np.max(np.abs(joined[signal] - joined[f"{signal}_theirs"]))
-        assert worst <= 1e-6 * scale, f"{signal}: {worst:.3g} against {1e-6 * scale:.3g}"
-    assert ours["rig.creepage"].abs().max() > 0.01  # a slip happened: the case tests something
+    assert_matches(theirs, ours, SIGNALS, stop_time, STEP)
 
 
 def test_the_archive_holds_the_system_its_fmus_and_a_signal_source(exported):

@@ -23,6 +23,8 @@ from cosim.master.simulator import Simulator
 class Observer(Protocol):
     def on_row(self, time: float, values: list[float]) -> None: ...
 
+    def on_rows(self, block, n_rows: int) -> None: ...  # rows as the bytes of their doubles (compiled loop)
+
     def on_progress(self, time: float) -> None: ...
 
 
@@ -36,6 +38,7 @@ class RunStatus:
     wall_time: float  # [s] of the loop (initialisation excluded)
     fmu_seconds: dict  # {instance: {"doStep": s, "exchange": s}}: wall time inside its calls
     cpu_time: float = 0.0  # [s] of CPU in the loop: this process and the FMUs' own (the CSV writer's apart)
+    loop: str = "python"  # the step loop that ran: "python", or "compiled" (cosim.master.compiled_loop)
 
 
 def time_shares(wall_time: float, fmu_seconds: dict) -> tuple[dict, float, float]:
@@ -225,19 +228,35 @@ class Execution:
         step, time_of = self.algorithm.step, self.algorithm.time
         # the stop signal and the deadline are looked at every CHECK_EVERY ticks (a few ms)
         watch = stop is not None or deadline is not None
+
+        def emit_block(block, n_rows: int) -> None:  # rows from the compiled loop, in one block
+            nonlocal rows
+            for o in recorders:
+                o.on_rows(block, n_rows)
+            rows += n_rows
+
+        def end_if_requested(k: int) -> None:
+            if watch:
+                end = self._end_requested(stop, deadline, timeout, k)
+                if end is not None:  # the row of this tick still goes out
+                    if k % out_every == 0:
+                        record(k)
+                    raise end
+        compiled = self._compiled_loop()
         try:
-            for k in range(n_ticks):
+            if compiled is not None:
+                try:
+                    compiled.run(n_ticks, out_every, emit_block, lambda k: self._between_chunks(
+                        k, compiled.chunk, end_if_requested, observers))
+                finally:
+                    k = compiled.tick
+            for k in range(0 if compiled is None else n_ticks, n_ticks):
                 if self._events_due(k):
                     self._apply_events(k)
-                on_grid = k % out_every == 0
-                if watch and k % CHECK_EVERY == 0:
-                    end = self._end_requested(stop, deadline, timeout, k)
-                    if end is not None:  # the row of this tick still goes out
-                        if on_grid:
-                            record(k)
-                        raise end
+                if k % CHECK_EVERY == 0:
+                    end_if_requested(k)
                 # the row is recorded while FMUs in their own processes step (cosim.master.remote)
-                step(k, record if on_grid else None)
+                step(k, record if k % out_every == 0 else None)
                 if k % progress_every == 0:
                     for o in observers:
                         o.on_progress(time_of(k))
@@ -258,7 +277,38 @@ class Execution:
         return RunStatus(completed=status == "completed", status=status, message=message,
                          time_reached=self.algorithm.time(k), rows=rows,
                          wall_time=wallclock.perf_counter() - started, fmu_seconds=self.fmu_seconds(),
-                         cpu_time=wallclock.process_time() - cpu_started + remote_cpu_time)
+                         cpu_time=wallclock.process_time() - cpu_started + remote_cpu_time,
+                         loop="python" if compiled is None else "compiled")
+
+    def _compiled_loop(self):
+        """The C loop for this run (``compiled_loop``) if it fits and is built, else None."""
+        from cosim.master import compiled_loop
+
+        lib = compiled_loop.library()
+        if lib is None or compiled_loop.unfit_reason(self):
+            return None
+        return compiled_loop.CompiledLoop(self, lib)
+
+    def _between_chunks(self, k: int, chunk: int, end_if_requested, observers) -> None:
+        """Before the compiled loop's chunk from tick k: the stop and deadline checks, progress."""
+        end_if_requested(k)
+        if k % 1000 < chunk:  # (the Python loop reports every 1000 ticks)
+            for o in observers:
+                o.on_progress(self.algorithm.time(k))
+
+    def column_sources(self) -> list[tuple[str, str, object]]:
+        """Where each recorded column comes from: ("output" or "input", instance, slot) or
+        ("constant", instance, value)."""
+        sources = []
+        for inst, var in self.scenario.output.columns:
+            a = self.adapters[inst]
+            if var in a.output_names:
+                sources.append(("output", inst, a.output_names.index(var)))
+            elif var in a.input_names:
+                sources.append(("input", inst, a.input_names.index(var)))
+            else:
+                sources.append(("constant", inst, self._constants[(inst, var)]))
+        return sources
 
     def _end_requested(self, stop, deadline: Optional[float], timeout: Optional[float], k: int):
         """The exception that ends the run before tick k's step (a signal, the timeout), or None."""

@@ -99,6 +99,14 @@ class CsvRecorder:
         if len(chunk) >= self._chunk_size:
             self._flush()
 
+    def on_rows(self, block, n_rows: int) -> None:
+        """``n_rows`` rows at once, as the bytes of their doubles (time, then the columns; the
+        compiled loop's block)."""
+        self._values.frombytes(block)
+        self.rows += n_rows
+        if len(self._values) >= self._chunk_size:
+            self._flush()
+
     def on_progress(self, time: float) -> None:
         pass
 
@@ -164,6 +172,9 @@ class ProgressBar:
     wants_rows = False  # (the master sends it no rows: Execution._emit)
 
     def on_row(self, time, values) -> None:
+        pass
+
+    def on_rows(self, block, n_rows: int) -> None:
         pass
 
     def on_progress(self, time: float) -> None:

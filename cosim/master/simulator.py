@@ -8,6 +8,7 @@ reported with the FMU's own words.
 """
 from __future__ import annotations
 
+import ctypes
 from ctypes import POINTER, c_size_t
 from operator import itemgetter
 from typing import Sequence
@@ -137,9 +138,17 @@ class Simulator:
     def step(self, time: float, step_size: float) -> None:
         status = self._do_step(self._fmu.component, time, step_size, 1)
         if status > 1:
-            self.fatal = status >= FATAL
-            raise RunError(f"{self.name}: fmi2DoStep at t={time:.9g} s returned "
-                           f"{STATUS_NAMES.get(status, status)}{self._last_error()}")
+            raise self.step_failure(time, status)
+
+    def step_failure(self, time: float, status: int) -> RunError:
+        """The error of a fmi2DoStep at ``time`` that returned ``status`` (above fmi2Warning)."""
+        self.fatal = status >= FATAL
+        return RunError(f"{self.name}: fmi2DoStep at t={time:.9g} s returned "
+                        f"{STATUS_NAMES.get(status, status)}{self._last_error()}")
+
+    def c_calls(self) -> tuple[int, int]:
+        """(address of the FMU's fmi2DoStep, its component) for a loop in C (``compiled_loop``)."""
+        return ctypes.cast(self._do_step, ctypes.c_void_p).value, self._fmu.component
 
     def close(self) -> None:
         """Terminate and free; after fmi2Fatal no further call is allowed (FMI 2.0, 2.1.3)."""
@@ -192,8 +201,19 @@ class VariableBatch:
         return list(map(float, self._in_order(values))) if len(values) > 1 else [float(values[0])]
 
     def _refused(self, what: str, status: int) -> None:
-        raise RunError(f"{self._sim.name}: {what} {', '.join(self.names)} returned "
-                       f"{STATUS_NAMES.get(status, status)}{self._sim._last_error()}")
+        raise self.failure(what, status)
+
+    def failure(self, what: str, status: int) -> RunError:
+        """The error of a get ("getting") or set ("setting") of these variables that returned ``status``."""
+        return RunError(f"{self._sim.name}: {what} {', '.join(self.names)} returned "
+                        f"{STATUS_NAMES.get(status, status)}{self._sim._last_error()}")
+
+    def c_calls(self) -> list[tuple[str, int, object, list[int]]]:
+        """The calls that read or write these variables, for a loop in C (``compiled_loop``): per
+        type, (type, address of the fmi2Get/fmi2Set function, its value references, the positions
+        of its variables among ``names``)."""
+        return [(b.kind, ctypes.cast(b.function, ctypes.c_void_p).value, b.vrs, positions)
+                for b, positions in zip(self._batches, self._positions)]
 
     def write(self, values: Sequence[float]) -> None:
         if self._single:
@@ -230,6 +250,14 @@ class FmuAdapter:
 
     def read_outputs(self):
         return self._out.read() if self._out is not None else []
+
+    @property
+    def input_batch(self) -> "VariableBatch | None":
+        return self._in
+
+    @property
+    def output_batch(self) -> "VariableBatch | None":
+        return self._out
 
 
 def close_all(simulators: dict) -> list[str]:

@@ -102,6 +102,7 @@ void tp_friction_interpolation_init(FrictionInterpolation* f, const PolachCondit
         }
     }
     f->has_last = 0;
+    f->refused = 0;
 }
 
 static PolachCondition held(double mu0, const PolachCondition* end)
@@ -131,6 +132,10 @@ PolachCondition tp_friction_interpolation(FrictionInterpolation* f, double mu0)
         f->last_answer = interpolate(f, mu0);
         f->last_mu0 = mu0;
         f->has_last = 1;
+        if (!(mu0 > 0.0 && isfinite(mu0)) && !f->refused) {
+            f->refused = 1;
+            f->refused_condition = f->last_answer;
+        }
     }
     return f->last_answer;
 }

@@ -40,12 +40,17 @@ typedef struct {
     int has_last;
     double last_mu0;
     PolachCondition last_answer;
+    /* a mu0 that is not positive and finite was asked for (Python's PolachCondition raises there):
+     * the first such condition, for a caller that reports it with tp_polach_condition_check */
+    int refused;
+    PolachCondition refused_condition;
 } FrictionInterpolation;
 
 /* the table sorted by mu0 ascending, n <= TP_TABLE1_SIZE conditions */
 void tp_friction_interpolation_init(FrictionInterpolation* f, const PolachCondition* by_mu0, int n);
 /* the condition at mu0 (mu0 not positive and finite: the table's first condition with that mu0,
- * which tp_polach_condition_check refuses, as Python's PolachCondition raises) */
+ * which tp_polach_condition_check refuses, as Python's PolachCondition raises; also kept in
+ * refused_condition, the first time, for callers without an error path) */
 PolachCondition tp_friction_interpolation(FrictionInterpolation* f, double mu0);
 
 #endif

@@ -1,0 +1,245 @@
+"""The step loop in C (``native/master_loop.c``) for the runs it fits: every FMU in this
+process, one communication step for all, no scenario events. It does what
+``Execution.run``'s loop does with the Gauss-Seidel or Jacobi algorithm, tick by tick,
+without the Python work around each FMU call (a native FMU's doStep costs microseconds,
+and the Python loop's own work per step was the larger part of an all-native run).
+
+Python keeps what is not per step: the signals' values are computed ahead of each chunk
+of ticks (``CHUNK`` ticks, so the stop signal and the wall-clock deadline are looked at
+every few milliseconds), the rows go to the recorders in blocks, progress is reported
+per chunk, and a failure becomes the error the Python loop would raise. The FMUs get the
+same doubles as from the Python loop, in the same order, so the results are the same to
+the bit (tests/test_compiled_loop.py).
+
+The library is compiled on first use into the user's cache folder
+(``$COSIM_CACHE``, else ``$XDG_CACHE_HOME/readhesion-cosim``, else
+``~/.cache/readhesion-cosim``), named by the hash of its source and flags. Without a C
+compiler, or with ``COSIM_LOOP=python``, every run takes the Python loop.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import subprocess
+import tempfile
+from ctypes import POINTER, Structure, c_double, c_int, c_longlong, c_size_t, c_uint, c_void_p
+from pathlib import Path
+from typing import Optional
+
+from cosim.master.algorithm import NonFiniteOutput
+
+SOURCE = "master_loop.c"
+FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra")
+CHUNK = 64  # ticks per call into C: the stop signal and the deadline are looked at between chunks
+_REAL = 0
+
+
+class _Batch(Structure):
+    _fields_ = [("type", c_int), ("function", c_void_p), ("vrs", POINTER(c_uint)), ("n", c_size_t),
+                ("positions", POINTER(c_int)), ("reals", POINTER(c_double)), ("ints", POINTER(c_int))]
+
+
+class _Node(Structure):
+    _fields_ = [("component", c_void_p), ("do_step", c_void_p), ("step_size", c_double),
+                ("n_inputs", c_int), ("n_outputs", c_int), ("inputs", POINTER(c_double)),
+                ("outputs", POINTER(c_double)), ("held", POINTER(c_double)),
+                ("n_in_batches", c_int), ("n_out_batches", c_int), ("in_batches", _Batch * 3),
+                ("out_batches", _Batch * 3), ("n_links", c_int), ("link_slot", POINTER(c_int)),
+                ("link_node", POINTER(c_int)), ("link_output", POINTER(c_int)), ("n_signals", c_int),
+                ("signal_slot", POINTER(c_int)), ("signal_offset", c_int), ("step_seconds", c_double),
+                ("exchange_seconds", c_double)]
+
+
+class _Columns(Structure):
+    _fields_ = [("n_columns", c_int), ("node", POINTER(c_int)), ("kind", POINTER(c_int)),
+                ("index", POINTER(c_int)), ("constants", POINTER(c_double))]
+
+
+class _Failure(Structure):
+    _fields_ = [("tick", c_longlong), ("node", c_int), ("what", c_int), ("status", c_int)]
+
+
+_library: Optional[ctypes.CDLL] = None
+_tried = False
+
+
+def cache_folder() -> Path:
+    given = os.environ.get("COSIM_CACHE")
+    if given:
+        return Path(given)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "readhesion-cosim"
+
+
+def library() -> Optional[ctypes.CDLL]:
+    """The compiled loop, built on first use; None without a compiler or with COSIM_LOOP=python."""
+    global _library, _tried
+    if os.environ.get("COSIM_LOOP", "").lower() == "python":
+        return None
+    if not _tried:
+        _tried = True
+        _library = _load()
+    return _library
+
+
+def _load() -> Optional[ctypes.CDLL]:
+    from cosim.build.native_build import find_compiler, native_source_dir
+    from cosim.errors import InputError
+
+    source = native_source_dir() / SOURCE
+    digest = hashlib.sha256(source.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
+    target = cache_folder() / f"master_loop-{digest}.so"
+    try:
+        if not target.exists():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            fd, partial = tempfile.mkstemp(prefix=".master_loop.", suffix=".so", dir=target.parent)
+            os.close(fd)
+            result = subprocess.run([find_compiler(), *FLAGS, str(source), "-o", partial, "-lm"],
+                                    capture_output=True, text=True)
+            if result.returncode != 0 or result.stderr.strip():
+                os.unlink(partial)
+                return None
+            os.replace(partial, target)
+        lib = ctypes.CDLL(str(target))
+    except (InputError, OSError):
+        return None
+    lib.cosim_run_ticks.restype = c_longlong
+    lib.cosim_run_ticks.argtypes = [POINTER(_Node), c_int, c_int, c_longlong, c_longlong, c_longlong, c_longlong,
+                                    POINTER(c_double), c_int, c_longlong, POINTER(_Columns), POINTER(c_double),
+                                    POINTER(_Failure)]
+    return lib
+
+
+def unfit_reason(execution) -> str:
+    """Why the compiled loop cannot run this execution, or "" if it can."""
+    nodes = execution.algorithm.nodes
+    if execution.scenario.events:
+        return "the scenario has events"
+    for node in nodes:
+        if node.concurrent or not hasattr(node.sim, "input_batch"):
+            return f"{node.sim.name} runs in a process of its own"
+        if node.ticks != 1:
+            return "the FMUs step at different rates"
+        if node.override or node.bias:
+            return "an input is overridden"
+    return ""
+
+
+def _ints(values) -> ctypes.Array:
+    return (c_int * max(len(values), 1))(*values)
+
+
+def _doubles(values) -> ctypes.Array:
+    return (c_double * max(len(values), 1))(*values)
+
+
+class CompiledLoop:
+    """One execution's wiring in the C loop's terms; ``run`` steps it to the stop time."""
+
+    def __init__(self, execution, lib: ctypes.CDLL):
+        self.execution, self.lib = execution, lib
+        self.chunk, self.tick = CHUNK, 0  # ticks per call; the tick reached
+        self.order = execution.algorithm.nodes
+        self.jacobi = not execution.algorithm.newest_outputs
+        self._keep: list = []  # every array the structures point into
+        self.nodes = (_Node * len(self.order))()
+        self.signals: list = []  # the signal of each column of the signal table
+        position = {id(node): i for i, node in enumerate(self.order)}
+        for i, node in enumerate(self.order):
+            self._describe(self.nodes[i], node, position)
+        self.columns = self._columns(position)
+
+    def _keep_all(self, *arrays):
+        self._keep.extend(arrays)
+        return arrays
+
+    def _describe(self, s: _Node, node, position: dict) -> None:
+        adapter, plan = node.sim, node.plan()
+        inputs = list(node.last_inputs)
+        for slot, value in enumerate(plan.template):
+            if not any(slot == link[0] for link in plan.links) and not any(slot == sig[0] for sig in plan.signals):
+                inputs[slot] = value  # a constant input
+        s.component, s.do_step, s.step_size = adapter.sim.c_calls()[1], adapter.sim.c_calls()[0], node.step_size
+        s.n_inputs, s.n_outputs = len(inputs), len(node.current)
+        values = self._keep_all(_doubles(inputs), _doubles(node.current), _doubles(node.current))
+        s.inputs, s.outputs, s.held = values
+        for field, count, batch in (("in_batches", "n_in_batches", adapter.input_batch),
+                                    ("out_batches", "n_out_batches", adapter.output_batch)):
+            calls = batch.c_calls() if batch is not None else []
+            setattr(s, count, len(calls))
+            for b, (kind, function, vrs, positions) in zip(getattr(s, field), calls):
+                scratch = self._keep_all(_ints(positions), _doubles([0.0] * len(positions)),
+                                         _ints([0] * len(positions)), vrs)
+                b.type, b.function, b.n = (_REAL if kind == "Real" else 1), function, len(positions)
+                b.vrs, b.positions, b.reals, b.ints = ctypes.cast(vrs, POINTER(c_uint)), *scratch[:3]
+        s.n_links = len(plan.links)
+        s.link_slot, s.link_node, s.link_output = self._keep_all(
+            _ints([slot for slot, _, _ in plan.links]), _ints([position[id(p)] for _, p, _ in plan.links]),
+            _ints([out for _, _, out in plan.links]))
+        s.n_signals, s.signal_offset = len(plan.signals), len(self.signals)
+        (s.signal_slot,) = self._keep_all(_ints([slot for slot, _ in plan.signals]))
+        self.signals += [signal for _, signal in plan.signals]
+
+    def _columns(self, position: dict) -> _Columns:
+        nodes, kinds, index, constants = [], [], [], []
+        for kind, instance, value in self.execution.column_sources():
+            nodes.append(position[id(self.execution.nodes[instance])])
+            kinds.append({"output": 0, "input": 1, "constant": 2}[kind])
+            if kind == "constant":
+                index.append(len(constants))
+                constants.append(value)
+            else:
+                index.append(value)
+        c = _Columns()
+        c.n_columns = len(kinds)
+        c.node, c.kind, c.index, c.constants = self._keep_all(_ints(nodes), _ints(kinds), _ints(index),
+                                                              _doubles(constants))
+        return c
+
+    def run(self, n_ticks: int, out_every: int, emit_rows, between_chunks) -> int:
+        """Ticks 0 .. n_ticks - 1 in chunks: ``emit_rows(block, n_rows)`` gets each chunk's rows,
+        ``between_chunks(k)`` runs before the chunk from tick k (the stop and deadline checks,
+        progress). Returns n_ticks; raises what the Python loop would at a failed call."""
+        algorithm = self.execution.algorithm
+        width = 1 + self.columns.n_columns
+        rows = (c_double * ((CHUNK // out_every + 2) * width))()
+        table = (c_double * max(CHUNK * len(self.signals), 1))()
+        failure = _Failure()
+        start_ns, base_ns = algorithm.start_ns, algorithm.base_ns
+        for k0 in range(0, n_ticks, CHUNK):
+            self.tick = k0
+            between_chunks(k0)
+            k1 = min(k0 + CHUNK, n_ticks)
+            if self.signals:
+                table[:(k1 - k0) * len(self.signals)] = [signal(algorithm.time(k)) for k in range(k0, k1)
+                                                         for signal in self.signals]
+            n_rows = self.lib.cosim_run_ticks(self.nodes, len(self.order), int(self.jacobi), k0, k1, start_ns,
+                                              base_ns, table, len(self.signals), out_every, ctypes.byref(self.columns),
+                                              rows, ctypes.byref(failure))
+            if n_rows:
+                emit_rows(memoryview(rows).cast("B")[:n_rows * width * 8], n_rows)
+            self._update_nodes(failure.tick if failure.what else k1)
+            if failure.what:
+                raise self._error(failure)
+        return n_ticks
+
+    def _update_nodes(self, tick: int) -> None:
+        """The nodes as the Python loop leaves them (outputs, last inputs, timings)."""
+        for s, node in zip(self.nodes, self.order):
+            node.current = s.outputs[:s.n_outputs]
+            node.last_inputs = s.inputs[:s.n_inputs]
+            node.tick = tick
+            node.step_seconds, node.exchange_seconds = s.step_seconds, s.exchange_seconds
+        self.tick = tick
+
+    def _error(self, failure: _Failure) -> Exception:
+        node = self.order[failure.node]
+        adapter, time = node.sim, self.execution.algorithm.time
+        if failure.what == 1:
+            return adapter.input_batch.failure("setting", failure.status)
+        if failure.what == 2:
+            return adapter.sim.step_failure(time(failure.tick), failure.status)
+        if failure.what == 3:
+            return adapter.output_batch.failure("getting", failure.status)
+        return NonFiniteOutput(adapter, node.current, time(failure.tick + 1))

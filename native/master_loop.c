@@ -1,0 +1,170 @@
+/* The master's fixed-step loop, compiled (cosim/master/compiled_loop.py): the same steps as
+ * Execution.run with the Gauss-Seidel or Jacobi algorithm (cosim/master/algorithm.py) for a
+ * run whose FMUs are all in this process and share one step, without the Python work per
+ * call. Python hands over the FMUs' fmi2 functions and components, the wiring (which input
+ * slot takes which producer's output slot, or a signal's value from a table Python fills
+ * ahead), and the recorded columns; this loop sets the inputs, steps and reads the outputs
+ * in the scenario's order, tick by tick over a chunk of ticks, and writes the rows (time,
+ * then the columns) on the output grid, each before the tick's steps, as Execution.record.
+ *
+ * The values passed to the FMUs are the same doubles as the Python loop's, so the results
+ * are the same to the bit (tests/test_compiled_loop.py). It stops at the first call that
+ * returns more than fmi2Warning or the first non-finite output, and says where; Python
+ * then raises the error the Python loop would have. */
+#define _POSIX_C_SOURCE 199309L /* clock_gettime */
+#include <math.h>
+#include <stddef.h>
+#include <time.h>
+
+#define FMI2_WARNING 1
+#define REAL 0 /* a batch of fmi2Real; otherwise fmi2Integer / fmi2Boolean (both int) */
+
+typedef int (*set_real_fn)(void*, const unsigned int*, size_t, const double*);
+typedef int (*get_real_fn)(void*, const unsigned int*, size_t, double*);
+typedef int (*set_int_fn)(void*, const unsigned int*, size_t, const int*);
+typedef int (*get_int_fn)(void*, const unsigned int*, size_t, int*);
+typedef int (*do_step_fn)(void*, double, double, int);
+
+/* One fmi2Set / fmi2Get call: the variables of one type, at these positions of the node's values. */
+typedef struct {
+    int type;
+    void* function;
+    const unsigned int* vrs;
+    size_t n;
+    const int* positions;
+    double* reals; /* scratch of n values */
+    int* ints;
+} Batch;
+
+typedef struct {
+    void* component;
+    do_step_fn do_step;
+    double step_size;
+    int n_inputs, n_outputs;
+    double* inputs;  /* the values last set (Node.last_inputs); constant slots filled once */
+    double* outputs; /* Node.current */
+    double* held;    /* the outputs as of this tick (Jacobi reads these) */
+    int n_in_batches, n_out_batches;
+    Batch in_batches[3], out_batches[3];
+    int n_links;
+    const int *link_slot, *link_node, *link_output;
+    int n_signals;
+    const int* signal_slot;
+    int signal_offset; /* its signals' columns in the signal table */
+    double step_seconds, exchange_seconds;
+} LoopNode;
+
+typedef struct {
+    int n_columns;
+    const int* node;  /* -1: a constant */
+    const int* kind;  /* 0 an output, 1 an input, 2 a constant */
+    const int* index; /* the slot, or the constant's index */
+    const double* constants;
+} Columns;
+
+/* Where a chunk stopped: the tick and node of the failed call, what failed and its status. */
+typedef struct {
+    long long tick;
+    int node, what, status; /* what: 1 setting inputs, 2 doStep, 3 getting outputs, 4 a non-finite output */
+} Failure;
+
+static double seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int call_set(const LoopNode* n, const Batch* b)
+{
+    if (b->type == REAL) {
+        for (size_t j = 0; j < b->n; ++j) b->reals[j] = n->inputs[b->positions[j]];
+        return ((set_real_fn)b->function)(n->component, b->vrs, b->n, b->reals);
+    }
+    for (size_t j = 0; j < b->n; ++j) b->ints[j] = (int)n->inputs[b->positions[j]];
+    return ((set_int_fn)b->function)(n->component, b->vrs, b->n, b->ints);
+}
+
+static int call_get(LoopNode* n, const Batch* b)
+{
+    int status;
+    if (b->type == REAL) {
+        status = ((get_real_fn)b->function)(n->component, b->vrs, b->n, b->reals);
+        for (size_t j = 0; j < b->n; ++j) n->outputs[b->positions[j]] = b->reals[j];
+    } else {
+        status = ((get_int_fn)b->function)(n->component, b->vrs, b->n, b->ints);
+        for (size_t j = 0; j < b->n; ++j) n->outputs[b->positions[j]] = (double)b->ints[j];
+    }
+    return status;
+}
+
+static void record(const LoopNode* nodes, const Columns* c, double time, double* row)
+{
+    row[0] = time;
+    for (int j = 0; j < c->n_columns; ++j) {
+        const int kind = c->kind[j];
+        row[1 + j] = kind == 2 ? c->constants[c->index[j]]
+                               : (kind == 0 ? nodes[c->node[j]].outputs : nodes[c->node[j]].inputs)[c->index[j]];
+    }
+}
+
+/* One node's step at tick k (Algorithm._advance): its inputs, then set, step, get. */
+static int advance(LoopNode* nodes, int i, int jacobi, const double* signals, double t, Failure* failure)
+{
+    LoopNode* n = &nodes[i];
+    for (int j = 0; j < n->n_links; ++j) {
+        const LoopNode* producer = &nodes[n->link_node[j]];
+        n->inputs[n->link_slot[j]] = (jacobi ? producer->held : producer->outputs)[n->link_output[j]];
+    }
+    for (int j = 0; j < n->n_signals; ++j) n->inputs[n->signal_slot[j]] = signals[n->signal_offset + j];
+    const double started = seconds();
+    for (int b = 0; b < n->n_in_batches; ++b) {
+        const int status = call_set(n, &n->in_batches[b]);
+        if (status > FMI2_WARNING) return failure->what = 1, failure->status = status, -1;
+    }
+    const double stepping = seconds();
+    const int status = n->do_step(n->component, t, n->step_size, 1);
+    const double stepped = seconds();
+    if (status > FMI2_WARNING) return failure->what = 2, failure->status = status, -1;
+    for (int b = 0; b < n->n_out_batches; ++b) {
+        const int got = call_get(n, &n->out_batches[b]);
+        if (got > FMI2_WARNING) return failure->what = 3, failure->status = got, -1;
+    }
+    const double done = seconds();
+    n->step_seconds += stepped - stepping;
+    n->exchange_seconds += (stepping - started) + (done - stepped);
+    for (int j = 0; j < n->n_outputs; ++j)
+        if (!isfinite(n->outputs[j])) return failure->what = 4, failure->status = 0, -1;
+    return 0;
+}
+
+/* Ticks k0 .. k1 - 1. signals: a row of n_signal_columns values per tick; rows: room for a row
+ * (1 + n_columns doubles) per tick on the grid. Returns the rows written; *failure->what is 0
+ * unless a call failed (then failure->tick and failure->node say where). */
+__attribute__((visibility("default"))) long long cosim_run_ticks(
+    LoopNode* nodes, int n_nodes, int jacobi, long long k0, long long k1, long long start_ns, long long base_ns,
+    const double* signals, int n_signal_columns, long long out_every, const Columns* columns, double* rows,
+    Failure* failure)
+{
+    long long n_rows = 0;
+    failure->what = 0;
+    for (long long k = k0; k < k1; ++k) {
+        const double t = (double)(start_ns + k * base_ns) / 1e9; /* Algorithm.time: integer ns, never summed */
+        if (k % out_every == 0) {
+            record(nodes, columns, t, rows + n_rows * (1 + columns->n_columns));
+            ++n_rows;
+        }
+        if (jacobi)
+            for (int i = 0; i < n_nodes; ++i)
+                for (int j = 0; j < nodes[i].n_outputs; ++j) nodes[i].held[j] = nodes[i].outputs[j];
+        const double* tick_signals = signals + (k - k0) * n_signal_columns;
+        for (int i = 0; i < n_nodes; ++i) {
+            if (advance(nodes, i, jacobi, tick_signals, t, failure)) {
+                failure->tick = k;
+                failure->node = i;
+                return n_rows;
+            }
+        }
+    }
+    return n_rows;
+}

@@ -1,0 +1,88 @@
+"""The step loop in C (cosim.master.compiled_loop) against the Python loop it stands in for:
+the same scenario run both ways (COSIM_LOOP=python forces the Python loop) writes the same
+CSV to the byte, under Gauss-Seidel and Jacobi, on native and on Python FMUs, and a failing
+or timed-out run ends with the same status, message and rows."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from scenario_util import PROJECT, plant_step_document, write_scenario
+
+
+def _run(path, loop, *options):
+    env = {**os.environ, "COSIM_LOOP": loop}
+    out = path.with_name(f"{path.stem}-{loop}.csv")
+    result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet", str(path), "--out", str(out),
+                             *options], capture_output=True, text=True, env=env)
+    meta = json.loads(out.with_suffix(".meta.json").read_text())
+    return result, out, meta
+
+
+def _paper(folder, fmus, **changes):
+    doc = yaml.safe_load((PROJECT / "scenarios" / "paper-with-controller.yaml").read_text())
+    for spec in doc["fmus"].values():
+        spec["path"] = str(fmus[spec.pop("build")])
+    doc.update(changes)
+    return write_scenario(folder, doc, "paper.yaml")
+
+
+def _both(path, *options):
+    python = _run(path, "python", *options)
+    compiled = _run(path, "auto", *options)
+    return python, compiled
+
+
+def _assert_same(python, compiled, status="completed"):
+    (r1, csv1, meta1), (r2, csv2, meta2) = python, compiled
+    assert meta1["status"] == meta2["status"] == status, (r1.stderr, r2.stderr)
+    assert meta1["message"] == meta2["message"] and meta1["rows"] == meta2["rows"]
+    assert meta1["loop"] == "python" and meta2["loop"] == "compiled"
+    assert csv1.read_bytes() == csv2.read_bytes()
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_the_compiled_loop_writes_the_python_loops_csv_on_the_native_fmus(native_fmus, tmp_path, algorithm):
+    path = _paper(tmp_path, native_fmus, stop_time=2.6, algorithm=algorithm)  # into the low-adhesion phase
+    _assert_same(*_both(path))
+
+
+def test_the_compiled_loop_writes_the_python_loops_csv_on_the_python_fmus(built_fmus, tmp_path):
+    path = write_scenario(tmp_path, plant_step_document(built_fmus, stop_time=0.05))
+    _assert_same(*_both(path))
+
+
+def test_a_failing_step_ends_both_loops_alike(native_fmus, tmp_path):
+    path = write_scenario(tmp_path, plant_step_document(native_fmus, stop_time=0.05))
+    # a step size the rig refuses at initialisation: its first step reports it
+    python, compiled = _both(path, "--set", "rig.step_size=-1")
+    _assert_same(python, compiled, status="failed")
+    assert "step_size" in python[2]["message"]
+
+
+def test_a_wall_clock_timeout_ends_the_compiled_loop_with_every_row_up_to_it(native_fmus, tmp_path):
+    path = _paper(tmp_path, native_fmus, stop_time=60.0)
+    result, csv, meta = _run(path, "auto", "--timeout", "0.3")
+    assert meta["status"] == "timeout" and "wall-clock timeout of 0.3 s" in meta["message"], result.stderr
+    lines = csv.read_text().splitlines()
+    assert len(lines) == meta["rows"] + 1 and meta["rows"] > 100  # the header, then every row
+
+
+def test_runs_the_compiled_loop_cannot_take_are_named(native_fmus, tmp_path):
+    from cosim.master import compiled_loop
+    from cosim.master.execution import Execution
+    from cosim.master.run import _instantiate
+    from cosim.master.simulator import close_all
+    from cosim.scenario.load import load_scenario
+
+    doc = yaml.safe_load(_paper(tmp_path, native_fmus).read_text())
+    doc["events"] = [{"time": 0.1, "variable": "rig.mu0", "action": "override", "value": 0.2}]
+    scenario = load_scenario(write_scenario(tmp_path, doc, "events.yaml"))
+    simulators = _instantiate(scenario, tmp_path / "work")
+    try:
+        assert compiled_loop.unfit_reason(Execution(scenario, simulators)) == "the scenario has events"
+    finally:
+        close_all(simulators)
