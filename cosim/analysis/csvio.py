@@ -6,9 +6,10 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Callable, TextIO
+from typing import TYPE_CHECKING, Callable, TextIO
 
-import pandas as pd
+if TYPE_CHECKING:  # pandas is imported where a table is read: a run records without it
+    import pandas as pd
 
 
 def metadata_path(csv: Path) -> Path:
@@ -56,6 +57,8 @@ class TableError(ValueError):
 
 def read_table(path: Path) -> pd.DataFrame:
     """A CSV table with a header row, or TableError naming the file and what is wrong."""
+    import pandas as pd
+
     try:
         return pd.read_csv(path)
     except FileNotFoundError:

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from cosim.analysis import metrics
-from cosim.analysis.metrics import friction_phases, in_phase
+from cosim.analysis.phase_peaks import MAX_PHASE_LINES, PHASE_COLUMNS, lines_of, merge_phases, phase_peaks_of
 from cosim.analysis.roles import read_role_table, role_columns_of
 
 #: name -> (axis label, unit as drawn, factor from the recorded unit to the drawn one)
@@ -116,59 +116,26 @@ def _reached_90(frame: pd.DataFrame, response: metrics.StepResponse) -> bool:
     return response.t90 > first - response.step_time
 
 
-#: The columns ``phase_lines`` reads (role names)
-PHASE_COLUMNS = ("time", "rig.mu0", "rig.creepage", "rig.creep_force", "motor.T_e")
-
-
 CHUNK_ROWS = 100_000  # rows read at a time: memory does not grow with the run's length
 
 
 def phase_lines_of_file(csv: Path) -> list[str]:
     """``phase_lines`` of a result CSV, read through its roles, only its phase columns, in chunks;
-    [] if it lacks one (the run summary's key figures)."""
+    [] if it lacks one (the run summary's key figures, when the run did not keep them: ``PhasePeaks``)."""
     if not set(PHASE_COLUMNS) <= role_columns_of(csv):
         return []
     phases: list[list[float]] = []
     for chunk in read_role_table(csv, PHASE_COLUMNS, chunksize=CHUNK_ROWS):
-        for phase in phase_peaks(chunk):
-            if phases and phases[-1][2] == phase[2]:  # a phase that a chunk boundary split
-                last = phases[-1]
-                last[1] = phase[1]
-                last[3:] = [max(a, b) for a, b in zip(last[3:], phase[3:])]
-            else:
-                phases.append(phase)
-    return _lines(phases)
+        merge_phases(phases, phase_peaks(chunk))  # (a phase that a chunk boundary split is joined)
+    return lines_of(phases)
 
 
 def phase_peaks(frame: pd.DataFrame) -> list[list[float]]:
     """[t_start, t_end, mu0, peak |creepage|, peak |creep force|, peak |T_e|] per friction phase."""
-    peaks = []
-    for phase in friction_phases(frame):
-        part = in_phase(frame, phase)
-        peaks.append([*phase, float(part["rig.creepage"].abs().max()),
-                      float(part["rig.creep_force"].abs().max()), float(part["motor.T_e"].abs().max())])
-    return peaks
+    return phase_peaks_of(*(frame[c].to_numpy() for c in PHASE_COLUMNS))
 
 
 def phase_lines(frame: pd.DataFrame) -> list[str]:
     """One line per friction phase: peak |creepage|, peak creep force, peak |T_e| (one line for
     the whole run where mu0 changes more often than ``MAX_PHASE_LINES`` times: a ramp, a table)."""
-    return _lines(phase_peaks(frame))
-
-
-#: Friction phases a summary lists one by one; a run with more (mu0 a ramp or a table) gets one line
-MAX_PHASE_LINES = 8
-
-
-def _lines(phases: list[list[float]]) -> list[str]:
-    if len(phases) <= MAX_PHASE_LINES:
-        return [_line(*phase) for phase in phases]
-    low, high = min(p[2] for p in phases), max(p[2] for p in phases)
-    peaks = [max(p[k] for p in phases) for k in (3, 4, 5)]
-    return [f"mu0 varying, {len(phases)} values from {low:.3g} to {high:.3g} ({phases[0][0]:.3g}-{phases[-1][1]:.3g} s): "
-            f"peak |creepage| {100 * peaks[0]:.2f} %, peak creep force {peaks[1]:.0f} N, peak |T_e| {peaks[2]:.0f} N.m"]
-
-
-def _line(t0: float, t1: float, mu0: float, creepage: float, force: float, torque: float) -> str:
-    return (f"mu0 = {mu0:.3g} ({t0:.3g}-{t1:.3g} s): peak |creepage| {100 * creepage:.2f} %, "
-            f"peak creep force {force:.0f} N, peak |T_e| {torque:.0f} N.m")
+    return lines_of(phase_peaks(frame))

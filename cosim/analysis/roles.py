@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Iterable, Mapping, Optional
+from typing import TYPE_CHECKING, Iterable, Mapping, Optional
 
-import pandas as pd
+if TYPE_CHECKING:  # pandas is imported where a table is read: a run records without it
+    import pandas as pd
 
 from cosim.analysis.csvio import metadata_path
 
@@ -93,6 +94,11 @@ def _as_read(columns: Iterable[str], roles: Mapping[str, str]) -> dict[str, str]
     return {c: renamed.get(c, c) for c in columns if c in renamed or c == "time" or c not in taken}
 
 
+def as_read(columns: Iterable[str], roles: Mapping[str, str]) -> dict[str, str]:
+    """{column kept: its name as read} (``_as_read``): for a reader of rows that are not a file."""
+    return _as_read(columns, roles)
+
+
 def role_view(frame: pd.DataFrame, roles: Mapping[str, str]) -> pd.DataFrame:
     """``frame`` with its role instances' columns in role names (``_as_read``)."""
     names = _as_read(frame.columns, roles)
@@ -104,6 +110,8 @@ def read_role_table(csv: Path, wanted: Optional[Iterable[str]] = None,
     """A result CSV in role names, reading only the role columns ``wanted`` (all if None) and
     ``time``; ``roles`` default to the result's own (``recorded_roles``). Extra keywords go to
     ``pandas.read_csv`` (``chunksize`` gives an iterator of role-named chunks)."""
+    import pandas as pd
+
     header = list(pd.read_csv(csv, nrows=0).columns)
     names = _as_read(header, recorded_roles(csv, header) if roles is None else roles)
     wanted = None if wanted is None else set(wanted) | {"time"}
@@ -116,5 +124,7 @@ def read_role_table(csv: Path, wanted: Optional[Iterable[str]] = None,
 
 def role_columns_of(csv: Path) -> set[str]:
     """The column names of a result CSV as ``read_role_table`` gives them."""
+    import pandas as pd
+
     header = list(pd.read_csv(csv, nrows=0).columns)
     return set(_as_read(header, recorded_roles(csv, header)).values())

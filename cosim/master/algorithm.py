@@ -125,6 +125,15 @@ class _HeldSignal:
             self._value, self._low, self._high = self._interval(t)
         return self._value
 
+    def values(self, times: list[float]) -> list[float]:
+        """The signal at each of ``times`` (a chunk of ticks, ascending: ``compiled_loop``)."""
+        out = []
+        for t in times:
+            if not self._low <= t < self._high:
+                self._value, self._low, self._high = self._interval(t)
+            out.append(self._value)
+        return out
+
 
 class InputPlan:
     """A node's input slots by kind, for the loop: constant signals baked into a template

@@ -6,32 +6,22 @@ and the Python loop's own work per step was the larger part of an all-native run
 
 Python keeps what is not per step: the signals' values are computed ahead of each chunk
 of ticks (``CHUNK`` ticks, so the stop signal and the wall-clock deadline are looked at
-every few milliseconds), the rows go to the recorders in blocks, progress is reported
+every 256 ticks: a few milliseconds for native FMUs, some tens for Python ones), the rows go to the recorders in blocks, progress is reported
 per chunk, and a failure becomes the error the Python loop would raise. The FMUs get the
 same doubles as from the Python loop, in the same order, so the results are the same to
 the bit (tests/test_compiled_loop.py).
 
-The library is compiled on first use into the user's cache folder
-(``$COSIM_CACHE``, else ``$XDG_CACHE_HOME/readhesion-cosim``, else
-``~/.cache/readhesion-cosim``), named by the hash of its source and flags. Without a C
-compiler, or with ``COSIM_LOOP=python``, every run takes the Python loop.
+The C code is ``native_library``'s, compiled on first use; without a C compiler, or with
+``COSIM_LOOP=python``, every run takes the Python loop.
 """
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import subprocess
-import tempfile
 from ctypes import POINTER, Structure, c_double, c_int, c_longlong, c_size_t, c_uint, c_void_p
-from pathlib import Path
-from typing import Optional
 
 from cosim.master.algorithm import NonFiniteOutput
 
-SOURCE = "master_loop.c"
-FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra")
-CHUNK = 64  # ticks per call into C: the stop signal and the deadline are looked at between chunks
+CHUNK = 256  # ticks per call into C: the stop signal and the deadline are looked at between chunks
 _REAL = 0
 
 
@@ -58,57 +48,6 @@ class _Columns(Structure):
 
 class _Failure(Structure):
     _fields_ = [("tick", c_longlong), ("node", c_int), ("what", c_int), ("status", c_int)]
-
-
-_library: Optional[ctypes.CDLL] = None
-_tried = False
-
-
-def cache_folder() -> Path:
-    given = os.environ.get("COSIM_CACHE")
-    if given:
-        return Path(given)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "readhesion-cosim"
-
-
-def library() -> Optional[ctypes.CDLL]:
-    """The compiled loop, built on first use; None without a compiler or with COSIM_LOOP=python."""
-    global _library, _tried
-    if os.environ.get("COSIM_LOOP", "").lower() == "python":
-        return None
-    if not _tried:
-        _tried = True
-        _library = _load()
-    return _library
-
-
-def _load() -> Optional[ctypes.CDLL]:
-    from cosim.build.native_build import find_compiler, native_source_dir
-    from cosim.errors import InputError
-
-    source = native_source_dir() / SOURCE
-    digest = hashlib.sha256(source.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
-    target = cache_folder() / f"master_loop-{digest}.so"
-    try:
-        if not target.exists():
-            target.parent.mkdir(parents=True, exist_ok=True)
-            fd, partial = tempfile.mkstemp(prefix=".master_loop.", suffix=".so", dir=target.parent)
-            os.close(fd)
-            result = subprocess.run([find_compiler(), *FLAGS, str(source), "-o", partial, "-lm"],
-                                    capture_output=True, text=True)
-            if result.returncode != 0 or result.stderr.strip():
-                os.unlink(partial)
-                return None
-            os.replace(partial, target)
-        lib = ctypes.CDLL(str(target))
-    except (InputError, OSError):
-        return None
-    lib.cosim_run_ticks.restype = c_longlong
-    lib.cosim_run_ticks.argtypes = [POINTER(_Node), c_int, c_int, c_longlong, c_longlong, c_longlong, c_longlong,
-                                    POINTER(c_double), c_int, c_longlong, POINTER(_Columns), POINTER(c_double),
-                                    POINTER(_Failure)]
-    return lib
 
 
 def unfit_reason(execution) -> str:
@@ -138,6 +77,9 @@ class CompiledLoop:
     """One execution's wiring in the C loop's terms; ``run`` steps it to the stop time."""
 
     def __init__(self, execution, lib: ctypes.CDLL):
+        lib.cosim_run_ticks.argtypes = [POINTER(_Node), c_int, c_int, c_longlong, c_longlong, c_longlong, c_longlong,
+                                        POINTER(c_double), c_int, c_longlong, POINTER(_Columns), POINTER(c_double),
+                                        POINTER(_Failure)]
         self.execution, self.lib = execution, lib
         self.chunk, self.tick = CHUNK, 0  # ticks per call; the tick reached
         self.order = execution.algorithm.nodes
@@ -212,8 +154,9 @@ class CompiledLoop:
             between_chunks(k0)
             k1 = min(k0 + CHUNK, n_ticks)
             if self.signals:
-                table[:(k1 - k0) * len(self.signals)] = [signal(algorithm.time(k)) for k in range(k0, k1)
-                                                         for signal in self.signals]
+                times = [algorithm.time(k) for k in range(k0, k1)]
+                columns = [s.values(times) if hasattr(s, "values") else [s(t) for t in times] for s in self.signals]
+                table[:(k1 - k0) * len(self.signals)] = [v for row in zip(*columns) for v in row]
             n_rows = self.lib.cosim_run_ticks(self.nodes, len(self.order), int(self.jacobi), k0, k1, start_ns,
                                               base_ns, table, len(self.signals), out_every, ctypes.byref(self.columns),
                                               rows, ctypes.byref(failure))

@@ -24,14 +24,19 @@ ROWS_PER_READ = 4096
 
 
 def format_rows(values, n_columns: int) -> str:
-    """Doubles, row after row, as CSV lines (each value exactly, by ``repr``)."""
-    row_format = ",".join(["%r"] * n_columns)
-    return "".join(row_format % tuple(values[i:i + n_columns]) + "\n" for i in range(0, len(values), n_columns))
+    """Doubles, row after row, as CSV lines (each value exactly, as ``repr`` writes it:
+    ``float_format``, compiled where it is built)."""
+    from cosim.master.float_format import format_rows as formatted
+
+    return formatted(values, n_columns)
 
 
 def write_rows(source, target, n_columns: int) -> int:
-    """Copy the header line, then format doubles from ``source`` as CSV rows; returns the rows."""
-    target.write(source.readline().decode("utf-8"))
+    """Copy the header line, then format doubles from ``source`` as CSV rows into the binary file
+    ``target``; returns the rows."""
+    from cosim.master.float_format import format_rows_bytes
+
+    target.write(source.readline())
     row_bytes = 8 * n_columns
     rows = 0
     while True:
@@ -39,7 +44,7 @@ def write_rows(source, target, n_columns: int) -> int:
         if not data:
             return rows
         whole = len(data) - len(data) % row_bytes  # a partial row: only at a killed master's end
-        target.write(format_rows(array.array("d", data[:whole]), n_columns))
+        target.write(format_rows_bytes(array.array("d", data[:whole]), n_columns))
         rows += whole // row_bytes
 
 
@@ -47,7 +52,7 @@ def main(argv: list[str]) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, signal.SIG_IGN)
     part, n_columns = argv[1], int(argv[2])
-    with open(part, "w", newline="\n", encoding="utf-8") as target:
+    with open(part, "wb") as target:
         write_rows(sys.stdin.buffer, target, n_columns)
     return 0
 

@@ -283,8 +283,9 @@ class Execution:
     def _compiled_loop(self):
         """The C loop for this run (``compiled_loop``) if it fits and is built, else None."""
         from cosim.master import compiled_loop
+        from cosim.master.native_library import library
 
-        lib = compiled_loop.library()
+        lib = library()
         if lib is None or compiled_loop.unfit_reason(self):
             return None
         return compiled_loop.CompiledLoop(self, lib)

@@ -16,16 +16,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
-import pandas as pd
-
 from cosim import __version__
 from cosim.errors import RunError
 from cosim.master.execution import Execution, RunStatus, StopRequested
 from cosim.build.fmu_build import built_digest
 from cosim.build.fmu_info import file_sha256
 from cosim.master.interrupts import StopSignals
-from cosim.analysis.plotting import draw
 from cosim.analysis.csvio import metadata_path, write_json_atomically
+from cosim.analysis.phase_peaks import PHASE_COLUMNS, PhasePeaks
+from cosim.analysis.roles import as_read
 from cosim.master.results import CsvRecorder, ProgressBar, check_output_target, package_versions
 from cosim.scenario.model import NS, Overrides, Scenario
 from cosim.scenario.load import load_scenario
@@ -40,6 +39,7 @@ class RunSummary:
     metadata: Path
     status: RunStatus
     figures: list[Path] = field(default_factory=list)
+    phase_lines: Optional[list[str]] = None  # the key figures per friction phase, kept as the rows came
 
     @property
     def real_time_factor(self) -> float:
@@ -83,6 +83,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
     meta_file = metadata_path(csv)
     columns = [".".join(c) for c in scenario.output.columns]
     recorder = CsvRecorder(csv, columns)
+    peaks = _phase_peaks(scenario, columns)
     bar = ProgressBar(scenario.start_time, scenario.stop_time, scenario.name, progress)
     workdir = Path(tempfile.mkdtemp(prefix="cosim-run-"))
     simulators: dict[str, Simulator] = {}
@@ -97,7 +98,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
             simulators = _instantiate(scenario, workdir)
             execution = Execution(scenario, simulators)
             execution.initialise()
-            status = execution.run([recorder, bar], timeout=timeout, stop=signals)
+            status = execution.run([recorder, bar, *([peaks] if peaks else [])], timeout=timeout, stop=signals)
         except RunError as exc:
             status = RunStatus(False, "failed", str(exc), scenario.start_time, recorder.rows,
                                wallclock.perf_counter() - started, {})
@@ -122,12 +123,26 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
                 "close_problems": close_problems,
                 "fmu_log": {n: [{"status": s, "message": m} for s, m in msgs] for n, msgs in fmu_logs.items()},
             }), meta_file)
-    summary = RunSummary(scenario, csv, meta_file, status)
+    summary = RunSummary(scenario, csv, meta_file, status, phase_lines=peaks.lines() if peaks else None)
     if status.completed and scenario.output.figures:
+        import pandas as pd
+
+        from cosim.analysis.plotting import draw
+
         frame = pd.read_csv(csv)
         for spec in scenario.output.figures:
             summary.figures.append(draw({scenario.name: frame}, spec, csv.parent / spec["file"], scenario.roles))
     return summary
+
+
+def _phase_peaks(scenario: Scenario, columns: list[str]) -> Optional[PhasePeaks]:
+    """The observer that keeps the run summary's phase figures, if the run records their columns."""
+    names = [*as_read(["time", *columns], scenario.roles).items()]
+    position = {name: k for k, (_, name) in enumerate(names)}
+    if not all(c in position for c in PHASE_COLUMNS):
+        return None
+    where = {column: k for k, column in enumerate(["time", *columns])}
+    return PhasePeaks([where[names[position[c]][0]] for c in PHASE_COLUMNS], len(columns) + 1)
 
 
 def _peak_memory_mib() -> Optional[float]:

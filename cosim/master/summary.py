@@ -11,7 +11,6 @@ import click
 def print_run_summary(summary, echo: Callable[[str], None], profile: bool = False) -> None:
     """The summary of one run (a ``run.RunSummary``); ``profile``: also where the wall time went."""
     from cosim.master.execution import time_shares
-    from cosim.analysis.key_figures import phase_lines_of_file
 
     s = summary.status
     echo(f"{summary.scenario.name}: {s.status} at t={s.time_reached:.6g} s; {s.rows} rows in {summary.csv}")
@@ -26,7 +25,12 @@ def print_run_summary(summary, echo: Callable[[str], None], profile: bool = Fals
     if not s.completed:
         click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
         return
-    for line in phase_lines_of_file(summary.csv):
+    lines = getattr(summary, "phase_lines", None)
+    if lines is None:  # (not kept by the run: read from its result, with pandas)
+        from cosim.analysis.key_figures import phase_lines_of_file
+
+        lines = phase_lines_of_file(summary.csv)
+    for line in lines:
         echo(f"  {line}")
     for figure in summary.figures:
         echo(f"  figure {figure}")

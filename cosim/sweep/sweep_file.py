@@ -41,8 +41,6 @@ from cosim.problems import ScenarioError, did_you_mean, key_path, schema_problem
 from cosim.scenario.document import read_document
 from cosim.scenario.model import Overrides, Scenario
 from cosim.scenario.load import load_scenario
-from cosim.analysis.criteria import spec_problems
-from cosim.analysis.key_figures import FIGURES, is_figure
 from cosim.sweep.varied import Varied, checked
 
 CASE_DOCUMENT = "scenario.yaml"
@@ -188,6 +186,8 @@ def _figure(document: dict, names: list[str], grid_names: list[str], folder: Pat
                             f"{did_you_mean(figure[key], names)}")
     if figure["group"] is not None and figure["group"] == figure["x"]:
         problems.append(f"{path}: figure.group: must differ from figure.x")
+    from cosim.analysis.key_figures import FIGURES, is_figure  # (pandas: not for cosim run's is_sweep)
+
     if not is_figure(figure["y"]):
         problems.append(f"{path}: figure.y: unknown key figure {figure['y']!r}{did_you_mean(figure['y'], FIGURES)}; "
                         f"known: {', '.join(FIGURES)}, peak_creepage_phase<k>")
@@ -311,6 +311,8 @@ def is_sweep(path: Path) -> bool:
 def load_sweep(path: Path, out: Optional[Path] = None, fmus: Optional[dict[str, str]] = None) -> Sweep:
     """Read and check a sweep file and its scenario; every case planned, nothing written.
     ``fmus``: instance -> FMU file (``--fmu``) replacing the scenario's and the sweep file's."""
+    from cosim.analysis.criteria import spec_problems  # (pandas: not for cosim run's is_sweep)
+
     from cosim.sweep.study import is_study
 
     path = Path(path)
