@@ -167,6 +167,7 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
     from cosim.sweep.sweep_file import is_sweep
 
     from cosim.scenario.model import Overrides
+    from cosim.master.native_library import notices
 
     overrides = Overrides.from_options(set_values, stop_time, steps, out, native_plant, algorithm, native)
     progress = False if quiet else None
@@ -178,6 +179,7 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
             option = "--native" if native else "--native-plant"
             raise InputError(f"{scenario}: {option} runs one scenario, not a study; for example "
                              f"cosim run scenarios/paper-with-controller.yaml {option}")
+        _echo_warnings(notices())
         result = run_study(scenario, overrides, force=force, progress=progress, timeout=timeout,
                            echo=click.echo, warn=_echo_warnings, profile=profile)
         sys.exit(0 if result else 1)
@@ -186,7 +188,7 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
     from cosim.master.summary import print_run_summary
 
     loaded = load_scenario(scenario, overrides)
-    _echo_warnings(loaded.warnings)
+    _echo_warnings([*loaded.warnings, *notices()])
     summary = run_scenario(scenario, force=force, progress=progress, timeout=timeout, scenario=loaded)
     print_run_summary(summary, click.echo, profile=profile)
     sys.exit(0 if summary.status.completed else 1)

@@ -86,3 +86,14 @@ def test_runs_the_compiled_loop_cannot_take_are_named(native_fmus, tmp_path):
         assert compiled_loop.unfit_reason(Execution(scenario, simulators)) == "the scenario has events"
     finally:
         close_all(simulators)
+
+
+def test_without_a_c_compiler_a_run_says_so_in_one_line_and_takes_the_python_loop(built_fmus, tmp_path):
+    path = write_scenario(tmp_path, plant_step_document(built_fmus, stop_time=0.01))
+    env = {**os.environ, "PATH": str(tmp_path), "CC": "", "COSIM_CACHE": str(tmp_path / "cache")}
+    result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet", str(path), "--out",
+                             str(tmp_path / "out.csv")], capture_output=True, text=True, env=env)
+    assert result.returncode == 0, result.stderr
+    notes = [line for line in result.stderr.splitlines() if "C compiler" in line]
+    assert len(notes) == 1 and "no C compiler found" in notes[0] and "run in Python" in notes[0], result.stderr
+    assert json.loads((tmp_path / "out.meta.json").read_text())["loop"] == "python"

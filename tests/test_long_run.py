@@ -55,22 +55,25 @@ def test_a_60_s_run_of_600000_steps_has_flat_memory_and_an_exact_csv(built_fmus,
                    "variables": ["rig.T_e", "rig.omega_motor", "rig.omega_roller"]}}))
     process = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", str(scenario)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    samples = []  # (seconds since start, resident KiB)
+    samples = []  # (seconds since start, resident KiB, bytes of CSV written so far)
     started = time.monotonic()
+    part = tmp_path / "long.csv.part"
     try:
         while process.poll() is None:
-            samples.append((time.monotonic() - started, resident_kib(process.pid)))
-            time.sleep(0.2)
+            written = part.stat().st_size if part.exists() else 0
+            samples.append((time.monotonic() - started, resident_kib(process.pid), written))
+            time.sleep(0.02)  # (the run takes a few seconds: the compiled loop)
     finally:
         process.kill()
     _, stderr = process.communicate()
     assert process.returncode == 0, stderr
     assert stderr == ""
 
-    # memory: from a fifth into the run to its end, the process grows by less than 20 MiB,
-    # where holding the rows would take over 40 MiB (600,000 x 4 floats, as Python floats)
-    wall = samples[-1][0]
-    running = [kib for t, kib in samples if 0.2 * wall <= t <= 0.95 * wall and kib > 0]
+    # memory: from a fifth of the CSV written to the end of the run, the process grows by less than
+    # 20 MiB, where holding the rows would take over 40 MiB (600,000 x 4 floats, as Python floats);
+    # (start-up, imports and loading, are before the first row)
+    total = max(size for _, _, size in samples)
+    running = [kib for _, kib, size in samples if 0.2 * total <= size and kib > 0]
     assert len(running) >= 10
     assert max(running) - running[0] < 20 * 1024
 

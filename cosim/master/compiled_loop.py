@@ -5,8 +5,8 @@ without the Python work around each FMU call (a native FMU's doStep costs micros
 and the Python loop's own work per step was the larger part of an all-native run).
 
 Python keeps what is not per step: the signals' values are computed ahead of each chunk
-of ticks (``CHUNK`` ticks, so the stop signal and the wall-clock deadline are looked at
-every 256 ticks: a few milliseconds for native FMUs, some tens for Python ones), the rows go to the recorders in blocks, progress is reported
+of ticks (at most ``CHUNK``, and as many as take about ``CHUNK_SECONDS``, so the stop
+signal and the wall-clock deadline are looked at every few milliseconds even for slow FMUs), the rows go to the recorders in blocks, progress is reported
 per chunk, and a failure becomes the error the Python loop would raise. The FMUs get the
 same doubles as from the Python loop, in the same order, so the results are the same to
 the bit (tests/test_compiled_loop.py).
@@ -17,11 +17,13 @@ The C code is ``native_library``'s, compiled on first use; without a C compiler,
 from __future__ import annotations
 
 import ctypes
+import time
 from ctypes import POINTER, Structure, c_double, c_int, c_longlong, c_size_t, c_uint, c_void_p
 
 from cosim.master.algorithm import NonFiniteOutput
 
-CHUNK = 256  # ticks per call into C: the stop signal and the deadline are looked at between chunks
+CHUNK = 256  # most ticks per call into C: the stop signal and the deadline are looked at between chunks
+CHUNK_SECONDS = 0.005  # and at least this often (slow FMUs get shorter chunks, down to a tick)
 _REAL = 0
 
 
@@ -63,6 +65,13 @@ def unfit_reason(execution) -> str:
         if node.override or node.bias:
             return "an input is overridden"
     return ""
+
+
+def _next_chunk(chunk: int, seconds: float) -> int:
+    """The ticks of the next chunk: as many as take about CHUNK_SECONDS at this chunk's pace."""
+    if seconds <= 0.0:
+        return CHUNK
+    return max(1, min(CHUNK, int(chunk * CHUNK_SECONDS / seconds)))
 
 
 def _ints(values) -> ctypes.Array:
@@ -149,22 +158,26 @@ class CompiledLoop:
         table = (c_double * max(CHUNK * len(self.signals), 1))()
         failure = _Failure()
         start_ns, base_ns = algorithm.start_ns, algorithm.base_ns
-        for k0 in range(0, n_ticks, CHUNK):
+        k0, chunk = 0, 1  # the first chunk a tick: its time sizes the next (``_next_chunk``)
+        while k0 < n_ticks:
             self.tick = k0
             between_chunks(k0)
-            k1 = min(k0 + CHUNK, n_ticks)
+            k1 = min(k0 + chunk, n_ticks)
             if self.signals:
                 times = [algorithm.time(k) for k in range(k0, k1)]
                 columns = [s.values(times) if hasattr(s, "values") else [s(t) for t in times] for s in self.signals]
                 table[:(k1 - k0) * len(self.signals)] = [v for row in zip(*columns) for v in row]
+            started = time.perf_counter()
             n_rows = self.lib.cosim_run_ticks(self.nodes, len(self.order), int(self.jacobi), k0, k1, start_ns,
                                               base_ns, table, len(self.signals), out_every, ctypes.byref(self.columns),
                                               rows, ctypes.byref(failure))
+            chunk = _next_chunk(chunk, time.perf_counter() - started)
             if n_rows:
                 emit_rows(memoryview(rows).cast("B")[:n_rows * width * 8], n_rows)
             self._update_nodes(failure.tick if failure.what else k1)
             if failure.what:
                 raise self._error(failure)
+            k0 = k1
         return n_ticks
 
     def _update_nodes(self, tick: int) -> None:

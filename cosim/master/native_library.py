@@ -58,6 +58,15 @@ def cache_folder() -> Path:
     return Path(base) / "readhesion-cosim"
 
 
+_why_not = ""  # why there is no library (for ``notices``)
+
+
+def notices() -> list[str]:
+    """A one-line notice when the library could not be had (no compiler, a failed build), else []."""
+    library()
+    return [_why_not] if _why_not else []
+
+
 def library() -> Optional[ctypes.CDLL]:
     """The compiled loop, built on first use; None without a compiler or with COSIM_LOOP=python."""
     global _library, _tried
@@ -78,11 +87,18 @@ def _load() -> Optional[ctypes.CDLL]:
     digest = hashlib.sha256(b"".join(s.read_bytes() for s in sources) + header.encode() +
                             " ".join(FLAGS).encode()).hexdigest()[:16]
     target = cache_folder() / f"master_loop-{digest}.so"
+    global _why_not
+    slower = "the step loop and the CSV writer run in Python, slower; the results are the same (docs/native.md)"
     try:
         if not target.exists() and not _compile(sources, header, target, find_compiler()):
+            _why_not = f"compiling the master's C helpers into {target.parent} failed: {slower}"
             return None
         lib = ctypes.CDLL(str(target))
-    except (InputError, OSError):
+    except InputError:
+        _why_not = f"no C compiler found (cc, gcc, clang or $CC): {slower}"
+        return None
+    except OSError as exc:
+        _why_not = f"the master's C helpers could not be built or loaded ({exc}): {slower}"
         return None
     lib.cosim_run_ticks.restype = c_longlong  # (its arguments: compiled_loop's structures, by pointer)
     lib.cosim_format_rows.restype = c_longlong
