@@ -56,3 +56,36 @@ def test_rows_are_comma_separated_lines(compiled):
 def test_without_the_compiled_formatter_repr_writes_the_rows(monkeypatch):
     monkeypatch.setenv("COSIM_LOOP", "python")
     assert float_format.format_rows(array.array("d", [1.0, 0.1, 1e-5, 2.0]), 2) == "1.0,0.1\n1e-05,2.0\n"
+
+
+def test_the_formatter_runs_clean_under_address_and_undefined_behaviour_sanitizers(tmp_path):
+    """float_repr.c in a C program built with -fsanitize=address,undefined: edge cases and 20,000
+    random doubles, each line as repr writes it."""
+    import shutil
+    import subprocess
+
+    from cosim.build.native_build import native_source_dir
+    from cosim.master.native_library import tables_header
+
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    (tmp_path / "float_repr_tables.h").write_text(tables_header())
+    values = EDGE + _random_doubles(5_000)
+    (tmp_path / "main.c").write_text(
+        "#include <stdio.h>\n#include <stdlib.h>\n"
+        "long long cosim_format_rows(const double*, long long, int, char*);\n"
+        "int main(int argc, char** argv) {\n    (void)argc;\n"
+        "    FILE* f = fopen(argv[1], \"rb\"); long long n = atoll(argv[2]);\n"
+        "    double* v = malloc((size_t)n * sizeof(double)); char* out = malloc((size_t)n * 26 + 1);\n"
+        "    if (fread(v, sizeof(double), (size_t)n, f) != (size_t)n) return 2;\n"
+        "    long long w = cosim_format_rows(v, n, 1, out); fwrite(out, 1, (size_t)w, stdout);\n"
+        "    free(v); free(out); fclose(f); return 0; }\n")
+    (tmp_path / "values.bin").write_bytes(array.array("d", values).tobytes())
+    flags = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined"]
+    subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror", *flags, f"-I{tmp_path}",
+                    str(native_source_dir() / "float_repr.c"), str(tmp_path / "main.c"), "-o", str(tmp_path / "fmt")],
+                   check=True)
+    run = subprocess.run([str(tmp_path / "fmt"), str(tmp_path / "values.bin"), str(len(values))],
+                         capture_output=True, text=True, env={"ASAN_OPTIONS": "detect_leaks=1"})
+    assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
+    assert run.stdout.splitlines() == [repr(v) for v in values]
