@@ -1,9 +1,10 @@
 """The all-native loop (motor, rig and the C controller) in the third-party hosts: exported as
 SSP with constant inputs (so no signal-source FMU, which is a Python one, travels with it) and
-run by libcosim and by Ecos in processes whose environment has no LD_PRELOAD of libpython and
-no PYTHONPATH (the FMUs link only libc and libm: tests/test_native.py), each matching our
-master under the same coupling (Jacobi) within 1e-6 of every signal's range. The plain C host
-runs the controller with nothing of Python in its environment in tests/test_native.py."""
+run by libcosim and by Ecos, each matching our master under the same coupling (Jacobi) within
+1e-6 of every signal's range: through their Python bindings in processes without LD_PRELOAD or
+PYTHONPATH, and through their C libraries (libcosimc, libecosc) in C programs with no Python in
+the process or its environment (tests/c_host/libcosim_host.c, ecos_host.c). The FMUs link only
+libc and libm (tests/test_native.py), where the plain C host also runs each of them."""
 import os
 import subprocess
 import sys
@@ -82,3 +83,72 @@ def test_ecos_runs_the_all_native_loop_as_our_master_does(exported, tmp_path):
         pytest.skip(f"ecospy: {exc}")
     ssp, ours = exported
     _assert_matches(_run_without_python_in_the_environment("ecos", ssp, tmp_path), ours)
+
+
+def test_a_c_program_runs_the_all_native_loop_in_libcosim_with_no_python_anywhere(exported, native_fmus, tmp_path):
+    """tests/c_host/libcosim_host.c: libcosim's C API (libcosimc, the library libcosimpy ships) in a
+    C program whose environment is PATH=/nonexistent and LANG=C only."""
+    import shutil
+    from pathlib import Path
+
+    from fmpy import read_model_description
+
+    libcosimpy = pytest.importorskip("libcosimpy")
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    library = Path(libcosimpy.__file__).parent / "libcosimc" / "libcosimc.so"
+    host = tmp_path / "libcosim_host"
+    subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-o", str(host),
+                    str(PROJECT / "tests" / "c_host" / "libcosim_host.c"), "-ldl"], check=True)
+    builds = {"controller": "ReadhesionController", "motor": "TractionMotor", "rig": "RollerRig"}
+    specs = []
+    for signal in SIGNALS:
+        instance, variable = signal.split(".", 1)
+        md = read_model_description(str(native_fmus[builds[instance]]))
+        specs.append(f"{instance}={next(v.valueReference for v in md.modelVariables if v.name == variable)}")
+    ssp, ours = exported
+    steps = round(STOP / STEP)
+    result = subprocess.run([str(host), str(library), str(ssp), str(steps), *specs], capture_output=True, text=True,
+                            env={"PATH": "/nonexistent", "LANG": "C"}, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    rows = [[float(x) for x in line.split("\t")] for line in result.stdout.splitlines()]
+    theirs = pd.DataFrame(rows, columns=SIGNALS).assign(time=[(k + 1) * STEP for k in range(len(rows))])
+    _assert_matches(theirs, ours)
+
+
+def test_a_c_program_runs_the_all_native_loop_in_ecos_with_no_python_anywhere(exported, tmp_path):
+    """tests/c_host/ecos_host.c: Ecos's C API (libecosc, the library ecospy ships) in a C program whose
+    environment is LANG=C, the library path of Intel TBB (which libecosc links) and a PATH of one
+    folder holding only ``unzip`` (which libecosc runs to unpack the archive: "Failed to unzip
+    contents" without it)."""
+    import shutil
+    import sys
+    from pathlib import Path
+
+    from ssp_hosts import load_ecospy
+
+    try:
+        ecospy = load_ecospy()
+    except (ImportError, OSError) as exc:  # not installed, or its TBB library missing
+        pytest.skip(f"ecospy: {exc}")
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    library = Path(ecospy.__file__).parent / "binaries" / "libecosc.so"
+    tbb = Path(sys.prefix) / "lib"
+    if not (tbb / "libtbb.so.12").exists() or shutil.which("unzip") is None:
+        pytest.skip("needs libtbb.so.12 (the tbb wheel) beside ecospy, and unzip")
+    tools = tmp_path / "bin"
+    tools.mkdir()
+    (tools / "unzip").symlink_to(shutil.which("unzip"))
+    host = tmp_path / "ecos_host"
+    subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-o", str(host),
+                    str(PROJECT / "tests" / "c_host" / "ecos_host.c"), "-ldl"], check=True)
+    ssp, ours = exported
+    ids = [s.replace(".", "::", 1) for s in SIGNALS]
+    result = subprocess.run([str(host), str(library), str(ssp), repr(STEP), str(round(STOP / STEP)), *ids],
+                            capture_output=True, text=True, timeout=600,
+                            env={"PATH": str(tools), "LANG": "C", "LD_LIBRARY_PATH": str(tbb)})
+    assert result.returncode == 0, result.stderr[-3000:]
+    rows = [[float(x) for x in line.split("\t")] for line in result.stdout.splitlines() if line[:1] in "-0123456789"]
+    theirs = pd.DataFrame(rows, columns=SIGNALS).assign(time=[(k + 1) * STEP for k in range(len(rows))])
+    _assert_matches(theirs, ours)
