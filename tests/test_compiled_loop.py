@@ -97,3 +97,42 @@ def test_without_a_c_compiler_a_run_says_so_in_one_line_and_takes_the_python_loo
     notes = [line for line in result.stderr.splitlines() if "C compiler" in line]
     assert len(notes) == 1 and "no C compiler found" in notes[0] and "run in Python" in notes[0], result.stderr
     assert json.loads((tmp_path / "out.meta.json").read_text())["loop"] == "python"
+
+
+def _by_hand(jacobi: bool) -> list[str]:
+    """tests/c_host/master_loop_harness.c's two fake FMUs, stepped here as the loop must step them."""
+    gain_y, integ_y, integ_u, lines = 0.0, 1.0, 0.0, []
+    for k in range(8):
+        t = k * 100000 / 1e9
+        if k % 2 == 0:
+            lines.append("\t".join(["1" if jacobi else "0", *(f"{v!r}" for v in (t, gain_y, integ_y, integ_u, 42.0))]))
+        held = gain_y
+        gain_y = 0.5 * (1.0 + k)
+        integ_u = held if jacobi else gain_y
+        if t >= 0.00045:
+            lines.append(f"failure\t{int(jacobi)}\t{k}\t1\t2\t3")
+            return lines
+        integ_y = integ_y + 1e-4 * integ_u
+    return lines
+
+
+def test_the_c_loop_runs_clean_under_address_and_undefined_behaviour_sanitizers(tmp_path):
+    """native/master_loop.c with two fake FMUs in a C program built with -fsanitize=address,undefined:
+    Gauss-Seidel and Jacobi, a signal, a link, an integer output, a constant column, a failing step;
+    the rows are the ones worked out by hand."""
+    import shutil
+
+    from cosim.build.native_build import native_source_dir
+
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    harness = tmp_path / "harness"
+    subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=address,undefined",
+                    "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined", str(native_source_dir() / "master_loop.c"),
+                    str(PROJECT / "tests" / "c_host" / "master_loop_harness.c"), "-o", str(harness), "-lm"], check=True)
+    run = subprocess.run([str(harness)], capture_output=True, text=True, env={"ASAN_OPTIONS": "detect_leaks=1"})
+    assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
+    printed = [line.split("\t") for line in run.stdout.splitlines()]
+    expected = [line.split("\t") for line in _by_hand(False) + _by_hand(True)]
+    as_numbers = [[float(x) if x != "failure" else x for x in line] for line in printed]
+    assert as_numbers == [[float(x) if x != "failure" else x for x in line] for line in expected]
