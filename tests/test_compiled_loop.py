@@ -55,6 +55,17 @@ def test_the_compiled_loop_writes_the_python_loops_csv_on_the_python_fmus(built_
     _assert_same(*_both(path))
 
 
+@pytest.mark.parametrize("signal", [
+    {"table": {"time": [0.0, 0.01, 0.03], "value": [0.06, 0.3, 0.1], "interpolation": "linear"}},
+    {"table": {"time": [0.0, 0.01, 0.03], "value": [0.06, 0.3, 0.1], "interpolation": "hold"}},
+    {"ramp": {"from": 0.06, "to": 0.3, "start": 0.005, "duration": 0.02}},
+], ids=["table-linear", "table-hold", "ramp"])
+def test_every_kind_of_signal_gives_the_python_loops_csv(native_fmus, tmp_path, signal):
+    doc = plant_step_document(native_fmus, stop_time=0.05)
+    doc["inputs"]["rig.mu0"] = signal
+    _assert_same(*_both(write_scenario(tmp_path, doc)))
+
+
 def test_a_failing_step_ends_both_loops_alike(native_fmus, tmp_path):
     path = write_scenario(tmp_path, plant_step_document(native_fmus, stop_time=0.05))
     # a step size the rig refuses at initialisation: its first step reports it

@@ -125,7 +125,7 @@ class _HeldSignal:
             self._value, self._low, self._high = self._interval(t)
         return self._value
 
-    def values(self, times: list[float]) -> list[float]:
+    def values_at(self, times: list[float]) -> list[float]:
         """The signal at each of ``times`` (a chunk of ticks, ascending: ``compiled_loop``)."""
         out = []
         for t in times:

@@ -165,7 +165,8 @@ class CompiledLoop:
             k1 = min(k0 + chunk, n_ticks)
             if self.signals:
                 times = [algorithm.time(k) for k in range(k0, k1)]
-                columns = [s.values(times) if hasattr(s, "values") else [s(t) for t in times] for s in self.signals]
+                columns = [s.values_at(times) if hasattr(s, "values_at") else [s(t) for t in times]
+                           for s in self.signals]  # (a held signal by its intervals, any other at each tick)
                 table[:(k1 - k0) * len(self.signals)] = [v for row in zip(*columns) for v in row]
             started = time.perf_counter()
             n_rows = self.lib.cosim_run_ticks(self.nodes, len(self.order), int(self.jacobi), k0, k1, start_ns,

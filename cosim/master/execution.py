@@ -250,6 +250,7 @@ class Execution:
                         k, compiled.chunk, end_if_requested, observers))
                 finally:
                     k = compiled.tick
+            # the Python loop: every tick, or none left after the compiled loop (then only the last row)
             for k in range(0 if compiled is None else n_ticks, n_ticks):
                 if self._events_due(k):
                     self._apply_events(k)
