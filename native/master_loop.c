@@ -16,57 +16,10 @@
 #include <stddef.h>
 #include <time.h>
 
+#include "master_loop.h"
+
 #define FMI2_WARNING 1
 #define REAL 0 /* a batch of fmi2Real; otherwise fmi2Integer / fmi2Boolean (both int) */
-
-typedef int (*set_real_fn)(void*, const unsigned int*, size_t, const double*);
-typedef int (*get_real_fn)(void*, const unsigned int*, size_t, double*);
-typedef int (*set_int_fn)(void*, const unsigned int*, size_t, const int*);
-typedef int (*get_int_fn)(void*, const unsigned int*, size_t, int*);
-typedef int (*do_step_fn)(void*, double, double, int);
-
-/* One fmi2Set / fmi2Get call: the variables of one type, at these positions of the node's values. */
-typedef struct {
-    int type;
-    void* function;
-    const unsigned int* vrs;
-    size_t n;
-    const int* positions;
-    double* reals; /* scratch of n values */
-    int* ints;
-} Batch;
-
-typedef struct {
-    void* component;
-    do_step_fn do_step;
-    double step_size;
-    int n_inputs, n_outputs;
-    double* inputs;  /* the values last set (Node.last_inputs); constant slots filled once */
-    double* outputs; /* Node.current */
-    double* held;    /* the outputs as of this tick (Jacobi reads these) */
-    int n_in_batches, n_out_batches;
-    Batch in_batches[3], out_batches[3];
-    int n_links;
-    const int *link_slot, *link_node, *link_output;
-    int n_signals;
-    const int* signal_slot;
-    int signal_offset; /* its signals' columns in the signal table */
-    double step_seconds, exchange_seconds;
-} LoopNode;
-
-typedef struct {
-    int n_columns;
-    const int* node;  /* -1: a constant */
-    const int* kind;  /* 0 an output, 1 an input, 2 a constant */
-    const int* index; /* the slot, or the constant's index */
-    const double* constants;
-} Columns;
-
-/* Where a chunk stopped: the tick and node of the failed call, what failed and its status. */
-typedef struct {
-    long long tick;
-    int node, what, status; /* what: 1 setting inputs, 2 doStep, 3 getting outputs, 4 a non-finite output */
-} Failure;
 
 static double seconds(void)
 {
@@ -138,9 +91,6 @@ static int advance(LoopNode* nodes, int i, int jacobi, const double* signals, do
     return 0;
 }
 
-/* Ticks k0 .. k1 - 1. signals: a row of n_signal_columns values per tick; rows: room for a row
- * (1 + n_columns doubles) per tick on the grid. Returns the rows written; *failure->what is 0
- * unless a call failed (then failure->tick and failure->node say where). */
 __attribute__((visibility("default"))) long long cosim_run_ticks(
     LoopNode* nodes, int n_nodes, int jacobi, long long k0, long long k1, long long start_ns, long long base_ns,
     const double* signals, int n_signal_columns, long long out_every, const Columns* columns, double* rows,

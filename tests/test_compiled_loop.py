@@ -139,7 +139,8 @@ def test_the_c_loop_runs_clean_under_address_and_undefined_behaviour_sanitizers(
         pytest.skip("needs gcc")
     harness = tmp_path / "harness"
     subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror", "-fsanitize=address,undefined",
-                    "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined", str(native_source_dir() / "master_loop.c"),
+                    "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined", f"-I{native_source_dir()}",
+                    str(native_source_dir() / "master_loop.c"),
                     str(PROJECT / "tests" / "c_host" / "master_loop_harness.c"), "-o", str(harness), "-lm"], check=True)
     run = subprocess.run([str(harness)], capture_output=True, text=True, env={"ASAN_OPTIONS": "detect_leaks=1"})
     assert run.returncode == 0 and "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Optional
 
 SOURCES = ("master_loop.c", "float_repr.c")
+HEADERS = ("master_loop.h",)  # (in the library's hash too)
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra")
 
 
@@ -84,7 +85,8 @@ def _load() -> Optional[ctypes.CDLL]:
 
     sources = [native_source_dir() / name for name in SOURCES]
     header = tables_header()
-    digest = hashlib.sha256(b"".join(s.read_bytes() for s in sources) + header.encode() +
+    digest = hashlib.sha256(b"".join((native_source_dir() / name).read_bytes() for name in (*SOURCES, *HEADERS)) +
+                            header.encode() +
                             " ".join(FLAGS).encode()).hexdigest()[:16]
     target = cache_folder() / f"master_loop-{digest}.so"
     global _why_not

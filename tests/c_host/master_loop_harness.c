@@ -7,45 +7,7 @@
 #include <stdio.h>
 #include <string.h>
 
-typedef struct {
-    int type;
-    void* function;
-    const unsigned int* vrs;
-    size_t n;
-    const int* positions;
-    double* reals;
-    int* ints;
-} Batch;
-
-typedef struct {
-    void* component;
-    void* do_step;
-    double step_size;
-    int n_inputs, n_outputs;
-    double *inputs, *outputs, *held;
-    int n_in_batches, n_out_batches;
-    Batch in_batches[3], out_batches[3];
-    int n_links;
-    const int *link_slot, *link_node, *link_output;
-    int n_signals;
-    const int* signal_slot;
-    int signal_offset;
-    double step_seconds, exchange_seconds;
-} LoopNode;
-
-typedef struct {
-    int n_columns;
-    const int *node, *kind, *index;
-    const double* constants;
-} Columns;
-
-typedef struct {
-    long long tick;
-    int node, what, status;
-} Failure;
-
-long long cosim_run_ticks(LoopNode*, int, int, long long, long long, long long, long long, const double*, int,
-                          long long, const Columns*, double*, Failure*);
+#include "master_loop.h"
 
 /* a fake FMU: state[0] input u, state[1] output y, state[2] 1 for the integrator, state[3] fail after t */
 static int set_real(void* c, const unsigned int* vr, size_t n, const double* v)
@@ -88,11 +50,11 @@ int main(void)
         memset(nodes, 0, sizeof nodes);
         /* node 0, the gain: u from the signal; node 1, the integrator: u from the gain's y */
         const int signal_slot = 0, link_slot = 0, link_node = 0, link_output = 0;
-        nodes[0] = (LoopNode){gain, (void*)do_step, 1e-4, 1, 1, in0, out0, held0, 1, 1,
+        nodes[0] = (LoopNode){gain, do_step, 1e-4, 1, 1, in0, out0, held0, 1, 1,
                               {{0, (void*)set_real, &vr_u, 1, &p0, scratch, ints}},
                               {{0, (void*)get_real, &vr_y, 1, &p0, scratch + 1, ints}},
                               0, NULL, NULL, NULL, 1, &signal_slot, 0, 0.0, 0.0};
-        nodes[1] = (LoopNode){integrator, (void*)do_step, 1e-4, 1, 2, in1, out1, held1, 1, 2,
+        nodes[1] = (LoopNode){integrator, do_step, 1e-4, 1, 2, in1, out1, held1, 1, 2,
                               {{0, (void*)set_real, &vr_u, 1, &p0, scratch + 2, ints}},
                               {{0, (void*)get_real, &vr_y, 1, &p0, scratch + 3, ints},
                                {1, (void*)get_int, vr_yy + 1, 1, p01 + 1, scratch + 4, ints}},
