@@ -90,7 +90,7 @@ class CompiledLoop:
                                         POINTER(c_double), c_int, c_longlong, POINTER(_Columns), POINTER(c_double),
                                         POINTER(_Failure)]
         self.execution, self.lib = execution, lib
-        self.chunk, self.tick = CHUNK, 0  # ticks per call; the tick reached
+        self.tick = 0  # the tick reached
         self.order = execution.algorithm.nodes
         self.jacobi = not execution.algorithm.newest_outputs
         self._keep: list = []  # every array the structures point into
@@ -107,11 +107,9 @@ class CompiledLoop:
 
     def _describe(self, s: _Node, node, position: dict) -> None:
         adapter, plan = node.sim, node.plan()
-        inputs = list(node.last_inputs)
-        for slot, value in enumerate(plan.template):
-            if not any(slot == link[0] for link in plan.links) and not any(slot == sig[0] for sig in plan.signals):
-                inputs[slot] = value  # a constant input
-        s.component, s.do_step, s.step_size = adapter.sim.c_calls()[1], adapter.sim.c_calls()[0], node.step_size
+        inputs = list(node.last_inputs)  # (its constant slots keep their values: no override, no bias)
+        s.do_step, s.component = adapter.sim.c_calls()
+        s.step_size = node.step_size
         s.n_inputs, s.n_outputs = len(inputs), len(node.current)
         values = self._keep_all(_doubles(inputs), _doubles(node.current), _doubles(node.current))
         s.inputs, s.outputs, s.held = values

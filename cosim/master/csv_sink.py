@@ -23,14 +23,6 @@ import sys
 ROWS_PER_READ = 4096
 
 
-def format_rows(values, n_columns: int) -> str:
-    """Doubles, row after row, as CSV lines (each value exactly, as ``repr`` writes it:
-    ``float_format``, compiled where it is built)."""
-    from cosim.master.float_format import format_rows as formatted
-
-    return formatted(values, n_columns)
-
-
 def write_rows(source, target, n_columns: int) -> int:
     """Copy the header line, then format doubles from ``source`` as CSV rows into the binary file
     ``target``; returns the rows."""

@@ -242,12 +242,20 @@ class Execution:
                     if k % out_every == 0:
                         record(k)
                     raise end
+        reported = -1  # the last multiple of progress_every reported (the compiled loop)
+
+        def between_chunks(k: int) -> None:  # before the compiled loop's chunk from tick k
+            nonlocal reported
+            end_if_requested(k)
+            if k // progress_every > reported:  # (as the Python loop: every progress_every ticks)
+                reported = k // progress_every
+                for o in observers:
+                    o.on_progress(time_of(k))
         compiled = self._compiled_loop()
         try:
             if compiled is not None:
                 try:
-                    compiled.run(n_ticks, out_every, emit_block, lambda k: self._between_chunks(
-                        k, compiled.chunk, end_if_requested, observers))
+                    compiled.run(n_ticks, out_every, emit_block, between_chunks)
                 finally:
                     k = compiled.tick
             # the Python loop: every tick, or none left after the compiled loop (then only the last row)
@@ -290,13 +298,6 @@ class Execution:
         if lib is None or compiled_loop.unfit_reason(self):
             return None
         return compiled_loop.CompiledLoop(self, lib)
-
-    def _between_chunks(self, k: int, chunk: int, end_if_requested, observers) -> None:
-        """Before the compiled loop's chunk from tick k: the stop and deadline checks, progress."""
-        end_if_requested(k)
-        if k % 1000 < chunk:  # (the Python loop reports every 1000 ticks)
-            for o in observers:
-                o.on_progress(self.algorithm.time(k))
 
     def column_sources(self) -> list[tuple[str, str, object]]:
         """Where each recorded column comes from: ("output" or "input", instance, slot) or

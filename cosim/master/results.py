@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Optional
 
 from cosim.analysis.csvio import metadata_path
-from cosim.master.csv_sink import format_rows
+from cosim.master.float_format import format_rows
 from cosim.errors import InputError, RunError
 
 CHUNK_ROWS = 1000

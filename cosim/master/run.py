@@ -137,12 +137,11 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
 
 def _phase_peaks(scenario: Scenario, columns: list[str]) -> Optional[PhasePeaks]:
     """The observer that keeps the run summary's phase figures, if the run records their columns."""
-    names = [*as_read(["time", *columns], scenario.roles).items()]
-    position = {name: k for k, (_, name) in enumerate(names)}
-    if not all(c in position for c in PHASE_COLUMNS):
+    row = ["time", *columns]  # a row as the recorders get it
+    by_name = {name: column for column, name in as_read(row, scenario.roles).items()}
+    if not all(c in by_name for c in PHASE_COLUMNS):
         return None
-    where = {column: k for k, column in enumerate(["time", *columns])}
-    return PhasePeaks([where[names[position[c]][0]] for c in PHASE_COLUMNS], len(columns) + 1)
+    return PhasePeaks([row.index(by_name[c]) for c in PHASE_COLUMNS], len(row))
 
 
 def _peak_memory_mib() -> Optional[float]:

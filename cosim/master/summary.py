@@ -25,7 +25,7 @@ def print_run_summary(summary, echo: Callable[[str], None], profile: bool = Fals
     if not s.completed:
         click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
         return
-    lines = getattr(summary, "phase_lines", None)
+    lines = summary.phase_lines
     if lines is None:  # (not kept by the run: read from its result, with pandas)
         from cosim.analysis.key_figures import phase_lines_of_file
 
