@@ -23,6 +23,7 @@
 #include "fmu_shell.h"
 #include "traction_physics/clarke.h"
 #include "traction_physics/estimator.h"
+#include "traction_physics/pyfloat.h"
 #include "traction_physics/random.h"
 #include "traction_physics/readhesion.h"
 #include "traction_physics/robust_controller.h"
@@ -66,8 +67,6 @@ static int check_sensor_model(tp_instance* inst, tp_error* err)
     return 0;
 }
 
-static double python_max(double a, double b) { return b > a ? b : a; }
-
 /* The estimates' values before the first sample: the friction prior, no slip (_initial_outputs). */
 static void initial_outputs(tp_instance* inst, const RigParams* rig)
 {
@@ -89,7 +88,6 @@ static void initial_outputs(tp_instance* inst, const RigParams* rig)
 static int start(tp_instance* inst, tp_error* err)
 {
     ControllerData* c = inst->data;
-    char text[40];
     const int method = (int)V(method);
     if (method != PAPER && method != ROBUST)
         return tp_fail(err, "ParameterError", "parameter method must be %d (paper) or %d (robust), got %d", PAPER,
@@ -112,10 +110,10 @@ static int start(tp_instance* inst, tp_error* err)
         return -1;
     const double noise_i = V(noise_current), noise_w = V(noise_speed);
     const double r_current = V(r_current) != 0.0 ? V(r_current)
-                                                 : python_max(noise_i * noise_i + V(quantum_current) *
+                                                 : py_max(noise_i * noise_i + V(quantum_current) *
                                                               V(quantum_current) / 12, 1e-2);
     const double r_speed = V(r_speed) != 0.0 ? V(r_speed)
-                                             : python_max(noise_w * noise_w + V(quantum_speed) *
+                                             : py_max(noise_w * noise_w + V(quantum_speed) *
                                                           V(quantum_speed) / 12, 1e-6);
     EkfTuning tuning = tp_ekf_tuning_default();
     const double q[TP_EKF_N] = {V(q_current), V(q_current), V(q_flux), V(q_flux), V(q_speed), V(q_roller),
@@ -150,7 +148,7 @@ static int start(tp_instance* inst, tp_error* err)
                       c->quantum_current != 0.0 || c->quantum_speed != 0.0; /* else ideal sensors */
     c->started_filter = 0;
     V(T_e_limit) = speed.T_max;
-    const double q_momentum = V(q_momentum) != 0.0 ? V(q_momentum) : python_max(noise_i * noise_i * 1e-4, 1e-8);
+    const double q_momentum = V(q_momentum) != 0.0 ? V(q_momentum) : py_max(noise_i * noise_i * 1e-4, 1e-8);
     SlipObserverTuning observer = tp_slip_observer_tuning_default();
     observer.q_slip = V(q_slip);
     observer.mu0_relax_time = V(mu0_relax_time);
@@ -165,7 +163,6 @@ static int start(tp_instance* inst, tp_error* err)
         tp_robust_controller_init(&c->robust, &machine, &rig, &contact, &speed, &observer, &limit, NULL, err))
         return -1;
     c->has_last_inputs = 0;
-    (void)text;
     initial_outputs(inst, &rig);
     return 0;
 }
@@ -225,7 +222,7 @@ static int command(tp_instance* inst, const Estimates* est, double omega, double
                               &gamma_opt, err)) /* eq. 4-1, 4-2 */
         return -1;
     V(creepage_opt) = gamma_opt;
-    V(T_e_limit) = T_limit < c->T_max ? T_limit : c->T_max;
+    V(T_e_limit) = py_min(T_limit, c->T_max);
     const double limited = tp_speed_controller_sample(&c->speed, V(omega_ref), omega, V(T_e_limit),
                                                       V(T_e_limit)); /* command saturator */
     V(readhesion_active) = fabs(c->speed.unlimited) > V(T_e_limit) ? 1.0 : 0.0;

@@ -1,5 +1,7 @@
 #include "speed_control.h"
 
+#include "pyfloat.h"
+
 void tp_speed_controller_init(SpeedController* s, const SpeedLoopParams* params)
 {
     s->params = *params;
@@ -15,9 +17,7 @@ double tp_speed_controller_sample(SpeedController* s, double omega_ref, double o
     const double error = omega_ref - omega_motor;
     const double unlimited = p->K_p * error + s->integ;
     s->unlimited = unlimited;
-    /* max(low, min(high, unlimited)) as Python's: the first argument wins a tie */
-    const double upper = unlimited < high ? unlimited : high;
-    const double limited = upper > low ? upper : low;
+    const double limited = py_max(low, py_min(high, unlimited));
     s->integ += p->K_i * p->sample_time * (error + (limited - unlimited) / p->K_p);
     return limited;
 }
