@@ -274,26 +274,21 @@ def test_a_name_without_a_native_build_is_refused(tmp_path):
 
 
 @needs_compiler
-def test_native_option_takes_every_native_build_and_names_its_results(tmp_path):
-    result = _cosim("run", PROJECT / "scenarios" / "paper.yaml", "--native")
-    assert result.returncode != 0 and "--native runs one scenario" in result.stderr
-    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
-    loaded = load_scenario(tmp_path / "scenarios" / "plant-step.yaml",
-                           __import__("cosim.scenario.model", fromlist=["Overrides"]).Overrides(native=True))
-    assert {f.path.parent.name for f in loaded.fmus.values()} == {"native"}
-    assert loaded.output.csv.name == "plant-step-native.csv"
+@pytest.mark.parametrize("option, overrides, native, suffix", [
+    ("--native", {"native": True}, {"motor", "rig", "controller"}, "native"),
+    ("--native-plant", {"native_plant": True}, {"motor", "rig"}, "native-plant"),
+])
+def test_a_native_option_takes_its_native_builds_names_its_results_and_refuses_a_study(tmp_path, option, overrides,
+                                                                                       native, suffix):
+    from cosim.scenario.model import Overrides
 
-
-@needs_compiler
-def test_native_plant_option_names_its_results_and_refuses_a_study(tmp_path):
-    result = _cosim("run", PROJECT / "scenarios" / "paper.yaml", "--native-plant")
-    assert result.returncode != 0 and "--native-plant runs one scenario" in result.stderr
+    result = _cosim("run", PROJECT / "scenarios" / "paper.yaml", option)
+    assert result.returncode != 0 and f"{option} runs one scenario" in result.stderr
     shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
-    loaded = load_scenario(tmp_path / "scenarios" / "plant-step.yaml",
-                           __import__("cosim.scenario.model", fromlist=["Overrides"]).Overrides(native_plant=True))
-    assert loaded.fmus["motor"].path.parent.name == "native" and loaded.fmus["rig"].path.parent.name == "native"
-    assert loaded.fmus["controller"].path.parent.name == "fmus"
-    assert loaded.output.csv.name == "plant-step-native-plant.csv"
+    loaded = load_scenario(tmp_path / "scenarios" / "plant-step.yaml", Overrides(**overrides))
+    assert {name for name, fmu in loaded.fmus.items() if fmu.path.parent.name == "native"} == native
+    assert {fmu.path.parent.name for fmu in loaded.fmus.values()} <= {"native", "fmus"}
+    assert loaded.output.csv.name == f"plant-step-{suffix}.csv"
 
 
 # ---- an FMI citizen on its own ----------------------------------------------------------

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from native_lib import compile_physics
+from native_lib import PARAMETERS_OF, compile_physics
 from traction_physics.clarke import abc_to_alpha_beta
 from traction_physics.estimator import N, EkfTuning, ExtendedKalmanFilter
 from traction_physics.parameters import ContactParams, MachineParams, ParameterError, RigParams
@@ -59,18 +59,7 @@ WRAPPER = r"""
 #include "traction_physics/readhesion.h"
 
 static void say(const tp_error* err, char* message) { strncpy(message, err->message, 511); message[511] = 0; }
-static MachineParams machine_of(const double* m) {
-    MachineParams p = {m[0], m[1], m[2], m[3], m[4], (int)m[5]};
-    return p;
-}
-static RigParams rig_of(const double* r) {
-    RigParams p = {r[0], r[1], r[2], r[3], r[4], r[5], r[6]};
-    return p;
-}
-static ContactParams contact_of(const double* c) {
-    ContactParams p = {c[0], c[1], c[2], c[3], c[4]};
-    return p;
-}
+""" + PARAMETERS_OF + r"""
 static ReadhesionParams readhesion_of(const double* v) {
     ReadhesionParams p = {v[0], v[1], v[2], v[3], v[4]};
     return p;

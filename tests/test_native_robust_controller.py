@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from native_lib import compile_physics
+from native_lib import PARAMETERS_OF, compile_physics
 from traction_physics.adhesion_limit import AdhesionLimit, AdhesionLimitParams
 from traction_physics.clarke import abc_to_alpha_beta
 from traction_physics.flux_observer import FluxObserver
@@ -74,18 +74,7 @@ WRAPPER = r"""
 static void message_of(const tp_error* err, char* message) {
     snprintf(message, 600, "%s: %s", err->kind, err->message);
 }
-static MachineParams machine_of(const double* v) {
-    MachineParams p = {v[0], v[1], v[2], v[3], v[4], (int)v[5]};
-    return p;
-}
-static RigParams rig_of(const double* v) {
-    RigParams p = {v[0], v[1], v[2], v[3], v[4], v[5], v[6]};
-    return p;
-}
-static ContactParams contact_of(const double* v) {
-    ContactParams p = {v[0], v[1], v[2], v[3], v[4]};
-    return p;
-}
+""" + PARAMETERS_OF + r"""
 static SlipObserverTuning tuning_of(const double* v) {
     SlipObserverTuning t = {v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12],
                             v[13], v[14], v[15]};
