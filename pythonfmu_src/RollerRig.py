@@ -1,5 +1,6 @@
 """Roller rig FMU: wheelset-roller mechanics (eq. 2-1 to 2-3, consistent torque
-balance) and Polach creep force (eq. 2-8 to 2-12).
+balance) and Polach creep force (eq. 2-8 to 2-12); optionally the rig as a train, the
+roller loaded with a vehicle's mass and running resistance (``LoadParams``).
 
 The friction inputs are held over a communication step, which is cut into equal
 internal steps of at most ``step_size``; each is integrated by the L-stable rig
@@ -16,7 +17,7 @@ from pythonfmu import Fmi2Slave, Integer
 
 from fmu_support import FmuShell
 from traction_physics.mechanics import RigIntegrator, outputs
-from traction_physics.parameters import ContactParams, PolachCondition, RigParams
+from traction_physics.parameters import ContactParams, LoadParams, PolachCondition, RigParams
 from traction_physics.polach import TABLE1
 
 #: Internal step [s], chosen by accuracy against the reference (docs/numerics.md):
@@ -46,7 +47,9 @@ class RollerRig(FmuShell, Fmi2Slave):
         d("creep_force", "output", "N", "Creep force per wheel, positive accelerating the roller (eq. 2-8)", 0.0)
         d("mu", "output", "1", "Traction coefficient (eq. 2-10)", 0.0)
         d("adhesion", "output", "1", "Used adhesion creep_force / F_N", 0.0)
+        d("resistance", "output", "N", "Running resistance of the emulated vehicle at v_roller (Davis form)", 0.0)
         self._declare_fields(RigParams())
+        self._declare_fields(LoadParams())
         self._declare_fields(ContactParams(), prefix="contact_")  # (A, B are the Polach inputs: no a, b beside them)
         d("omega_motor_start", "parameter", "rad/s", "Motor speed at the start; the roller starts without slip",
           2.0 * math.pi)
@@ -62,9 +65,10 @@ class RollerRig(FmuShell, Fmi2Slave):
             raise ValueError(f"parameter step_size must be > 0 s, got {self.step_size!r}")
         if self.torque_profile not in (0, 1):
             raise ValueError(f"parameter torque_profile must be 0 or 1, got {self.torque_profile!r}")
-        self._integrator = RigIntegrator(self._rig, self._contact)
+        self._load = self._from_fields(LoadParams)
+        self._integrator = RigIntegrator(self._rig, self._contact, load=self._load)
         self._friction_inputs = None
-        ratio = self._rig.R_wheel / (self._rig.gear_ratio * self._rig.R_roller)
+        ratio = self._rig.R_wheel / (self._rig.gear_ratio * self._rig.R_roller)  # no slip at the start
         self._w = [self.omega_motor_start, self.omega_motor_start * ratio]
         self._update_outputs()
 
@@ -109,6 +113,7 @@ class RollerRig(FmuShell, Fmi2Slave):
         self.omega_motor, self.omega_wheel, self.omega_roller = r.omega_motor, r.omega_wheel, r.omega_roller
         self.v_wheel, self.v_roller, self.V = r.v_wheel, r.v_roller, r.V
         self.creepage, self.creep_force, self.mu, self.adhesion = r.creepage, r.creep_force, r.mu, r.adhesion
+        self.resistance = self._load.resistance(r.v_roller)
 
     def _internal_state(self):
         return list(self._w)

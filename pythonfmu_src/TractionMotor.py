@@ -14,11 +14,12 @@ from fmu_support import FmuShell, SampleClock
 from traction_physics import machine
 from traction_physics.clarke import alpha_beta_to_abc
 from traction_physics.foc import FieldOrientedControl
-from traction_physics.parameters import FocParams, MachineParams
+from traction_physics.parameters import FieldWeakeningParams, FocParams, MachineParams
 
 
 class TractionMotor(FmuShell, Fmi2Slave):
     description = "Induction traction motor with indirect field-oriented current control (Zhao & Liang rig)"
+    initial_inputs = ("omega_motor",)  # the start flux in field weakening
     internal_names = ("i_alpha", "i_beta", "psi_alpha", "psi_beta", "u_alpha", "u_beta",
                       "flux_angle", "flux_estimate", "current_integrator_d", "current_integrator_q",
                       "sample_index")
@@ -43,8 +44,15 @@ class TractionMotor(FmuShell, Fmi2Slave):
         d("T_e_start", "output", "N.m", "Electromagnetic torque at the start of the last communication step",
           0.0)
         d("psi_r", "output", "Wb", "True rotor flux magnitude", 0.0)
+        d("psi_r_cmd", "output", "Wb", "Rotor flux command: psi_r_ref, lowered above base speed in field "
+          "weakening", 0.0)
+        d("T_e_max", "output", "N.m", "Largest driving torque the drive gives now: the current limit, in field "
+          "weakening also the voltage at this speed", 0.0)
         self._declare_fields(MachineParams())
         self._declare_fields(FocParams())
+        d("field_weakening", "parameter", "1", "Field weakening above base speed: flux command falling as "
+          "1/speed, torque limited by the voltage (off: the paper's constant flux)", False, kind=Boolean)
+        self._declare_fields(FieldWeakeningParams())
         d("magnetised", "parameter", "1", "Start with the rotor flux at psi_r* (else from zero flux)",
           True, kind=Boolean)
 
@@ -52,10 +60,13 @@ class TractionMotor(FmuShell, Fmi2Slave):
         params = self._from_fields(MachineParams)
         foc_params = self._from_fields(FocParams)
         self._k = machine.MachineCoefficients.of(params)
-        self._foc = FieldOrientedControl(params, foc_params)
+        weakening = self._from_fields(FieldWeakeningParams) if self.field_weakening else None
+        self._foc = FieldOrientedControl(params, foc_params, weakening)
         self._clock = SampleClock(self._start_time, foc_params.sample_time)
-        if self.magnetised:
-            self._x = [foc_params.psi_r_ref / params.L_m, 0.0, foc_params.psi_r_ref, 0.0]
+        if self.magnetised:  # at the flux command of the start speed (psi_r_ref below base speed)
+            psi = self._foc.flux_reference(self.omega_motor)
+            self._foc.reset_magnetised(psi)
+            self._x = [psi / params.L_m, 0.0, psi, 0.0]
         else:
             self._foc.reset_demagnetised()
             self._x = [0.0, 0.0, 0.0, 0.0]
@@ -116,6 +127,8 @@ class TractionMotor(FmuShell, Fmi2Slave):
         self.i_a, self.i_b, self.i_c = alpha_beta_to_abc(i_alpha, i_beta)
         self.T_e = machine.torque(self._k, i_alpha, i_beta, psi_alpha, psi_beta)
         self.psi_r = math.hypot(psi_alpha, psi_beta)
+        self.psi_r_cmd = self._foc.flux_reference(self.omega_motor)
+        self.T_e_max = self._foc.torque_limit(self.omega_motor)
 
     def _internal_state(self):
         return [*self._x, *self._u, *self._foc.get_state(), self._clock.next_index]

@@ -67,6 +67,12 @@ class WallClockTimeout(RunError):
     """The run took longer than the wall-clock time it was given."""
 
 
+def initial_dependencies(model_description) -> set[str]:
+    """The inputs an FMU's outputs at the end of initialisation are computed from."""
+    return {d.name for u in model_description.initialUnknowns for d in (u.dependencies or ())
+            if d.causality == "input"}
+
+
 class Execution:
     def __init__(self, scenario: Scenario, simulators: dict[str, Simulator]):
         self.scenario = scenario
@@ -119,17 +125,38 @@ class Execution:
             sim.setup(sc.start_time)
             sim.set_values(sc.fmus[name].parameters)
         self._apply_events(0)
-        for name in sc.order:
+        for name in self._initialisation_order():  # each FMU's inputs from the started ones it needs
             node, adapter = self.nodes[name], self.adapters[name]
             values = self._initial_inputs(node)
             if adapter.input_names:
                 adapter.sim.set_values(dict(zip(adapter.input_names, values)))
-        for name in sc.order:
             self.simulators[name].exit_initialization()
         for name in sc.order:
             node = self.nodes[name]
             node.start(self.adapters[name].read_outputs(), self._initial_inputs(node))
         self._constants = self._read_constants()
+
+    def _initialisation_order(self) -> list[str]:
+        """The FMUs in an order in which every FMU leaves initialisation after the FMUs whose
+        outputs its initial outputs depend on (its InitialUnknowns' input dependencies): the
+        motor's start flux in field weakening needs the rig's start speed. The scenario's order
+        where it has no say, and where the dependencies form a loop."""
+        sc = self.scenario
+        name_of = {id(node): name for name, node in self.nodes.items()}
+        needs = {}
+        for name in sc.order:
+            wanted = initial_dependencies(sc.fmus[name].model_description)
+            node, names = self.nodes[name], self.adapters[name].input_names
+            needs[name] = {name_of[id(source.node)] for slot, source in enumerate(node.sources)
+                           if isinstance(source, FromOutput) and names[slot] in wanted} - {name}
+        order, done = [], set()
+        while len(order) < len(sc.order):
+            ready = [n for n in sc.order if n not in done and needs[n] <= done]
+            if not ready:
+                return list(sc.order)
+            order.append(ready[0])
+            done.add(ready[0])
+        return order
 
     def _initial_inputs(self, node: Node) -> list[float]:
         values = []

@@ -7,6 +7,10 @@ T_e*. Synchronous-frame PI current regulators with cross-coupling and back-EMF
 decoupling produce the voltage command; the ideal inverter applies it,
 limited in magnitude, held over the sample period in the stationary frame.
 
+Above base speed, with ``FieldWeakeningParams``, the flux command falls as 1/omega
+and the torque current is limited by the voltage the inverter has left at that speed
+as well as by the current limit (``_field_weakening``, docs/physics.md).
+
 One call of ``FieldOrientedControl.sample`` is one sample instant of the
 discrete controller; its state (flux angle, flux estimate, PI integrators)
 is explicit so that an FMU can save and restore it.
@@ -16,7 +20,7 @@ from __future__ import annotations
 import math
 
 from .clarke import inverse_park, park
-from .parameters import FocParams, MachineParams
+from .parameters import FieldWeakeningParams, FocParams, MachineParams
 
 _TWO_PI = 2.0 * math.pi
 
@@ -38,9 +42,12 @@ class FieldOrientedControl:
 
     STATE = ("theta", "psi_est", "integ_d", "integ_q")
 
-    def __init__(self, machine: MachineParams, params: FocParams):
+    def __init__(self, machine: MachineParams, params: FocParams,
+                 weakening: FieldWeakeningParams | None = None):
         self.machine = machine
         self.params = params
+        self.weakening = weakening
+        self._weakened_at = None  # (omega_motor, (i_d*, driving and braking i_q limits))
         alpha = params.current_bandwidth
         self.K_p = alpha * machine.sigma * machine.L_s
         self.K_i_d = alpha * machine.R_sigma
@@ -59,15 +66,16 @@ class FieldOrientedControl:
         self._i_q_max = math.sqrt(max(params.I_max**2 - self._i_d_ref**2, 0.0))  # what the limit leaves
         self.reset_magnetised()
 
-    def reset_magnetised(self) -> None:
-        """State of a drive that has been magnetised at rest: flux at psi_r*, theta = 0.
+    def reset_magnetised(self, psi: float | None = None) -> None:
+        """State of a drive that has been magnetised: flux at ``psi`` (default psi_r*), theta = 0.
 
         The d-axis integrator holds the voltage R_sigma i_d* of that steady state,
         so the current loop starts without a transient.
         """
-        i_d_ref = self.params.psi_r_ref / self._L_m
+        psi = self.params.psi_r_ref if psi is None else psi
+        i_d_ref = psi / self._L_m
         self.theta = 0.0
-        self.psi_est = self.params.psi_r_ref
+        self.psi_est = psi
         self.integ_d = self.machine.R_sigma * i_d_ref
         self.integ_q = 0.0
 
@@ -85,18 +93,99 @@ class FieldOrientedControl:
         for name, value in zip(self.STATE, state):
             setattr(self, name, float(value))
 
-    def current_references(self, T_e_ref: float) -> tuple[float, float]:
-        """(i_d*, i_q*) from psi_r* and T_e*, with i_q* limited by the current limit."""
+    def current_references(self, T_e_ref: float, omega_motor: float = 0.0) -> tuple[float, float]:
+        """(i_d*, i_q*) from psi_r* and T_e*, with i_q* limited by the current limit (and
+        in field weakening psi_r* and the limits at the shaft speed ``omega_motor``)."""
         psi = max(self.psi_est, self._psi_floor)
         i_q_ref = T_e_ref / (self._k_T * psi)
-        i_q_max = self._i_q_max
-        return self._i_d_ref, max(-i_q_max, min(i_q_max, i_q_ref))
+        if self.weakening is None:
+            i_q_max = self._i_q_max
+            return self._i_d_ref, max(-i_q_max, min(i_q_max, i_q_ref))
+        i_d_ref, driving, braking = self._field_weakening(omega_motor)
+        return i_d_ref, max(-braking, min(driving, i_q_ref))
+
+    def torque_limit(self, omega_motor: float) -> float:
+        """The largest driving torque [N.m] the drive gives now: k_T psi i_q limit (eq. 3-12)."""
+        psi = max(self.psi_est, self._psi_floor)
+        if self.weakening is None:
+            return self._k_T * psi * self._i_q_max
+        return self._k_T * psi * self._field_weakening(omega_motor)[1]
+
+    def flux_reference(self, omega_motor: float) -> float:
+        """psi_r* [Wb]: the parameter, or in field weakening L_m i_d* at this speed."""
+        if self.weakening is None:
+            return self.params.psi_r_ref
+        return self._L_m * self._field_weakening(omega_motor)[0]
+
+    def _field_weakening(self, omega_motor: float) -> tuple[float, float, float]:
+        """(i_d*, driving i_q limit, braking i_q limit) [A] at this shaft speed (computed
+        again only when it changes: it is held over a communication step).
+
+        psi_r* = min(psi_rated, share U_max L_m / (L_s |omega_r|)): the no-load stator
+        voltage omega_r L_s i_d* stays at share U_max above base speed (Bose 2002, 8.3).
+        Each i_q limit is the largest |i_q| within the current limit whose steady-state
+        stator voltage (rotor-flux frame, psi_r = L_m i_d*, slip omega_sl = L_m i_q /
+        (t_r psi_r)) is at most margin U_max:
+            u_d = R_s i_d - omega_e sigma L_s i_q,  u_q = R_s i_q + omega_e L_s i_d.
+        """
+        if self._weakened_at is not None and self._weakened_at[0] == omega_motor:
+            return self._weakened_at[1]
+        fw, m = self.weakening, self.machine
+        omega_r = self._n_p * omega_motor
+        no_load_volts_per_wb = abs(omega_r) * m.L_s / self._L_m
+        budget = fw.flux_voltage_share * self._U_max
+        psi = self.params.psi_r_ref
+        if no_load_volts_per_wb * psi > budget:
+            psi = budget / no_load_volts_per_wb
+        i_d = psi / self._L_m
+        i_q_current = math.sqrt(max(self.params.I_max**2 - i_d**2, 0.0))
+        limits = tuple(self._voltage_limited(i_d, psi, omega_r, sign, i_q_current) for sign in (1.0, -1.0))
+        value = (i_d, *limits)
+        self._weakened_at = (omega_motor, value)
+        return value
+
+    def _voltage_limited(self, i_d: float, psi: float, omega_r: float, sign: float, q_max: float) -> float:
+        """The largest q in [0, q_max] whose i_q = sign q keeps the steady-state voltage within
+        margin U_max: safeguarded Newton on f(q) = |u|^2 - (margin U_max)^2 from q_max."""
+        m = self.machine
+        slip_per_amp = self._L_m * self._inv_tau_r / psi
+        sigma_L_s, L_s, R_s = self._sigma_L_s, m.L_s, m.R_s
+        u_max_sq = (self.weakening.voltage_margin * self._U_max) ** 2
+
+        def f_and_slope(q):
+            i_q = sign * q
+            omega_e = omega_r + slip_per_amp * i_q
+            u_d = R_s * i_d - omega_e * sigma_L_s * i_q
+            u_q = R_s * i_q + omega_e * L_s * i_d
+            du_d = -sigma_L_s * (omega_e + slip_per_amp * i_q)  # d u_d / d i_q
+            du_q = R_s + slip_per_amp * L_s * i_d
+            return u_d * u_d + u_q * u_q - u_max_sq, sign * 2.0 * (u_d * du_d + u_q * du_q)
+
+        f, slope = f_and_slope(q_max)
+        if f <= 0.0:
+            return q_max
+        if f_and_slope(0.0)[0] >= 0.0:
+            return 0.0  # not even the flux fits (far beyond what share and margin allow)
+        lo, hi, q = 0.0, q_max, q_max
+        for _ in range(60):
+            q_new = q - f / slope if slope > 0.0 else 0.5 * (lo + hi)
+            if not lo <= q_new <= hi:
+                q_new = 0.5 * (lo + hi)
+            if abs(q_new - q) <= 1e-9 * (1.0 + q_max):
+                return q_new
+            f, slope = f_and_slope(q_new)
+            if f > 0.0:
+                hi = q_new
+            else:
+                lo = q_new
+            q = q_new
+        return lo
 
     def sample(self, i_alpha: float, i_beta: float, omega_motor: float,
                T_e_ref: float) -> tuple[float, float]:
         """One sample: measured currents [A], shaft speed [rad/s], T_e* [N.m] -> (u_alpha, u_beta) [V]."""
         T_s = self._T_s
-        i_d_ref, i_q_ref = self.current_references(T_e_ref)
+        i_d_ref, i_q_ref = self.current_references(T_e_ref, omega_motor)
         psi = max(self.psi_est, self._psi_floor)
         omega_slip = self._L_m * self._inv_tau_r * i_q_ref / psi  # slip relation L_m R_r i_q* / (L_r psi_r)
         omega_e = self._n_p * omega_motor + omega_slip

@@ -4,6 +4,10 @@
     omega_wheel = omega_motor / i                          (eq. 2-2)
     J_roller d(omega_roller)/dt = 2 R_roller F            (eq. 2-3)
 
+With a train load (``LoadParams``, docs/physics.md) the roller's load motor adds the
+vehicle mass m carried by the wheelset as inertia and its running resistance F_res:
+(J_roller + m R_roller^2) d(omega_roller)/dt = 2 R_roller F - R_roller F_res(v_roller).
+
 F is the creep force of one wheel-roller contact (two contacts), positive
 when it accelerates the roller.
 
@@ -22,7 +26,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .parameters import ContactParams, PolachCondition, RigParams
+from .parameters import ContactParams, LoadParams, PolachCondition, RigParams
 from .polach import CreepLaw, creepage, traction_coefficient
 
 #: Alexander's SDIRK2 diagonal coefficient, 1 - 1/sqrt(2)
@@ -33,10 +37,14 @@ class SolverError(ArithmeticError):
     """An internal solve failed; the message names the quantity and the time."""
 
 
-def derivatives(rig: RigParams, T_e: float, F: float) -> tuple[float, float]:
-    """(d omega_motor/dt, d omega_roller/dt) from T_e [N.m] and the creep force F [N], eq. 2-1, 2-3."""
+def derivatives(rig: RigParams, T_e: float, F: float, load: LoadParams = LoadParams(),
+                omega_roller: float = 0.0) -> tuple[float, float]:
+    """(d omega_motor/dt, d omega_roller/dt) from T_e [N.m] and the creep force F [N], eq. 2-1, 2-3
+    (with ``load``: the vehicle's inertia and running resistance at ``omega_roller``)."""
     domega_motor = (T_e - 2.0 * rig.R_wheel * F / rig.gear_ratio) / rig.J_eqv
-    domega_roller = 2.0 * rig.R_roller * F / rig.J_roller
+    resistance = load.resistance(rig.R_roller * omega_roller)
+    J_roller = rig.J_roller + load.vehicle_mass * rig.R_roller**2
+    domega_roller = rig.R_roller * (2.0 * F - resistance) / J_roller
     return domega_motor, domega_roller
 
 
@@ -96,15 +104,17 @@ class RigIntegrator:
     """
 
     def __init__(self, rig: RigParams, contact: ContactParams, newton_tol: float = 1e-12,
-                 max_iterations: int = 50):
+                 max_iterations: int = 50, load: LoadParams = LoadParams()):
         self.rig = rig
         self.contact = contact
+        self.load = load
+        self._loaded = load != LoadParams()  # (no load: the paper's rig, not a term added as 0)
         self.newton_tol = newton_tol
         self.max_iterations = max_iterations
         self.law = CreepLaw(contact, rig.F_N)
         self.last: ContactState | None = None  # the last evaluation of the last step
         self._M_w = rig.M_wheel
-        self._M_r = rig.M_roller
+        self._M_r = rig.M_roller + load.vehicle_mass  # the vehicle at the roller surface
         self._M = self._M_w + self._M_r
         self._c = 2.0 * (1.0 / self._M_r + 1.0 / self._M_w)  # d(dv)/dt per unit F
         self._dV_ddv = (self._M_w - self._M_r) / (2.0 * self._M)
@@ -134,13 +144,17 @@ class RigIntegrator:
         v_r = self.rig.R_roller * omega_roller
         P0 = self._M_w * v_w + self._M_r * v_r
         dv0 = v_r - v_w
-        k_T = self._force_per_torque  # dP/dt = (i / R_wheel) T_e
+        k_T = self._force_per_torque  # dP/dt = (i / R_wheel) T_e - F_res
+        # the running resistance, held at its value at the step's start: it changes over
+        # hundreds of seconds (m / (B + 2 C v)), a step lasts microseconds (docs/physics.md)
+        F_res = self.load.resistance(v_r) if self._loaded else 0.0
+        roller_decel = F_res / self._M_r
 
         def impulse(s):
-            return k_T * s * (T_e + s * (0.5 * T_rate + s * T_curvature / 3.0))
+            return k_T * s * (T_e + s * (0.5 * T_rate + s * T_curvature / 3.0)) - F_res * s
 
-        def forcing(s):  # the part of d(dv)/dt that T_e drives
-            return k_T * (T_e + s * (T_rate + s * T_curvature)) / self._M_w
+        def forcing(s):  # the part of d(dv)/dt that T_e and the resistance drive
+            return k_T * (T_e + s * (T_rate + s * T_curvature)) / self._M_w + roller_decel
 
         gh = _GAMMA * h
         # stage 1 at t + gamma h

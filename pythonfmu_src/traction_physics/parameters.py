@@ -145,6 +145,40 @@ class RigParams:
 
 
 @dataclass(frozen=True)
+class LoadParams:
+    """The roller rig as a train: what the roller's load motor emulates (docs/physics.md).
+
+    vehicle_mass [kg]: the vehicle mass one wheelset carries, as an inertia at the
+    roller surface (J_roller + vehicle_mass R_roller^2 at the roller); the running
+    resistance of that mass in Davis form, F_res = resistance_A + resistance_B v +
+    resistance_C v^2 [N] at the roller surface speed v, against the motion. All 0 (the
+    default): the paper's rig, a roller with its own inertia only.
+    """
+
+    vehicle_mass: float = param(0.0, unit="kg", description="Vehicle mass carried by the wheelset, emulated "
+                                "at the roller (0: the paper's bare roller)")
+    resistance_A: float = param(0.0, unit="N", description="Running resistance, Davis A (constant)")
+    resistance_B: float = param(0.0, unit="N.s/m", description="Running resistance, Davis B (per speed)")
+    resistance_C: float = param(0.0, unit="N.s2/m2", description="Running resistance, Davis C (per speed "
+                                "squared: air)")
+
+    def __post_init__(self):
+        _check_finite(self)
+        for f in fields(self):
+            _check(self, f.name, getattr(self, f.name) >= 0.0, ">= 0")
+
+    def resistance(self, v: float) -> float:
+        """Davis running resistance at the roller surface speed v [m/s]: A + B |v| + C v^2
+        against the motion [N] (0 at rest: a vehicle at rest has no rolling resistance to
+        overcome until it moves)."""
+        if v == 0.0:
+            return 0.0
+        speed = abs(v)
+        magnitude = self.resistance_A + speed * (self.resistance_B + speed * self.resistance_C)
+        return magnitude if v > 0.0 else -magnitude
+
+
+@dataclass(frozen=True)
 class ContactParams:
     """Elastic contact of wheel on roller (eq. 2-9; values not in the paper, see docs).
 
@@ -214,6 +248,29 @@ class FocParams:
     def __post_init__(self):
         _check_finite(self)
         _check_positive(self, *(f.name for f in fields(self)))
+
+
+@dataclass(frozen=True)
+class FieldWeakeningParams:
+    """Field weakening above base speed (docs/physics.md, "The drive at speed").
+
+    flux_voltage_share [1]: above base speed the rotor flux command falls as 1/omega so
+    that the no-load stator voltage omega_r (L_s / L_m) psi_r* is this share of U_max
+    (Bose 2002, 8.3: flux programmed inversely with speed); base speed is where that
+    flux reaches psi_r*. voltage_margin [1]: the torque limit keeps the steady-state
+    stator voltage at full torque within this share of U_max, leaving the rest to the
+    current regulators' dynamics.
+    """
+
+    flux_voltage_share: float = param(0.5, unit="1", description="Field weakening: no-load stator voltage "
+                                      "above base speed, share of U_max")
+    voltage_margin: float = param(0.95, unit="1", description="Field weakening: steady-state stator voltage "
+                                  "at the torque limit, share of U_max")
+
+    def __post_init__(self):
+        _check_finite(self)
+        for name in ("flux_voltage_share", "voltage_margin"):
+            _check(self, name, 0.0 < getattr(self, name) <= 1.0, "in (0, 1]")
 
 
 def speed_pi_gains(bandwidth: float, inertia: float) -> tuple[float, float]:
