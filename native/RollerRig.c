@@ -1,5 +1,6 @@
 /* Roller rig FMU (RollerRig.py's twin): wheelset-roller mechanics (eq. 2-1 to 2-3,
- * consistent torque balance) and Polach creep force (eq. 2-8 to 2-12).
+ * consistent torque balance) and Polach creep force (eq. 2-8 to 2-12); optionally the rig
+ * as a train, the roller loaded with a vehicle's mass and running resistance (LoadParams).
  *
  * The friction inputs are held over a communication step, cut into equal internal
  * steps of at most step_size, each integrated by the L-stable rig integrator. The
@@ -17,6 +18,7 @@
 typedef struct {
     RigParams rig;
     ContactParams contact;
+    LoadParams load;
     RigIntegrator integrator;
     double w[2]; /* omega_motor, omega_roller */
     int has_condition;
@@ -66,6 +68,7 @@ static int update_outputs(tp_instance* inst, tp_error* err)
     V(creep_force) = o.creep_force;
     V(mu) = o.mu;
     V(adhesion) = o.adhesion;
+    V(resistance) = tp_load_resistance(&r->load, o.v_roller);
     return 0;
 }
 
@@ -81,11 +84,14 @@ static int start(tp_instance* inst, tp_error* err)
                        tp_repr(V(step_size), text, sizeof text));
     if (V(torque_profile) != 0.0 && V(torque_profile) != 1.0)
         return tp_fail(err, "ValueError", "parameter torque_profile must be 0 or 1, got %d", (int)V(torque_profile));
+    const LoadParams load = {V(vehicle_mass), V(resistance_A), V(resistance_B), V(resistance_C)};
+    if (tp_load_check(&load, err)) return -1;
     r->rig = rig;
     r->contact = contact;
-    tp_rig_integrator_init(&r->integrator, &rig, &contact);
+    r->load = load;
+    tp_rig_integrator_init(&r->integrator, &rig, &contact, &load);
     r->has_condition = 0;
-    const double ratio = rig.R_wheel / (rig.gear_ratio * rig.R_roller);
+    const double ratio = rig.R_wheel / (rig.gear_ratio * rig.R_roller); /* no slip at the start */
     r->w[0] = V(omega_motor_start);
     r->w[1] = V(omega_motor_start) * ratio;
     return update_outputs(inst, err);

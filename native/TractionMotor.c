@@ -11,6 +11,7 @@
 #include "traction_physics/clarke.h"
 #include "traction_physics/foc.h"
 #include "traction_physics/machine.h"
+#include "traction_physics/pyfloat.h"
 
 #define V(name) (inst->v[VR_##name])
 
@@ -33,13 +34,15 @@ static const char* const INTERNAL_NAMES[] = {"i_alpha", "i_beta", "psi_alpha", "
 
 static void update_outputs(tp_instance* inst)
 {
-    const MotorData* m = inst->data;
+    MotorData* m = inst->data;
     const double i_alpha = m->x[0], i_beta = m->x[1], psi_alpha = m->x[2], psi_beta = m->x[3];
     V(i_alpha) = i_alpha;
     V(i_beta) = i_beta;
     tp_alpha_beta_to_abc(i_alpha, i_beta, &V(i_a), &V(i_b), &V(i_c));
     V(T_e) = tp_torque(&m->k, i_alpha, i_beta, psi_alpha, psi_beta);
-    V(psi_r) = hypot(psi_alpha, psi_beta);
+    V(psi_r) = py_hypot(psi_alpha, psi_beta);
+    V(psi_r_cmd) = tp_foc_flux_reference(&m->foc, V(omega_motor));
+    V(T_e_max) = tp_foc_torque_limit(&m->foc, V(omega_motor));
 }
 
 static int start(tp_instance* inst, tp_error* err)
@@ -49,14 +52,19 @@ static int start(tp_instance* inst, tp_error* err)
     const FocParams foc_params = {V(psi_r_ref), V(current_bandwidth), V(sample_time), V(U_max), V(I_max)};
     if (tp_machine_check(&params, err) || tp_foc_check(&foc_params, err)) return -1;
     m->k = tp_machine_coefficients(&params);
-    tp_foc_init(&m->foc, &params, &foc_params);
+    const int weakened = V(field_weakening) != 0.0;
+    const FieldWeakeningParams weakening = {V(flux_voltage_share), V(voltage_margin)};
+    if (weakened && tp_field_weakening_check(&weakening, err)) return -1;
+    tp_foc_init(&m->foc, &params, &foc_params, weakened ? &weakening : NULL);
     m->clock_start = inst->core->start_time;
     m->clock_period = foc_params.sample_time;
     m->next_index = 0;
-    if (V(magnetised) != 0.0) {
-        m->x[0] = foc_params.psi_r_ref / params.L_m;
+    if (V(magnetised) != 0.0) { /* at the flux command of the start speed (psi_r_ref below base speed) */
+        const double psi = tp_foc_flux_reference(&m->foc, V(omega_motor));
+        tp_foc_reset_magnetised(&m->foc, psi);
+        m->x[0] = psi / params.L_m;
         m->x[1] = 0.0;
-        m->x[2] = foc_params.psi_r_ref;
+        m->x[2] = psi;
         m->x[3] = 0.0;
     } else {
         tp_foc_reset_demagnetised(&m->foc);

@@ -72,8 +72,8 @@ def test_paper_scenario_on_the_native_plant_matches_the_python_plant_within_1e_9
     python = pd.read_csv(paper_study / "paper-with-controller.csv")
     native = pd.read_csv(paper_study / "paper-with-controller-native-plant.csv")
     worst, column = _worst_relative_difference(python, native)
-    # measured: 5.6e-13 of range in motor.psi_r (libm's hypot against Python's math.hypot,
-    # one rounding), every other signal bit for bit (docs/native.md)
+    # measured: every signal bit for bit since the C takes CPython's hypot (py_hypot); with
+    # libm's it was 5.6e-13 of range in motor.psi_r (docs/native.md)
     assert worst <= 1e-9, (column, worst)
     identical = [c for c in python.columns if python[c].equals(native[c])]
     assert len(identical) >= len(python.columns) - 1, set(python.columns) - set(identical)

@@ -25,16 +25,19 @@ RigOutputs tp_rig_outputs(const RigParams* rig, const ContactParams* contact, co
     return r;
 }
 
-void tp_rig_integrator_init(RigIntegrator* integ, const RigParams* rig, const ContactParams* contact)
+void tp_rig_integrator_init(RigIntegrator* integ, const RigParams* rig, const ContactParams* contact,
+                            const LoadParams* load)
 {
     integ->rig = *rig;
     integ->contact = *contact;
+    integ->load = *load;
+    integ->loaded = tp_load_is_loaded(load);
     integ->newton_tol = 1e-12;
     integ->max_iterations = 50;
     tp_creep_law_init(&integ->law, contact, rig->F_N);
     integ->has_last = 0;
     integ->M_w = tp_rig_M_wheel(rig);
-    integ->M_r = tp_rig_M_roller(rig);
+    integ->M_r = tp_rig_M_roller(rig) + load->vehicle_mass; /* the vehicle at the roller surface */
     integ->M = integ->M_w + integ->M_r;
     integ->c = 2.0 * (1.0 / integ->M_r + 1.0 / integ->M_w); /* d(dv)/dt per unit F */
     integ->dV_ddv = (integ->M_w - integ->M_r) / (2.0 * integ->M);
@@ -111,11 +114,15 @@ int tp_rig_step(RigIntegrator* integ, const PolachCondition* cond, double T_e, d
     const double v_r = integ->rig.R_roller * *omega_roller;
     const double P0 = integ->M_w * v_w + integ->M_r * v_r;
     const double dv0 = v_r - v_w;
-    const double k_T = integ->force_per_torque; /* dP/dt = (i / R_wheel) T_e */
+    const double k_T = integ->force_per_torque; /* dP/dt = (i / R_wheel) T_e - F_res */
+    /* the running resistance, held at its value at the step's start (it changes over hundreds
+     * of seconds, a step lasts microseconds: docs/physics.md) */
+    const double F_res = integ->loaded ? tp_load_resistance(&integ->load, v_r) : 0.0;
+    const double roller_decel = F_res / integ->M_r;
     const double gamma = GAMMA_SDIRK;
     const double gh = gamma * h;
-#define IMPULSE(s) (k_T * (s) * (T_e + (s) * (0.5 * T_rate + (s) * T_curvature / 3.0)))
-#define FORCING(s) (k_T * (T_e + (s) * (T_rate + (s) * T_curvature)) / integ->M_w)
+#define IMPULSE(s) (k_T * (s) * (T_e + (s) * (0.5 * T_rate + (s) * T_curvature / 3.0)) - F_res * (s))
+#define FORCING(s) (k_T * (T_e + (s) * (T_rate + (s) * T_curvature)) / integ->M_w + roller_decel)
     /* stage 1 at t + gamma h */
     double dv1, dv2;
     if (solve_stage(integ, cond, dv0, P0 + IMPULSE(gh), gh, FORCING(gh), time, near, &dv1, err)) return -1;

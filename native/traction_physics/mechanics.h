@@ -21,6 +21,8 @@ typedef struct {
 typedef struct {
     RigParams rig;
     ContactParams contact;
+    LoadParams load;
+    int loaded; /* load not all zero (no load: the paper's rig, not a term added as 0) */
     double newton_tol;
     int max_iterations;
     CreepLaw law;
@@ -33,7 +35,9 @@ typedef struct {
 RigOutputs tp_rig_outputs(const RigParams* rig, const ContactParams* contact, const PolachCondition* cond,
                           double omega_motor, double omega_roller, double force);
 
-void tp_rig_integrator_init(RigIntegrator* integ, const RigParams* rig, const ContactParams* contact);
+/* load: the rig as a train (LoadParams), the vehicle's mass at the roller and its running resistance */
+void tp_rig_integrator_init(RigIntegrator* integ, const RigParams* rig, const ContactParams* contact,
+                            const LoadParams* load);
 ContactState tp_rig_contact_state(const RigIntegrator* integ, const PolachCondition* cond, double omega_motor,
                                   double omega_roller);
 /* New (omega_motor, omega_roller) after h, the torque T_e + T_rate s + T_curvature s^2;

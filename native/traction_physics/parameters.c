@@ -47,6 +47,16 @@ int tp_rig_check(const RigParams* p, tp_error* err)
     return check_positive(err, "RigParams", names, values, 7);
 }
 
+int tp_load_check(const LoadParams* p, tp_error* err)
+{
+    static const char* const names[] = {"vehicle_mass", "resistance_A", "resistance_B", "resistance_C"};
+    const double values[] = {p->vehicle_mass, p->resistance_A, p->resistance_B, p->resistance_C};
+    if (check_finite(err, "LoadParams", names, values, 4)) return -1;
+    for (int k = 0; k < 4; ++k)
+        if (!(values[k] >= 0.0)) return fail(err, "LoadParams", names[k], values[k], ">= 0");
+    return 0;
+}
+
 int tp_contact_check(const ContactParams* p, tp_error* err)
 {
     static const char* const names[] = {"G", "a", "b", "C11", "creep_speed_floor"};
@@ -77,6 +87,17 @@ int tp_foc_check(const FocParams* p, tp_error* err)
     return check_positive(err, "FocParams", names, values, 5);
 }
 
+int tp_field_weakening_check(const FieldWeakeningParams* p, tp_error* err)
+{
+    static const char* const names[] = {"flux_voltage_share", "voltage_margin"};
+    const double values[] = {p->flux_voltage_share, p->voltage_margin};
+    if (check_finite(err, "FieldWeakeningParams", names, values, 2)) return -1;
+    for (int k = 0; k < 2; ++k)
+        if (!(0.0 < values[k] && values[k] <= 1.0))
+            return fail(err, "FieldWeakeningParams", names[k], values[k], "in (0, 1]");
+    return 0;
+}
+
 double tp_machine_sigma(const MachineParams* p) { return 1.0 - py_pow(p->L_m, 2) / (p->L_s * p->L_r); }
 double tp_machine_tau_r(const MachineParams* p) { return p->L_r / p->R_r; }
 double tp_machine_R_sigma(const MachineParams* p) { return p->R_s + p->R_r * py_pow(p->L_m / p->L_r, 2); }
@@ -90,6 +111,19 @@ double tp_rig_J_total(const RigParams* p)
 }
 double tp_rig_M_wheel(const RigParams* p) { return py_pow(p->gear_ratio, 2) * tp_rig_J_eqv(p) / py_pow(p->R_wheel, 2); }
 double tp_rig_M_roller(const RigParams* p) { return p->J_roller / py_pow(p->R_roller, 2); }
+
+double tp_load_resistance(const LoadParams* p, double v)
+{
+    if (v == 0.0) return 0.0;
+    const double speed = fabs(v);
+    const double magnitude = p->resistance_A + speed * (p->resistance_B + speed * p->resistance_C);
+    return v > 0.0 ? magnitude : -magnitude;
+}
+
+int tp_load_is_loaded(const LoadParams* p)
+{
+    return p->vehicle_mass != 0.0 || p->resistance_A != 0.0 || p->resistance_B != 0.0 || p->resistance_C != 0.0;
+}
 
 double tp_contact_stiffness(const ContactParams* p) { return p->G * TP_PI * p->a * p->b * p->C11 / 4.0; }
 

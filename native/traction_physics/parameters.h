@@ -23,6 +23,13 @@ typedef struct {
     double G, a, b, C11, creep_speed_floor;
 } ContactParams;
 
+/* The roller rig as a train (LoadParams): the vehicle mass one wheelset carries [kg], as an
+ * inertia at the roller surface, and its Davis running resistance A + B v + C v^2 [N]. All 0
+ * (the default): the paper's rig. */
+typedef struct {
+    double vehicle_mass, resistance_A, resistance_B, resistance_C;
+} LoadParams;
+
 #define TP_CREEP_SPEED_FLOOR 0.01 /* ContactParams().creep_speed_floor [m/s] */
 
 /* One friction condition in Polach's notation: mu = mu0 ((1 - A) exp(-B w) + A). */
@@ -34,6 +41,12 @@ typedef struct {
 typedef struct {
     double psi_r_ref, current_bandwidth, sample_time, U_max, I_max;
 } FocParams;
+
+/* Field weakening above base speed (FieldWeakeningParams): the no-load stator voltage above
+ * base speed and the steady-state voltage at the torque limit, shares of U_max. */
+typedef struct {
+    double flux_voltage_share, voltage_margin;
+} FieldWeakeningParams;
 
 /* Discrete speed PI that turns the speed error into T_e* (Fig. 8). */
 typedef struct {
@@ -50,9 +63,11 @@ int tp_speed_loop(double sample_time, double T_max, double inertia, double bandw
 
 int tp_machine_check(const MachineParams* p, tp_error* err);
 int tp_rig_check(const RigParams* p, tp_error* err);
+int tp_load_check(const LoadParams* p, tp_error* err);
 int tp_contact_check(const ContactParams* p, tp_error* err);
 int tp_polach_condition_check(const PolachCondition* p, tp_error* err);
 int tp_foc_check(const FocParams* p, tp_error* err);
+int tp_field_weakening_check(const FieldWeakeningParams* p, tp_error* err);
 
 double tp_machine_sigma(const MachineParams* p);           /* 1 - L_m^2 / (L_s L_r) */
 double tp_machine_tau_r(const MachineParams* p);           /* L_r / R_r */
@@ -63,6 +78,12 @@ double tp_rig_J_eqv(const RigParams* p);    /* J_motor + J_wheel / i^2 */
 double tp_rig_J_total(const RigParams* p);  /* J_eqv + J_roller (R_wheel / (i R_roller))^2 */
 double tp_rig_M_wheel(const RigParams* p);  /* i^2 J_eqv / R_wheel^2 */
 double tp_rig_M_roller(const RigParams* p); /* J_roller / R_roller^2 */
+
+/* LoadParams.resistance: the Davis running resistance at the roller surface speed v [m/s],
+ * A + B |v| + C v^2 against the motion [N], 0 at rest */
+double tp_load_resistance(const LoadParams* p, double v);
+/* LoadParams() != this: a load to add (all zero: the paper's rig, no term added as 0) */
+int tp_load_is_loaded(const LoadParams* p);
 
 double tp_contact_stiffness(const ContactParams* p); /* k_c = G pi a b C11 / 4 */
 
