@@ -156,12 +156,14 @@ def test_a_missing_column_or_rig_parameter_or_phase_leaves_only_those_criteria_n
 
 
 def test_the_rig_parameters_come_from_the_scenario_else_from_the_fmus_start_values(built_fmus):
-    from cosim.sweep.scorecard import RigParameters, rig_parameters
+    from cosim.sweep.rig_parameters import RigParameters, rig_parameters
 
+    contact = (8.08e10, 1.3e-3, 1.2e-3, 4.37)  # the rig FMU's contact defaults (ContactParams)
     document = plant_step_document(built_fmus)
-    assert rig_parameters(document, "rig") == RigParameters(0.1, 3.0, 0.2, 5000.0, 0.895)
-    document["fmus"]["rig"]["parameters"].update(F_N=4000.0, J_roller=1.0)
-    assert rig_parameters(document, "rig") == RigParameters(0.1, 3.0, 0.2, 4000.0, 1.0)
+    assert rig_parameters(document, "rig") == RigParameters(0.1, 3.0, 0.2, 5000.0, 0.895, *contact)
+    document["fmus"]["rig"]["parameters"].update(F_N=4000.0, J_roller=1.0, contact_a=1.5e-3)
+    assert rig_parameters(document, "rig") == RigParameters(0.1, 3.0, 0.2, 4000.0, 1.0, contact[0], 1.5e-3,
+                                                            *contact[2:])
     assert rig_parameters({"fmus": {}}, "rig") == "the scenario has no instance 'rig'"
 
 

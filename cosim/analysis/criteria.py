@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
-from cosim.analysis import metrics
+from cosim.analysis import metrics, traction
 from cosim.problems import did_you_mean
 
 #: the grid name whose true and false are the runs with and without control
@@ -142,7 +142,30 @@ def _ample_adhesion_torque_ratio(on, off, rig, settings) -> float:
                   _measured(metrics.ample_adhesion_peak_torque(off, settings["mu0_min"]), why))
 
 
+def _contact(rig) -> traction.Contact:
+    return traction.Contact.of(rig.contact_G, rig.contact_a, rig.contact_b, rig.contact_C11, rig.F_N)
+
+
+def _patch_utilisation(on, off, rig, settings) -> float:
+    return traction.patch_utilisation(on, _contact(rig))
+
+
+def _time_to_target(frame, rig) -> float:
+    return traction.time_to_speed(frame, traction.target_speed(frame, rig.R_wheel, rig.gear_ratio))[0]
+
+
+def _time_to_target_ratio_to_no_control(on, off, rig, settings) -> float:
+    return _measured(_ratio(_time_to_target(on, rig), _time_to_target(off, rig)),
+                     "neither run reaches the target speed")
+
+
+def _patch_creepage_over_optimum(on, off, rig, settings) -> float:
+    figures = traction.patch_creepages(on, _contact(rig))
+    return figures[0] - figures[1]
+
+
 _T90 = frozenset({"time", "controller.omega_ref", "rig.omega_roller"})
+_CURVE = frozenset({"time", "rig.creep_force", *traction.CURVE_COLUMNS})
 
 #: key in the sweep file -> criterion, in scorecard order
 CRITERIA = {
@@ -169,6 +192,17 @@ CRITERIA = {
         "(e) ample-adhesion peak torque / without control", "(e) peak T_e / without\nat ample mu0", "%",
         frozenset({"time", "rig.mu0", "motor.T_e"}), _ample_adhesion_torque_ratio, compares=True,
         at_least=True, defaults={"mu0_min": 0.5}),
+    # sustained traction (the line-speed scenario, docs/line-speed.md)
+    "patch_adhesion_utilisation": Criterion(
+        "(f) adhesion utilisation in the low-adhesion patch", "(f) adhesion used\nin the patch", "%", _CURVE,
+        _patch_utilisation, at_least=True, needs_rig=True),
+    "time_to_target_ratio_to_no_control": Criterion(
+        "(g) time to target speed / without control", "(g) time to target /\nwithout control", "",
+        frozenset({"time", "controller.omega_ref", "rig.v_roller"}), _time_to_target_ratio_to_no_control,
+        compares=True, needs_rig=True),
+    "patch_creepage_over_optimum": Criterion(
+        "(h) patch peak creepage above the optimum", "(h) peak creepage\nabove optimum", "%",
+        _CURVE | {"rig.creepage"}, _patch_creepage_over_optimum, needs_rig=True),
 }
 
 COLUMNS = sorted(set().union(*(c.columns for c in CRITERIA.values())))

@@ -24,13 +24,12 @@ from cosim.analysis.roles import read_role_table
 from cosim.analysis.criteria import COLUMNS, CRITERIA, Criterion, NotEvaluated, Vacuous, control_of, settings_for
 from cosim.sweep.sweep_file import Sweep
 from cosim.sweep.runner import NOT_RUN, Outcome
+from cosim.sweep.rig_parameters import rig_parameters
 
 SCORECARD_CSV = "scorecard.csv"
 SCORECARD_MD = "scorecard.md"
 SCORECARD_PNG = "scorecard.png"
 TRACES = "traces"  # the folder of the failing cases' figures
-#: the rig's instance: the criteria read its columns (rig.*) and these of its parameters
-RIG_PARAMETERS = ("R_wheel", "gear_ratio", "R_roller", "F_N", "J_roller")
 
 
 @dataclass(frozen=True)
@@ -87,15 +86,6 @@ class Scorecard:
         return f"{sum(row.passed for row in self.rows)} of {len(self.rows)} cases pass every criterion"
 
 
-@dataclass(frozen=True)
-class RigParameters:
-    R_wheel: float
-    gear_ratio: float
-    R_roller: float
-    F_N: float
-    J_roller: float
-
-
 # ---- pairing ---------------------------------------------------------------------
 
 def pairs(sweep: Sweep, outcomes: dict[str, Outcome]) -> list[Pair]:
@@ -113,30 +103,6 @@ def pairs(sweep: Sweep, outcomes: dict[str, Outcome]) -> list[Pair]:
 
 
 # ---- what a pair's criteria read --------------------------------------------------
-
-def rig_parameters(document: dict, rig: str) -> RigParameters | str:
-    """The rig's parameters the bound needs, from the case's scenario: the rig instance's
-    parameters there (``rig``: the rig's instance), else its FMU's start values; or why they
-    cannot be had."""
-    spec = document.get("fmus", {}).get(rig)
-    if not isinstance(spec, dict):
-        return f"the scenario has no instance {rig!r}"
-    values = {name: spec.get("parameters", {})[name] for name in RIG_PARAMETERS
-              if name in spec.get("parameters", {})}
-    missing = [name for name in RIG_PARAMETERS if name not in values]
-    if missing:
-        try:
-            from fmpy import read_model_description
-
-            starts = {v.name: v.start for v in read_model_description(spec["path"]).modelVariables}
-        except Exception as exc:  # a missing or broken FMU: the criteria that need the rig are not evaluated
-            return f"cannot read the rig's parameters {', '.join(missing)} from its FMU: {exc}"
-        values.update({name: starts[name] for name in missing if starts.get(name) is not None})
-    missing = [name for name in RIG_PARAMETERS if name not in values]
-    if missing:
-        return f"the rig's parameters {', '.join(missing)} are neither in the scenario nor in its FMU"
-    return RigParameters(**{name: float(value) for name, value in values.items()})
-
 
 def _frame(run: Optional[Run], which: str) -> pd.DataFrame | str:
     """The columns the criteria read of ``run``'s result, or why there is none."""

@@ -1,12 +1,14 @@
 """Studies: several scenario runs and figures comparing them (e.g. scenarios/paper.yaml).
 
-A study file has ``runs`` (label: scenario file) and ``figures`` (each drawn with
-one line per run). Every run's own CSV, metadata and figures are written as a
+A study file has ``runs`` (label: scenario file, or {scenario: file, set: {NAME: VALUE},
+csv: file}: the scenario with values changed as ``--set`` does and its CSV elsewhere) and
+``figures`` (each drawn with one line per run). Every run's own CSV, metadata and figures are written as a
 scenario's; the study's figures go where its ``figures[].file`` say (relative to
 the study file).
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -19,10 +21,14 @@ STUDY_SCHEMA = {
     "type": "object", "additionalProperties": False, "required": ["runs"],
     "properties": {
         "name": {"type": "string"}, "description": {"type": "string"},
-        "runs": {"type": "object", "minProperties": 1, "additionalProperties": {"type": "string"}},
+        "runs": {"type": "object", "minProperties": 1, "additionalProperties": {"oneOf": [
+            {"type": "string"},
+            {"type": "object", "additionalProperties": False, "required": ["scenario"],
+             "properties": {"scenario": {"type": "string"}, "set": {"type": "object"},
+                            "csv": {"type": "string"}}}]}},
         "figures": {"type": "array", "items": {"type": "object"}},
         "report": {"type": "object", "additionalProperties": False, "required": ["kind", "folder"],
-                   "properties": {"kind": {"enum": ["paper"]}, "folder": {"type": "string"},
+                   "properties": {"kind": {"enum": ["paper", "line-speed"]}, "folder": {"type": "string"},
                                   "without": {"type": "string"}, "with": {"type": "string"},
                                   "published": {"type": "string"}}},
     },
@@ -54,17 +60,29 @@ def _load(path: Path) -> dict:
     return document
 
 
+def _run_spec(path: Path, label: str, run, overrides):
+    """(scenario file, overrides) of one of the study's runs: its own ``set`` and ``csv`` on top
+    of the command line's."""
+    from dataclasses import replace
+
+    spec = run if isinstance(run, dict) else {"scenario": run}
+    run_path = path.parent / spec["scenario"]
+    if not run_path.is_file():
+        raise InputError(f"{path}: runs.{label}: scenario file {spec['scenario']} not found")
+    given = {name: json.dumps(value) for name, value in spec.get("set", {}).items()}
+    csv = (path.parent / spec["csv"]).resolve() if "csv" in spec else None
+    return run_path, replace(overrides, set={**overrides.set, **given}, out=csv)
+
+
 def validate_study(path: Path) -> list[list[str]]:
     from cosim.scenario.load import load_scenario
+    from cosim.scenario.model import Overrides
 
     path = Path(path)
     document = _load(path)
     warnings = []
     for label, run in document["runs"].items():
-        run_path = path.parent / run
-        if not run_path.is_file():
-            raise InputError(f"{path}: runs.{label}: scenario file {run} not found")
-        warnings.append(load_scenario(run_path).warnings)
+        warnings.append(load_scenario(*_run_spec(path, label, run, Overrides())).warnings)
     return warnings
 
 
@@ -84,10 +102,7 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
         raise InputError("--out names one CSV; a study writes one per run (set output.csv in its scenarios)")
     scenarios = {}
     for label, run in document["runs"].items():  # check everything before running anything
-        run_path = path.parent / run
-        if not run_path.is_file():
-            raise InputError(f"{path}: runs.{label}: scenario file {run} not found")
-        scenarios[label] = load_scenario(run_path, overrides)
+        scenarios[label] = load_scenario(*_run_spec(path, label, run, overrides))
         warn(scenarios[label].warnings)
     frames, ok = {}, True
     for label, scenario in scenarios.items():
@@ -106,7 +121,14 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
         echo(f"  figure {draw(frames, spec, (path.parent / spec['file']).resolve(), roles)}")
     report = document.get("report")
     if report:
-        from cosim.analysis import paper_report
+        _write_report(path, report, frames, scenarios, echo)
+    return True
+
+
+def _write_report(path: Path, report: dict, frames: dict, scenarios: dict, echo) -> None:
+    """The study's report (``report.kind``) from its runs' tables, in role names."""
+    if report:
+        from cosim.analysis import line_speed_report, paper_report
 
         missing = [k for k in ("without", "with", "published")
                    if (k != "published" or k in report) and report.get(k) not in frames]
@@ -116,8 +138,21 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
         from cosim.analysis.roles import role_view
 
         in_roles = {label: role_view(frame, scenarios[label].roles) for label, frame in frames.items()}
-        written = paper_report.write(in_roles[report["without"]], in_roles[report["with"]],
-                                     (path.parent / report["folder"]).resolve(),
-                                     in_roles.get(report.get("published")))
+        folder = (path.parent / report["folder"]).resolve()
+        if report["kind"] == "line-speed":
+            from cosim.sweep.rig_parameters import rig_parameters
+
+            scenario = scenarios[report["with"]]
+            rig_name = scenario.roles.get("rig", "rig")
+            document = json.loads(json.dumps(scenario.document))  # the rig's FMU path from the scenario's folder
+            spec = document.get("fmus", {}).get(rig_name)
+            if isinstance(spec, dict) and "path" in spec:
+                spec["path"] = str(Path(scenario.path).parent / spec["path"])
+            rig = rig_parameters(document, rig_name)
+            if isinstance(rig, str):
+                raise InputError(f"{path}: report: {rig}")
+            written = line_speed_report.write(in_roles[report["without"]], in_roles[report["with"]], folder, rig)
+        else:
+            written = paper_report.write(in_roles[report["without"]], in_roles[report["with"]], folder,
+                                         in_roles.get(report.get("published")))
         echo(f"  report {written}")
-    return True
