@@ -9,7 +9,9 @@
  *
  * - robust (1, the default, robust_controller.c): the flux by the current model, the
  *   slip by the momentum-coordinate EKF, the limit of eq. 4-1, 4-2 at a creepage
- *   target read off the creep curve with a creepage feedback past it;
+ *   target read off the creep curve with a creepage feedback past it; with
+ *   speed_reference, the measured roller speed omega_roller (through the speed sensor's
+ *   model, drawn after the motor speed's noise) is the EKF's second measurement;
  * - paper (0): the published algorithm: the EKF of section 3.1 (estimator.c), the limit
  *   of eq. 4-1, 4-2 at the 10 m/s optimum creepage (readhesion.c), the speed PI with
  *   that limit and the torque PI of Fig. 9.
@@ -36,11 +38,13 @@
 
 typedef struct {
     int method, enabled, sensor_model, started_filter, has_last_inputs;
+    int speed_reference; /* omega_roller read as the robust EKF's second measurement */
     double sample_time, T_max, L_m;
     double clock_start; /* SampleClock: instants t0 + k T_s, k counted */
     long long next_index;
     double last_inputs[N_INPUTS];
     double noise_current, noise_voltage, noise_speed, quantum_current, quantum_speed;
+    double r_speed; /* the speed measurement's variance, the speed reference's too */
     RandomGenerator rng;
     SpeedController speed;
     ExtendedKalmanFilter ekf;
@@ -133,6 +137,8 @@ static int start(tp_instance* inst, tp_error* err)
     tp_torque_trim_init(&c->trim, &readhesion);
     c->method = method;
     c->enabled = V(readhesion_enabled) != 0.0;
+    c->speed_reference = V(speed_reference) != 0.0;
+    c->r_speed = r_speed; /* the speed reference's too: the same kind of sensor */
     c->sample_time = h;
     c->T_max = speed.T_max;
     c->L_m = machine.L_m;
@@ -176,11 +182,11 @@ static double measure(ControllerData* c, double value, double noise, double quan
 }
 
 static void sample_robust(tp_instance* inst, double omega, double i_alpha, double i_beta, double u_alpha,
-                          double u_beta, int fresh)
+                          double u_beta, int fresh, const double* reference)
 {
     ControllerData* c = inst->data;
-    const Decision d = tp_robust_controller_sample(&c->robust, V(omega_ref), omega, i_alpha, i_beta, u_alpha, u_beta,
-                                                   fresh, c->enabled);
+    const Decision d = tp_robust_controller_sample_with_reference(&c->robust, V(omega_ref), omega, i_alpha, i_beta,
+                                                                  u_alpha, u_beta, fresh, c->enabled, reference);
     const SlipEstimates* est = &d.estimates;
     V(T_e_ref) = d.command;
     V(T_e_est) = d.torque;
@@ -278,9 +284,17 @@ static int sample(tp_instance* inst, tp_error* err)
     }
     double i_alpha, i_beta, u_alpha, u_beta;
     tp_abc_to_alpha_beta(i_abc[0], i_abc[1], i_abc[2], &i_alpha, &i_beta);
+    double reference[2];
+    const double* given = NULL; /* no speed reference */
+    if (c->speed_reference && c->method == ROBUST) { /* the same sensor as the motor's speed, after it */
+        reference[0] = c->sensor_model ? measure(c, V(omega_roller), c->noise_speed, c->quantum_speed)
+                                       : V(omega_roller);
+        reference[1] = c->r_speed;
+        given = reference;
+    }
     tp_abc_to_alpha_beta(u_abc[0], u_abc[1], u_abc[2], &u_alpha, &u_beta);
     if (c->method == ROBUST) {
-        sample_robust(inst, omega, i_alpha, i_beta, u_alpha, u_beta, fresh);
+        sample_robust(inst, omega, i_alpha, i_beta, u_alpha, u_beta, fresh, given);
         return robust_refusal(&c->robust, err);
     }
     return sample_paper(inst, omega, i_alpha, i_beta, u_alpha, u_beta, err);

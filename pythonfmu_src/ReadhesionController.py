@@ -60,6 +60,8 @@ class ReadhesionController(FmuShell, Fmi2Slave):
             d(f"i_{phase}", "input", "A", f"Measured stator current, phase {phase}", 0.0)
         for phase in "abc":
             d(f"u_{phase}", "input", "V", f"Measured stator voltage, phase {phase} (mean over the sample)", 0.0)
+        d("omega_roller", "input", "rad/s", "Measured roller (vehicle) speed, the speed reference: a trailer "
+          "axle, radar or the rig's roller encoder (read with speed_reference)", 0.0)
         d("T_e_ref", "output", "N.m", "Torque command T_e* to the motor drive", 0.0)
         d("T_e_est", "output", "N.m", "Estimated electromagnetic torque (eq. 3-12)", 0.0)
         d("creepage_est", "output", "1", "Estimated creepage (eq. 2-12)", 0.0)
@@ -80,6 +82,8 @@ class ReadhesionController(FmuShell, Fmi2Slave):
           "(robust method; the model's in the paper method)", _R.J_total)
         d("readhesion_enabled", "parameter", "1", "Re-adhesion control on; off gives plain field-oriented control",
           True, kind=Boolean)
+        d("speed_reference", "parameter", "1", "Read the measured roller speed omega_roller as a second "
+          "measurement of the robust EKF (off: the motor's behaviour only, as the paper)", False, kind=Boolean)
         d("method", "parameter", "1", "1 robust (default): momentum-coordinate EKF, learnt inertia and timing, "
           "creepage feedback; 0 paper: the published EKF and limiter (docs/estimator.md)", ROBUST, kind=Integer)
         d("speed_bandwidth", "parameter", "rad/s", "Speed-loop bandwidth the PI gains are derived from when "
@@ -145,6 +149,7 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         self._check_sensor_model()
         r_current = self.r_current or max(self.noise_current**2 + self.quantum_current**2 / 12, 1e-2)
         r_speed = self.r_speed or max(self.noise_speed**2 + self.quantum_speed**2 / 12, 1e-6)
+        self._r_speed = r_speed  # the speed reference's too: the same kind of sensor
         tuning = self._from_fields(EkfTuning, q=(self.q_current, self.q_current, self.q_flux, self.q_flux,
                                                  self.q_speed, self.q_roller, self.q_force, self.q_mu0),
                                    r=(r_current, r_current, r_speed))
@@ -208,9 +213,14 @@ class ReadhesionController(FmuShell, Fmi2Slave):
             u_abc = [m(u, self.noise_voltage, 0.0) for u in u_abc]
             omega = m(omega, self.noise_speed, self.quantum_speed)
         i_alpha, i_beta = abc_to_alpha_beta(*i_abc)
+        reference = None
+        if self.speed_reference and self.method == ROBUST:  # the same sensor as the motor's speed, after it
+            roller = self._measure(self.omega_roller, self.noise_speed, self.quantum_speed) \
+                if self._sensor_model else self.omega_roller
+            reference = (roller, self._r_speed)
         u_alpha, u_beta = abc_to_alpha_beta(*u_abc)
         if self.method == ROBUST:
-            self._sample_robust(omega, i_alpha, i_beta, u_alpha, u_beta, fresh)
+            self._sample_robust(omega, i_alpha, i_beta, u_alpha, u_beta, fresh, reference)
             return
         ekf = self._ekf
         if not self._started_filter:  # the drive magnetised the machine: steady-state flux L_m i
@@ -227,9 +237,9 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         self.slip_detected = bool(abs(est.creepage) > self.creepage_opt)
         self.limit_reason = ADHESION_LIMIT if self.readhesion_active else NO_LIMIT
 
-    def _sample_robust(self, omega, i_alpha, i_beta, u_alpha, u_beta, fresh):
+    def _sample_robust(self, omega, i_alpha, i_beta, u_alpha, u_beta, fresh, reference):
         decision = self._robust.sample(self.omega_ref, omega, i_alpha, i_beta, u_alpha, u_beta, fresh,
-                                       self.readhesion_enabled)
+                                       self.readhesion_enabled, reference)
         est, limit = decision.estimates, decision.limit
         self.T_e_ref, self.T_e_est = decision.command, decision.torque
         self.creepage_est, self.creep_force_est = est.creepage, est.creep_force

@@ -17,6 +17,10 @@ fmus:
     step: 1.0e-4
     parameters:
       readhesion_enabled: true
+      # the vehicle speed as a drive at line speed has it (a trailer axle, radar; here the roller's
+      # encoder): the robust EKF's second measurement, so that the train's mass and the torque
+      # estimate's scale need not be known exactly (docs/line-speed.md)
+      speed_reference: true
       # the drive's torque command limit: full tractive effort is the speed loop at this limit
       T_max: 400.0
       # the estimator's model of the train: the vehicle as inertia at the roller,
@@ -65,6 +69,7 @@ connections:
   - {from: motor.T_e_mean, to: rig.T_e_mean}
   - {from: motor.T_e_start, to: rig.T_e_start}
   - {from: rig.omega_motor, to: [motor.omega_motor, controller.omega_motor]}
+  - {from: rig.omega_roller, to: controller.omega_roller}
   - {from: motor.i_a, to: controller.i_a}
   - {from: motor.i_b, to: controller.i_b}
   - {from: motor.i_c, to: controller.i_c}

@@ -111,8 +111,10 @@ int controller_init(const double* machine, const double* rig, const double* cont
     return 0;
 }
 void controller_sample(double omega_ref, double omega, double ia, double ib, double ua, double ub, int fresh,
-                       int enabled, double* out) {
-    const Decision d = tp_robust_controller_sample(&ctrl, omega_ref, omega, ia, ib, ua, ub, fresh, enabled);
+                       int enabled, const double* reference, double* out) {
+    const Decision d = reference ? tp_robust_controller_sample_with_reference(&ctrl, omega_ref, omega, ia, ib, ua,
+                                                                              ub, fresh, enabled, reference)
+                                 : tp_robust_controller_sample(&ctrl, omega_ref, omega, ia, ib, ua, ub, fresh, enabled);
     const SlipEstimates* e = &d.estimates;
     const double values[] = {d.command, d.torque, e->omega_motor, e->omega_roller, e->creepage, e->creep_force,
                              e->mu, e->mu0, e->mu0_std, e->epsilon, e->inertia, e->V, d.limit.positive,
@@ -181,13 +183,21 @@ void observer_reset(double omega) { tp_slip_observer_reset(&observer, omega); }
 void observer_predict(double gain, double dt, double gain_variance, double torque) {
     tp_slip_observer_predict(&observer, gain, dt, gain_variance, torque);
 }
-void observer_update(double z, double* out) {
-    tp_slip_observer_update(&observer, z);
+static void observer_outputs(double* out) {
     tp_slip_observer_get_state(&observer, out);
     const SlipEstimates e = tp_slip_observer_estimates(&observer);
     const double values[] = {e.omega_motor, e.omega_roller, e.creepage, e.creep_force, e.mu, e.mu0, e.mu0_std,
-                             e.epsilon, e.inertia, e.V, observer.refitted, observer.driven, observer.innovation};
+                             e.epsilon, e.inertia, e.V, observer.refitted, observer.driven, observer.innovation,
+                             observer.innovation_std};
     memcpy(out + TP_SLIP_OBSERVER_STATE_SIZE, values, sizeof values);
+}
+void observer_update(double z, double* out) {
+    tp_slip_observer_update(&observer, z);
+    observer_outputs(out);
+}
+void observer_update_reference(double omega_roller, double r_roller, double* out) {
+    tp_slip_observer_update_reference(&observer, omega_roller, r_roller);
+    observer_outputs(out);
 }
 
 /* ---- the rigid body ---- */
@@ -249,9 +259,14 @@ def products(request, monkeypatch):
 
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
-    library = compile_physics(tmp_path_factory.mktemp("robust"), MODULES, WRAPPER)
+    return robust_library(tmp_path_factory.mktemp("robust"))
+
+
+def robust_library(folder):
+    """The C modules and WRAPPER compiled into ``folder``, loaded, with their signatures."""
+    library = compile_physics(folder, MODULES, WRAPPER)
     library.controller_init.argtypes = [P, P, P, P, P, P, P, ctypes.c_char_p]
-    library.controller_sample.argtypes = [D] * 6 + [ctypes.c_int, ctypes.c_int, P]
+    library.controller_sample.argtypes = [D] * 6 + [ctypes.c_int, ctypes.c_int, P, P]
     library.controller_sample.restype = None
     for name in ("flux_torque", "flux_interval", "controller_initial_target", "controller_mu0_std"):
         getattr(library, name).restype = D
@@ -259,6 +274,8 @@ def lib(tmp_path_factory):
                     ("observer_reset", 1), ("observer_predict", 4), ("controller_initial_target", 2)):
         getattr(library, name).argtypes = [D] * n
     library.observer_update.argtypes = [D, P]
+    library.observer_update_reference.argtypes = [D, D, P]
+    library.observer_init.argtypes = [P, P, D, P, ctypes.c_char_p]
     library.limit_limit.argtypes = [D] * 4 + [ctypes.c_int] * 2 + [D] * 4 + [P]
     library.limit_target.argtypes = [D, D, P]
     return library
@@ -365,7 +382,8 @@ def _observer_pair(lib, tuning):
 
 def _python_observer_outputs(o: SlipObserver):
     e = o.estimates()
-    return [*o.get_state(), *(getattr(e, f) for f in ESTIMATES), float(o.refitted), float(o.driven), o.innovation]
+    return [*o.get_state(), *(getattr(e, f) for f in ESTIMATES), float(o.refitted), float(o.driven), o.innovation,
+            o.innovation_std]
 
 
 def test_the_slip_observer_predict_and_update_are_pythons(lib, products):
@@ -376,7 +394,7 @@ def test_the_slip_observer_predict_and_update_are_pythons(lib, products):
     python = _observer_pair(lib, tuning)
     python.reset(6.0)
     lib.observer_reset(6.0)
-    n = SlipObserver.STATE_SIZE + len(ESTIMATES) + 3
+    n = SlipObserver.STATE_SIZE + len(ESTIMATES) + 4
     out = (D * n)()
     omega, slip, refits = 6.0, 0.0, 0
     rows_c, rows_py = [], []
@@ -470,14 +488,14 @@ def _run(lib, fed, setup, enabled=True, restore_at=None):
             lib.controller_save()
             for more in fed[k:k + 300]:  # run on past the save point: the restore must undo it
                 python.sample(*more[:6], more[6], enabled)
-                lib.controller_sample(*more[:6], more[6], enabled, out)
+                lib.controller_sample(*more[:6], more[6], enabled, None, out)
             restored = json.loads(saved)
             python = RobustController(machine, rig, contact, speed, tuning, limit)
             python.set_state(restored["state"])
             python.restore_extras(restored["extras"])
             lib.controller_restore()
         decision = python.sample(omega_ref, omega, ia, ib, ua, ub, fresh, enabled)
-        lib.controller_sample(omega_ref, omega, ia, ib, ua, ub, fresh, enabled, out)
+        lib.controller_sample(omega_ref, omega, ia, ib, ua, ub, fresh, enabled, None, out)
         rows["py"].append(_python_outputs(python, decision))
         rows["c"].append(list(out))
         lib.controller_state(state)

@@ -374,3 +374,38 @@ def test_the_torque_scale_does_not_learn_at_the_drives_own_limit(monkeypatch):
         omega += H * 700.0 / R.J_total
     assert decision.command == pytest.approx(1000.0) and decision.limit.reason == DRIVE_LIMIT
     assert ctrl.scale.value == 1.0
+
+
+def _train_observer_run(J_model_factor: float, reference: bool, creepage: float = 0.0, seconds: float = 1.0) -> float:
+    """The slip observer on a train (the line-speed rig: the vehicle at the roller) driven at a
+    steady 100 N.m in adhesion at ``creepage``, its model's inertia ``J_model_factor`` times the
+    train's; the estimated creepage at the end."""
+    train = RigParams(J_roller=41.683)
+    model = RigParams(J_roller=41.683 * J_model_factor)
+    obs = SlipObserver(model, C, H, SlipObserverTuning(r_speed=1e-6))
+    ratio = train.R_wheel / (train.gear_ratio * train.R_roller)
+    omega, T = 300.0, 100.0
+    roller_per_motor = (1.0 + 0.5 * creepage) / (1.0 - 0.5 * creepage)  # eq. 2-12, V the mean speed
+    obs.reset(omega)
+    rho = model.J_eqv / model.J_total  # the observer starts where the train is: slip s, momentum speed
+    s = omega * (1.0 - roller_per_motor)
+    obs.x[:2] = (omega - (1.0 - rho) * s, s)
+    for _ in range(round(seconds / H)):
+        omega += T * H / train.J_total  # the train accelerating as one body, at a steady creepage
+        gain = T * H / model.J_total
+        # the gain's variance as RobustController gives it with a speed reference: the inertia's prior spread
+        obs.predict(gain, H, (0.15 * gain) ** 2 if reference else 0.0, T)
+        obs.update(omega)
+        if reference:
+            obs.update_reference(omega * ratio * roller_per_motor, 1e-6)
+    return obs.estimates().creepage
+
+
+def test_a_speed_reference_keeps_a_heavier_models_train_from_reading_as_a_slip():
+    """Sustained traction in adhesion, the model's train 10 % heavier: from the motor's speed alone the
+    observer takes the train's extra acceleration for a creepage drifting away (docs/line-speed.md);
+    with the roller's measured speed (the speed reference) it stays at the creepage the force needs."""
+    needed = -0.00364  # the creepage of 1365 N a wheel at 10 m/s on dry rail (the right model settles there)
+    assert _train_observer_run(1.0, reference=False, creepage=needed) == pytest.approx(needed, abs=3e-4)
+    assert abs(_train_observer_run(1.1, reference=False, creepage=needed) - needed) > 3e-3
+    assert _train_observer_run(1.1, reference=True, creepage=needed) == pytest.approx(needed, abs=3e-4)

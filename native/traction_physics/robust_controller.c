@@ -2,6 +2,8 @@
 
 #include <math.h>
 
+#include "pyfloat.h"
+
 int tp_robust_controller_init(RobustController* c, const MachineParams* machine, const RigParams* rig,
                               const ContactParams* contact, const SpeedLoopParams* speed,
                               const SlipObserverTuning* tuning, const AdhesionLimitParams* limit,
@@ -49,6 +51,14 @@ static Limit unlimited(Limit limit)
 Decision tp_robust_controller_sample(RobustController* c, double omega_ref, double omega_motor, double i_alpha,
                                      double i_beta, double u_alpha, double u_beta, int fresh, int enabled)
 {
+    return tp_robust_controller_sample_with_reference(c, omega_ref, omega_motor, i_alpha, i_beta, u_alpha, u_beta,
+                                                      fresh, enabled, NULL);
+}
+
+Decision tp_robust_controller_sample_with_reference(RobustController* c, double omega_ref, double omega_motor,
+                                                    double i_alpha, double i_beta, double u_alpha, double u_beta,
+                                                    int fresh, int enabled, const double* reference)
+{
     SlipObserver* o = &c->observer;
     c->waited += c->h;
     if (!c->started) {
@@ -61,8 +71,15 @@ Decision tp_robust_controller_sample(RobustController* c, double omega_ref, doub
         c->last_omega = omega_motor;
         const double gain = tp_rigid_body_gain(&c->rigid, torque, c->waited, interval_torque);
         o->J = tp_rigid_body_J(&c->rigid);
-        tp_slip_observer_predict(o, gain, c->waited, tp_rigid_body_gain_variance(&c->rigid), torque); /* eq. 3-5, 3-6 */
+        double gain_variance = tp_rigid_body_gain_variance(&c->rigid);
+        if (reference) { /* the momentum speed is measured: it may follow an inertia the model has wrong,
+                          * learnt or not */
+            const double spread = c->rigid.tuning.inertia_sigma * gain;
+            gain_variance = py_max(gain_variance, spread * spread);
+        }
+        tp_slip_observer_predict(o, gain, c->waited, gain_variance, torque); /* eq. 3-5, 3-6 */
         tp_slip_observer_update(o, omega_motor); /* eq. 3-7 to 3-9 */
+        if (reference) tp_slip_observer_update_reference(o, reference[0], reference[1]);
         const int settled = fabs(tp_slip_observer_estimates(o).creepage) < TP_SETTLED_CREEPAGE && !o->refitted;
         tp_rigid_body_observe(&c->rigid, omega_motor, settled, c->waited);
         c->waited = 0.0;

@@ -65,6 +65,14 @@ int tp_robust_controller_init(RobustController* c, const MachineParams* machine,
  * estimates still run) */
 Decision tp_robust_controller_sample(RobustController* c, double omega_ref, double omega_motor, double i_alpha,
                                      double i_beta, double u_alpha, double u_beta, int fresh, int enabled);
+/* The same with a speed reference (RobustController.sample's reference): reference NULL, none (as
+ * tp_robust_controller_sample); else {omega_roller, r_roller}, a measured roller (vehicle) speed
+ * [rad/s] and its variance [(rad/s)^2], corrected after the motor speed in a fresh sample
+ * (tp_slip_observer_update_reference); the momentum speed's gain then known to no better than
+ * the rigid body's inertia_sigma of it (the inertia may be wrong: the reference corrects it) */
+Decision tp_robust_controller_sample_with_reference(RobustController* c, double omega_ref, double omega_motor,
+                                                    double i_alpha, double i_beta, double u_alpha, double u_beta,
+                                                    int fresh, int enabled, const double* reference);
 /* the creepage target before the first sample (the FMU's initial creepage_opt):
  * limiter.target(V, mu0)[0]; the initial mu0_std is c->observer.tuning.mu0_std */
 double tp_robust_controller_initial_target(RobustController* c, double V, double mu0);

@@ -87,6 +87,9 @@ int tp_slip_observer_init(SlipObserver* o, const RigParams* rig, const ContactPa
     o->H[0] = 1.0;
     o->H[1] = 1.0 - o->rho;
     o->H[2] = 0.0;
+    o->H_reference[0] = 1.0; /* a measured roller speed, omega_R */
+    o->H_reference[1] = -o->rho;
+    o->H_reference[2] = 0.0;
     for (int i = 0; i < N; ++i) {
         o->record.start[i] = 0.0;
         for (int j = 0; j < N; ++j) o->record.P[i][j] = 0.0;
@@ -247,34 +250,33 @@ void tp_slip_observer_predict(SlipObserver* o, double gain, double dt, double ga
 }
 
 /* ---- correction, eq. 3-7 to 3-9 ------------------------------------------------- */
-/* (z - H x, H P H^T + R) */
-static void innovation(const SlipObserver* o, double omega_motor, double* residual, double* S_var)
+/* (z - H x, H P H^T + R) of the measurement z = H x of variance R */
+static void innovation(const SlipObserver* o, double z, const double* H, double R, double* residual, double* S_var)
 {
-    const double* H = o->H;
     const double Hx = H[0] * o->x[0] + H[1] * o->x[1] + H[2] * o->x[2];
     double HP[N];
     for (int j = 0; j < N; ++j) HP[j] = H[0] * o->P[0][j] + H[1] * o->P[1][j] + H[2] * o->P[2][j];
-    *residual = omega_motor - Hx;
-    *S_var = (HP[0] * H[0] + HP[1] * H[1] + HP[2] * H[2]) + o->tuning.r_speed;
+    *residual = z - Hx;
+    *S_var = (HP[0] * H[0] + HP[1] * H[1] + HP[2] * H[2]) + R;
 }
 
-/* The EKF correction proper (eq. 3-7 to 3-9) */
-static void correct(SlipObserver* o, double omega_motor)
+/* The EKF correction proper (eq. 3-7 to 3-9) of the measurement z = H x of variance R (the motor
+ * speed: o->H, tuning.r_speed) */
+static void correct(SlipObserver* o, double z, const double* H, double R)
 {
     const SlipObserverTuning* t = &o->tuning;
-    const double* H = o->H;
     double (*P)[N] = o->P;
     double* x = o->x;
     double residual, S_var;
-    innovation(o, omega_motor, &residual, &S_var);
+    innovation(o, z, H, R, &residual, &S_var);
     if (residual * residual > t->innovation_gate * S_var) {
         /* the model missed this sample: raise a variance just enough to explain it. Driven, the
          * slip's (the friction moved); idle, the momentum's: a wheel without torque re-adheres
          * within samples, so a lasting miss is the torque integral's error, not a slip */
         const double excess = residual * residual / t->innovation_gate - S_var;
         if (fabs(o->record.torque) < t->idle_torque) P[C][C] += excess;
-        else P[S][S] += excess / py_pow(1.0 - o->rho, 2);
-        innovation(o, omega_motor, &residual, &S_var);
+        else P[S][S] += excess / py_pow(H[S], 2); /* the Python's float(H[S]) ** 2 */
+        innovation(o, z, H, R, &residual, &S_var);
     }
     double PHt[N], K[N];
     for (int i = 0; i < N; ++i) PHt[i] = P[i][0] * H[0] + P[i][1] * H[1] + P[i][2] * H[2];
@@ -289,7 +291,7 @@ static void correct(SlipObserver* o, double omega_motor)
             for (int j = 0; j < N; ++j) A[i][j] = (i == j ? 1.0 : 0.0) - K[i] * H[j];
         congruence(A, P, APA);
         for (int i = 0; i < N; ++i)
-            for (int j = 0; j < N; ++j) P[i][j] = APA[i][j] + t->r_speed * (K[i] * K[j]);
+            for (int j = 0; j < N; ++j) P[i][j] = APA[i][j] + R * (K[i] * K[j]);
     }
     for (int i = 0; i < N; ++i) x[i] += K[i] * residual; /* eq. 3-8 */
     double sym[N][N];                                     /* P = (P + P^T) / 2 */
@@ -378,7 +380,7 @@ static int refit_window(SlipObserver* o, int j)
 void tp_slip_observer_update(SlipObserver* o, double omega_motor)
 {
     double residual, S_var;
-    innovation(o, omega_motor, &residual, &S_var);
+    innovation(o, omega_motor, o->H, o->tuning.r_speed, &residual, &S_var);
     if (o->n_history == TP_SLIP_WINDOW) { /* keep the last WINDOW samples */
         for (int k = 1; k < TP_SLIP_WINDOW; ++k) o->history[k - 1] = o->history[k];
         o->n_history -= 1;
@@ -395,7 +397,13 @@ void tp_slip_observer_update(SlipObserver* o, double omega_motor)
             return;
         }
     }
-    correct(o, omega_motor);
+    correct(o, omega_motor, o->H, o->tuning.r_speed);
+}
+
+void tp_slip_observer_update_reference(SlipObserver* o, double omega_roller, double r_roller)
+{
+    const double R = r_roller / (o->roller_per_R * o->roller_per_R); /* in motor-shaft units */
+    correct(o, omega_roller / o->roller_per_R, o->H_reference, R);
 }
 
 /* Run the filter again over the window from its first posterior, with friction mu0 (the replay's

@@ -6,7 +6,9 @@
  * J d(omega_c)/dt = T_e (the creep force, internal to the rig, drops out); the slip velocity
  * s = omega_motor - omega_R (eq. 2-12: gamma = -s R_wheel / (i V)) obeys
  * ds/dt = T_e / (rho J) - k F(s, mu0) / (rho (1 - rho) J), F the Polach force of eq. 2-8 to
- * 2-11. The motor speed, the one speed measured, is omega_motor = omega_c + (1 - rho) s.
+ * 2-11. The motor speed, measured, is omega_motor = omega_c + (1 - rho) s; a drive with a speed
+ * reference (a trailer axle, radar, the rig's roller encoder) also measures the roller speed,
+ * omega_R = omega_c - rho s (update_reference: a second correction after update).
  *
  * State x = [omega_c, s, mu0]. The torque enters through the momentum speed's gain over the
  * interval (rigid_body, which learns J and the timing). Prediction (eq. 3-5, 3-6): omega_c += a;
@@ -86,7 +88,8 @@ typedef struct {
     CreepLaw law;
     FrictionInterpolation friction;
     double J, rho, k, surface, roller_per_R, eps_scale, speed_floor;
-    double H[TP_SLIP_N];
+    double H[TP_SLIP_N];           /* the motor speed's measurement row, [1, 1 - rho, 0] */
+    double H_reference[TP_SLIP_N]; /* a measured roller speed's, omega_R: [1, -rho, 0] */
     double x[TP_SLIP_N];
     double P[TP_SLIP_N][TP_SLIP_N];
     double gain, dt;
@@ -114,6 +117,10 @@ double tp_slip_observer_epsilon(const SlipObserver* o, double omega_c, double s,
 void tp_slip_observer_predict(SlipObserver* o, double gain, double dt, double gain_variance, double torque);
 /* the measured motor speed (eq. 3-7 to 3-9), after the onset test (and maybe a window refit) */
 void tp_slip_observer_update(SlipObserver* o, double omega_motor);
+/* a measured roller (vehicle) speed omega_roller [rad/s] of variance r_roller [(rad/s)^2], after
+ * update: a second correction, z = omega_R = omega_c - rho s in motor-shaft units (omega_roller
+ * / roller_per_R, variance r_roller / roller_per_R^2) (SlipObserver.update_reference) */
+void tp_slip_observer_update_reference(SlipObserver* o, double omega_roller, double r_roller);
 SlipEstimates tp_slip_observer_estimates(SlipObserver* o);
 int tp_slip_observer_is_finite(const SlipObserver* o);
 /* SlipObserver.get_state: x, P row by row, J, min(unobserved, 1e9) */

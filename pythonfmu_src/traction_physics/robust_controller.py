@@ -73,9 +73,12 @@ class RobustController:
         self.waited = 0.0
 
     def sample(self, omega_ref: float, omega_motor: float, i_alpha: float, i_beta: float,
-               u_alpha: float, u_beta: float, fresh: bool, enabled: bool) -> Decision:
+               u_alpha: float, u_beta: float, fresh: bool, enabled: bool,
+               reference: tuple[float, float] | None = None) -> Decision:
         """One sample. ``fresh``: the inputs are a new measurement (not a repeat); the
-        voltage is the mean over the interval since the last one, as far as the host says."""
+        voltage is the mean over the interval since the last one, as far as the host says;
+        ``reference``: a measured roller (vehicle) speed [rad/s] and its variance, if the drive
+        has a speed reference (``SlipObserver.update_reference``)."""
         self.waited += self.h
         if not self.started:
             self.start(i_alpha, i_beta, omega_motor)
@@ -87,8 +90,14 @@ class RobustController:
             self.last_omega = omega_motor
             gain = self.rigid.gain(torque, self.waited, interval_torque)
             self.observer.J = self.rigid.J
-            self.observer.predict(gain, self.waited, self.rigid.gain_variance(), torque)  # eq. 3-5, 3-6
+            gain_variance = self.rigid.gain_variance()
+            if reference is not None:  # the momentum speed is measured: it may follow an inertia the
+                spread = self.rigid.tuning.inertia_sigma * gain  # model has wrong, learnt or not
+                gain_variance = max(gain_variance, spread * spread)
+            self.observer.predict(gain, self.waited, gain_variance, torque)  # eq. 3-5, 3-6
             self.observer.update(omega_motor)  # eq. 3-7 to 3-9
+            if reference is not None:
+                self.observer.update_reference(*reference)
             settled = abs(self.observer.estimates().creepage) < SETTLED_CREEPAGE and not self.observer.refitted
             self.rigid.observe(omega_motor, settled, self.waited)
             self.waited = 0.0

@@ -178,6 +178,7 @@ class SlipObserver:
         self._eps_scale = self.contact.stiffness / r.F_N
         self._speed_floor = self.contact.creep_speed_floor
         self._H = np.array([1.0, 1.0 - self._rho, 0.0])
+        self._H_reference = np.array([1.0, -self._rho, 0.0])  # a measured roller speed, omega_R
         self.x = np.zeros(N)
         self.P = np.zeros((N, N))
         self.reset(0.0)
@@ -318,10 +319,22 @@ class SlipObserver:
                 return
         self._correct(omega_motor)
 
-    def _correct(self, omega_motor: float) -> None:
-        """The EKF correction proper (eq. 3-7 to 3-9)."""
-        H, P, x, t = self._H, self.P, self.x, self.tuning
-        residual, S_var = self._innovation(omega_motor)
+    def update_reference(self, omega_roller: float, r_roller: float) -> None:
+        """A measured roller (vehicle) speed [rad/s] of variance ``r_roller``, after ``update``:
+        a second correction, z = omega_R = omega_c - rho s (omega_R = omega_roller i R_roller /
+        R_wheel). With it the slip is measured, not only inferred from the torque through the
+        inertia: an inertia or torque-scale error of the model no longer reads as a slip
+        (docs/line-speed.md)."""
+        R = r_roller / (self._roller_per_R * self._roller_per_R)  # in motor-shaft units
+        self._correct(omega_roller / self._roller_per_R, self._H_reference, R)
+
+    def _correct(self, z: float, H=None, R: float | None = None) -> None:
+        """The EKF correction proper (eq. 3-7 to 3-9) of the measurement z = H x (default: the
+        motor speed) of variance R."""
+        H = self._H if H is None else H
+        R = self.tuning.r_speed if R is None else R
+        P, x, t = self.P, self.x, self.tuning
+        residual, S_var = self._innovation(z, H, R)
         if residual * residual > t.innovation_gate * S_var:
             # the model missed this sample: raise a variance just enough to explain it. Driven,
             # the slip's (the friction moved); idle, the momentum's: a wheel without torque
@@ -331,8 +344,8 @@ class SlipObserver:
             if abs(self._record.torque) < t.idle_torque:
                 P[C, C] += excess
             else:
-                P[S, S] += excess / (1.0 - self._rho) ** 2
-            residual, S_var = self._innovation(omega_motor)
+                P[S, S] += excess / float(H[S]) ** 2  # (Python's float power, as before: C's py_pow)
+            residual, S_var = self._innovation(z, H, R)
         PHt = np.array(plain.matvec(P.tolist(), H.tolist()))
         K = PHt / S_var  # eq. 3-7
         if self.driven or self._replaying:
@@ -340,7 +353,7 @@ class SlipObserver:
         else:  # mu0 a consider state: not corrected; P by the Joseph form for the gain used
             K[MU0] = 0.0
             A = np.eye(N) - np.outer(K, H)
-            P[...] = np.array(plain.sandwich(A.tolist(), P.tolist())) + t.r_speed * np.outer(K, K)
+            P[...] = np.array(plain.sandwich(A.tolist(), P.tolist())) + R * np.outer(K, K)
         x += K * residual  # eq. 3-8
         P += P.T
         P *= 0.5
@@ -349,11 +362,11 @@ class SlipObserver:
         self.innovation = residual
         self.innovation_std = math.sqrt(S_var)
 
-    def _innovation(self, omega_motor: float) -> tuple[float, float]:
-        """(z - H x, H P H^T + R)."""
-        H = self._H
-        h = H.tolist()
-        return omega_motor - plain.dot(h, self.x.tolist()), plain.quadratic(h, self.P.tolist()) + self.tuning.r_speed
+    def _innovation(self, z: float, H=None, R: float | None = None) -> tuple[float, float]:
+        """(z - H x, H P H^T + R), by default of the motor speed."""
+        h = (self._H if H is None else H).tolist()
+        R = self.tuning.r_speed if R is None else R
+        return z - plain.dot(h, self.x.tolist()), plain.quadratic(h, self.P.tolist()) + R
 
     def _suspicious_window(self) -> int:
         """The longest window of the last samples whose normalised innovations sum beyond
