@@ -46,8 +46,8 @@ class TractionMotor(FmuShell, Fmi2Slave):
         d("psi_r", "output", "Wb", "True rotor flux magnitude", 0.0)
         d("psi_r_cmd", "output", "Wb", "Rotor flux command: psi_r_ref, lowered above base speed in field "
           "weakening", 0.0)
-        d("T_e_max", "output", "N.m", "Largest driving torque the drive gives now: the current limit, in field "
-          "weakening also the voltage at this speed", 0.0)
+        d("T_e_max", "output", "N.m", "Largest positive torque the drive gives now (driving when running "
+          "forwards): the current limit, in field weakening also the voltage at this speed", 0.0)
         self._declare_fields(MachineParams())
         self._declare_fields(FocParams())
         d("field_weakening", "parameter", "1", "Field weakening above base speed: flux command falling as "

@@ -62,3 +62,22 @@ def test_without_the_speed_reference_a_heavier_model_stalls_the_train(tmp_path, 
     assert result.returncode == 1
     assert row["patch_adhesion_utilisation"] < 0.2  # the limit collapsed: the drive gives next to nothing
     assert row["time_to_target_ratio_to_no_control"] == float("inf")  # the train never gets there
+
+
+def test_a_speed_reference_with_nothing_connected_is_refused_before_the_run(tmp_path, fmus):
+    """speed_reference on and omega_roller driven by nothing: the controller would read a train at
+    standstill (and stall the drive); the scenario is refused by name, before anything runs."""
+    from cosim.problems import ScenarioError
+    from cosim.scenario.load import load_scenario
+    scenario = yaml.safe_load((PROJECT / "scenarios" / "line-speed.yaml").read_text())
+    for spec in scenario["fmus"].values():
+        spec["path"] = str(fmus[Path(spec["path"]).stem])
+        spec.pop("build")
+    scenario["connections"] = [c for c in scenario["connections"] if c["to"] != "controller.omega_roller"]
+    path = write_scenario(tmp_path, scenario, "no-reference.yaml")
+    with pytest.raises(ScenarioError, match=r"fmus.controller.parameters.speed_reference: is true, so controller "
+                                            r"reads omega_roller, which is not connected"):
+        load_scenario(path)
+    scenario["fmus"]["controller"]["parameters"]["speed_reference"] = False
+    off = load_scenario(write_scenario(tmp_path, scenario, "motor-only.yaml"))  # off: not read, nothing to say
+    assert not [w for w in off.warnings if "omega_roller" in w]

@@ -184,3 +184,20 @@ def test_the_motor_starts_magnetised_at_the_flux_of_its_start_speed():
     assert psi_r == pytest.approx(psi_r_cmd, rel=1e-12)
     assert psi_r_cmd == pytest.approx(_foc().flux_reference(omega), rel=1e-12)
     assert psi_r_cmd < 0.5 * LINE_SPEED_FOC.psi_r_ref
+
+
+def test_a_voltage_margin_not_above_the_flux_share_is_refused():
+    """The flux alone takes flux_voltage_share of U_max above base speed: a margin at or below it
+    leaves no voltage for torque (a drive that gives nothing), refused with the reason."""
+    with pytest.raises(ParameterError, match="voltage_margin must be above flux_voltage_share"):
+        FieldWeakeningParams(flux_voltage_share=0.5, voltage_margin=0.5)
+    FieldWeakeningParams(flux_voltage_share=0.5, voltage_margin=0.6)
+
+
+def test_the_davis_constant_fades_in_over_the_first_centimetre_per_second():
+    """At rest the constant A would flip sign with the speed's last bits: below 1 cm/s it grows
+    linearly from 0, and from there on the resistance is Davis's A + B v + C v^2."""
+    assert TRAIN.resistance(1e-7) == pytest.approx(17.0 * 1e-5, rel=1e-3)
+    assert TRAIN.resistance(0.005) == pytest.approx(8.5 + 0.005 * (0.336 + 0.005 * 0.017), rel=1e-12)
+    assert TRAIN.resistance(0.01) == 17.0 + 0.01 * (0.336 + 0.01 * 0.017)
+    assert TRAIN.resistance(-0.005) == -TRAIN.resistance(0.005)

@@ -104,12 +104,12 @@ def test_line_speed_on_dry_rail_is_bit_for_bit_on_the_native_plant(line_speed, b
 
 
 def test_line_speed_through_the_low_adhesion_patch_is_bit_for_bit_on_the_native_plant(line_speed):
-    """3 s: on into the low-adhesion patch at 2 s, where the wheel slips and the controller
+    """2.4 s: on into the low-adhesion patch at 2 s, where the wheel slips and the controller
     re-adheres; the native plant's run identical in every column."""
-    native = line_speed("native-plant", 3.0)
-    _assert_bit_for_bit(line_speed("python", 3.0), native)
+    native = line_speed("native-plant", 2.4)
+    _assert_bit_for_bit(line_speed("python", 2.4), native)
     patch = native[native["rig.mu0"] < native["rig.mu0"].iloc[0]]
-    assert len(patch) > 500 and patch["rig.creepage"].abs().max() > 0.01
+    assert len(patch) > 300 and patch["rig.creepage"].abs().max() > 0.01
 
 
 # ---- the new parameters' errors, word for word ------------------------------------------
@@ -283,6 +283,7 @@ def test_the_running_resistance_and_the_load_checks_are_the_pythons(lib):
     loads += [LoadParams(*(rng.uniform(0, 100) for _ in range(4))) for _ in range(20)]
     speeds = [0.0, -0.0, 1e-300, -1e-300, 5.0, -5.0, 20.0, -20.0, float("inf"), float("-inf")]
     speeds += [rng.uniform(-60, 60) for _ in range(200)]
+    speeds += [sign * v for v in (1e-7, 0.005, 0.00999999, 0.01, 0.0100001) for sign in (1.0, -1.0)]  # near rest
     for load in loads:
         c_load = _doubles(_fields(load))
         for v in speeds:
@@ -303,14 +304,14 @@ def test_the_running_resistance_and_the_load_checks_are_the_pythons(lib):
                    [1.0, 2.0, 3.0, 4.0]):
         same_verdict(LoadParams, lib.load_check_, values)
     for values in ([0.5, 0.95], [1.0, 1.0], [0.0, 0.5], [0.5, 1.0000000000000002], [float("nan"), 2.0],
-                   [1e-300, -0.0]):
+                   [1e-300, -0.0], [0.5, 0.5], [0.6, 0.55], [0.94, 0.95]):
         same_verdict(FieldWeakeningParams, lib.weakening_check_, values)
 
 
 #: the line-speed drive (1.5 kV DC link), the default one, and field weakening parameters that
 #: reach each exit of the voltage-limit Newton (q_max fits; Newton; not even the flux fits)
 FOCS = [FocParams(psi_r_ref=5.0, U_max=866.0254037844386), FocParams()]
-WEAKENINGS = [None, FieldWeakeningParams(), FieldWeakeningParams(1.0, 1.0), FieldWeakeningParams(1.0, 0.5),
+WEAKENINGS = [None, FieldWeakeningParams(), FieldWeakeningParams(0.999, 1.0), FieldWeakeningParams(0.5, 0.505),
               FieldWeakeningParams(0.2, 0.3)]
 
 

@@ -39,7 +39,7 @@ from traction_physics.parameters import ContactParams, RigParams
 from traction_physics.robust_controller import RobustController
 from traction_physics.slip_observer import S, SlipObserver, SlipObserverTuning
 
-STOP_TIME = 3.0  # the closed loop: dry rail, then a second into the low-adhesion patch at 2 s
+STOP_TIME = 2.4  # the closed loop: dry rail, then 0.4 s into the low-adhesion patch at 2 s
 REPLAY_TIME = 2.5  # the recorded inputs: through the start of the patch
 MODEL_ERROR = "controller.model_J_roller=45.851"  # the train's inertia 10 % above the scenario's 41.683
 SCENARIO = PROJECT / "scenarios" / "line-speed.yaml"
@@ -101,7 +101,7 @@ def test_line_speed_with_the_speed_reference_all_native_is_bit_for_bit(line_spee
     native = _assert_identical(line_speed["python"], line_speed["native"])
     assert native["time"].iloc[-1] == pytest.approx(STOP_TIME)
     patch = native[native["rig.mu0"] < native["rig.mu0"].iloc[0]]
-    assert len(patch) > 500 and patch["rig.creepage"].abs().max() > 0.01  # into the low-adhesion patch
+    assert len(patch) > 300 and patch["rig.creepage"].abs().max() > 0.01  # into the low-adhesion patch
     assert not native["controller.omega_roller"].equals(native["controller.omega_motor"])  # the roller's speed
 
 

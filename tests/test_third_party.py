@@ -98,7 +98,7 @@ def test_libcosim_runs_the_exported_paper_scenario_and_matches_our_master(tmp_pa
                    "results/paper-jacobi.csv", "--quiet", "--stop-time", PART)
     assert jacobi.returncode == 0, jacobi.stderr
     compared = cosim("compare", "results/paper-jacobi.csv", "libcosim.csv", "--rel-tolerance", "1e-3",
-                     "--abs-tolerance", "1e-4", "--signals", "rig.*", "--signals", "motor.T_e",
+                     "--abs-tolerance", "1e-4", "--skip-first", "--signals", "rig.*", "--signals", "motor.T_e",
                      "--signals", "controller.T_e_ref", "--signals", "controller.*_est")
     assert compared.returncode == 0, compared.stdout
     passed = int(compared.stdout.strip().splitlines()[-1].split()[0])

@@ -56,7 +56,8 @@ def test_the_patch_is_the_run_of_the_lowest_mu0_and_its_figures_are_measured_ove
     time = np.round(np.arange(0.0, 3.0001, 0.01), 10)
     mu0 = np.where((time > 1.0) & (time <= 2.0), 0.08, 0.55)  # a recorded input: the row after the step
     frame = _table(time, 13.0, mu0, **{"rig.creep_force": np.full(len(time), 100.0),
-                                      "rig.creepage": np.where(mu0 < 0.1, -0.02, -0.001)})
+                                      "rig.creepage": np.where(mu0 < 0.1, -0.02, -0.001),
+                                      "rig.v_roller": 5.0 + time, "controller.omega_ref": np.full(len(time), 600.0)})
     assert traction.low_adhesion_patch(frame) == (1.0, 2.0)
     peak_creepage, optimum = traction.patch_creepages(frame, CONTACT)
     assert peak_creepage == 0.02
@@ -96,6 +97,8 @@ def _run_table(time, v_roller, utilisation):
     frame["rig.creep_force"] = utilisation * peak
     frame["rig.creepage"] = -0.01
     frame["rig.v_roller"] = v_roller
+    frame["rig.v_wheel"] = v_roller * 1.01
+    frame["motor.T_e"] = 50.0
     frame["controller.omega_ref"] = 600.0  # 20 m/s at the wheel surface
     return frame
 
@@ -129,3 +132,65 @@ def test_the_line_speed_study_writes_its_report_with_both_runs(tmp_path):
         assert f"| {label} |" in report
     assert "PASS: adhesion utilisation in the patch" in report
     assert (results / "line-speed" / "line-speed-overview.png").stat().st_size > 10_000
+
+
+def test_a_run_that_brakes_has_no_traction_figures_and_says_why():
+    time = np.round(np.arange(0.0, 12.0001, 0.01), 10)
+    braking = _run_table(time, np.maximum(5.0 - 0.5 * time, 2.0), 0.95)
+    braking["controller.omega_ref"] = 60.0  # 2 m/s, below the start's 5 m/s
+    with pytest.raises(traction.TractionError, match="target 2 m/s is not above its start speed 5 m/s"):
+        traction.traction_figures(braking, CONTACT)
+    cell = CRITERIA["patch_adhesion_utilisation"]
+    from cosim.analysis.criteria import NotEvaluated
+    with pytest.raises(NotEvaluated, match="not above its start speed"):
+        cell.measure(braking, None, RIG, {})
+
+
+def test_running_backwards_is_traction_too():
+    time = np.round(np.arange(0.0, 12.0001, 0.01), 10)
+    backwards = _run_table(time, -np.minimum(5.0 + 2.0 * time, 20.0), 0.95)
+    backwards["controller.omega_ref"] = -600.0
+    figures = traction.traction_figures(backwards, CONTACT)
+    assert figures.time_to_target == pytest.approx((19.8 - 5.0) / 2.0, rel=1e-9)
+    assert figures.patch_utilisation == pytest.approx(0.95, rel=1e-9)
+
+
+def test_a_patch_the_train_meets_cruising_is_not_scored():
+    """The target reached at 1 s, the patch from 1 s to 2 s: the drive asked it for nothing but
+    the running resistance; the figures say n/a and the criteria hold vacuously."""
+    from cosim.analysis.criteria import Vacuous
+    time = np.round(np.arange(0.0, 12.0001, 0.01), 10)
+    cruising = _run_table(time, np.minimum(5.0 + 20.0 * time, 20.0), 0.05)
+    figures = traction.traction_figures(cruising, CONTACT)
+    assert math.isnan(figures.patch_utilisation) and math.isnan(figures.patch_peak_creepage)
+    for key in ("patch_adhesion_utilisation", "patch_creepage_over_optimum"):
+        with pytest.raises(Vacuous, match="before the low-adhesion patch"):
+            CRITERIA[key].measure(cruising, None, RIG, {})
+
+
+def _study(tmp_path, runs: dict, report: dict | None = None) -> Path:
+    import yaml
+    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
+    study = {"name": "s", "runs": runs}
+    if report:
+        study["report"] = report
+    path = tmp_path / "scenarios" / "study.yaml"
+    path.write_text(yaml.safe_dump(study, sort_keys=False))
+    return path
+
+
+@pytest.mark.parametrize("runs, report, message", [
+    ({"a": "line-speed.yaml", "b": {"scenario": "line-speed.yaml", "set": {"controller.readhesion_enabled": False}}},
+     None, "runs.a and runs.b would write the same CSV"),
+    ({"a": "line-speed.yaml", "b": {"scenario": "line-speed.yaml", "csv": "../results/b.csv"}},
+     {"kind": "line-speed", "folder": "../results/r", "without": "b", "with": "with controll"},
+     "report.with: must name one of the runs (a, b), got 'with controll'"),
+])
+def test_a_study_whose_runs_would_collide_or_whose_report_names_no_run_is_refused_before_it_runs(
+        tmp_path, runs, report, message):
+    path = _study(tmp_path, runs, report)
+    for command in ("validate", "run"):
+        result = subprocess.run([sys.executable, "-m", "cosim.cli", command, str(path)], capture_output=True,
+                                text=True)
+        assert result.returncode == 2 and message in result.stderr, (command, result.stderr)
+    assert not (tmp_path / "results").exists()  # nothing ran

@@ -146,11 +146,26 @@ def _contact(rig) -> traction.Contact:
     return traction.Contact.of(rig.contact_G, rig.contact_a, rig.contact_b, rig.contact_C11, rig.F_N)
 
 
+def _traction_run(frame, rig) -> None:
+    try:
+        traction.check_traction_run(frame, rig.R_wheel, rig.gear_ratio)
+    except traction.TractionError as why:
+        raise NotEvaluated(str(why)) from None
+
+
+_BEFORE_PATCH = "the train reached its target before the low-adhesion patch: the drive asked it for no traction"
+
+
 def _patch_utilisation(on, off, rig, settings) -> float:
-    return traction.patch_utilisation(on, _contact(rig))
+    _traction_run(on, rig)
+    value = traction.patch_utilisation(on, _contact(rig), rig.R_wheel, rig.gear_ratio)
+    if math.isnan(value):
+        raise Vacuous(_BEFORE_PATCH)
+    return value
 
 
 def _time_to_target(frame, rig) -> float:
+    _traction_run(frame, rig)
     return traction.time_to_speed(frame, traction.target_speed(frame, rig.R_wheel, rig.gear_ratio))[0]
 
 
@@ -160,8 +175,11 @@ def _time_to_target_ratio_to_no_control(on, off, rig, settings) -> float:
 
 
 def _patch_creepage_over_optimum(on, off, rig, settings) -> float:
-    figures = traction.patch_creepages(on, _contact(rig))
-    return figures[0] - figures[1]
+    _traction_run(on, rig)
+    peak, optimum = traction.patch_creepages(on, _contact(rig), rig.R_wheel, rig.gear_ratio)
+    if math.isnan(peak):
+        raise Vacuous(_BEFORE_PATCH)
+    return peak - optimum
 
 
 _T90 = frozenset({"time", "controller.omega_ref", "rig.omega_roller"})

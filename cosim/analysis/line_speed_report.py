@@ -5,6 +5,7 @@ rail offers, torque against the drive's limit, and the low-adhesion patch close 
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -27,12 +28,17 @@ def write(without: pd.DataFrame, with_control: pd.DataFrame, out_dir: Path, rig)
     out_dir.mkdir(parents=True, exist_ok=True)
     contact = traction.Contact.of(rig.contact_G, rig.contact_a, rig.contact_b, rig.contact_C11, rig.F_N)
     frames = {"without control": without, "with control": with_control}
-    figures = {name: traction.traction_figures(frame, contact, rig.R_wheel, rig.gear_ratio)
-               for name, frame in frames.items()}
     drawn = [overview(frames, contact, rig, out_dir / "line-speed-overview.png"),
              patch_figure(frames, contact, out_dir / "line-speed-patch.png")]
-    text = _markdown(figures, [p.name for p in drawn], traction.target_speed(with_control, rig.R_wheel,
-                                                                             rig.gear_ratio))
+    try:
+        figures = {name: traction.traction_figures(frame, contact, rig.R_wheel, rig.gear_ratio)
+                   for name, frame in frames.items()}
+    except traction.TractionError as why:
+        text = (f"# Line speed: sustained traction with and without re-adhesion control\n\nNo key figures: {why}.\n\n"
+                + "\n".join(f"![{p.name}]({p.name})" for p in drawn) + "\n")
+    else:
+        text = _markdown(figures, [p.name for p in drawn],
+                         traction.target_speed(with_control, rig.R_wheel, rig.gear_ratio))
     return write_atomically(out_dir / "report.md", lambda f: f.write(text))
 
 
@@ -109,6 +115,8 @@ def _save(fig, path: Path) -> Path:
 
 
 def _value(value: float, unit: str) -> str:
+    if math.isnan(value):
+        return "n/a (the train reached its target before the patch)"
     if unit == "%":
         return f"{100 * value:.2f} %"
     if unit == "kJ":
@@ -126,15 +134,17 @@ def _markdown(figures: dict, images: list[str], target: float) -> str:
              "| key figure | without control | with control |", "|---|---|---|"]
     lines += [f"| {label} | {_value(getattr(off, key), unit)} | {_value(getattr(on, key), unit)} |"
               for key, label, unit in traction.TractionFigures.ROWS]
+    in_patch = not math.isnan(on.patch_utilisation)  # (else the train reached its target before the patch)
     checks = [(f"adhesion utilisation in the patch at least {100 * UTILISATION_LIMIT:.0f} %",
-               on.patch_utilisation >= UTILISATION_LIMIT, _value(on.patch_utilisation, "%")),
+               on.patch_utilisation >= UTILISATION_LIMIT if in_patch else None, _value(on.patch_utilisation, "%")),
               ("the target speed reached sooner than without control", on.time_to_target < off.time_to_target,
                f"{on.time_to_target:.2f} s against {off.time_to_target:.2f} s"),
               (f"peak creepage in the patch at most the optimum + {100 * CREEPAGE_MARGIN:.0f} point",
-               on.patch_peak_creepage <= on.patch_optimum_creepage + CREEPAGE_MARGIN,
+               on.patch_peak_creepage <= on.patch_optimum_creepage + CREEPAGE_MARGIN if in_patch else None,
                f"{_value(on.patch_peak_creepage, '%')} against {_value(on.patch_optimum_creepage, '%')}")]
     lines += ["", "## With control", ""]
-    lines += [f"- {'PASS' if ok else 'FAIL'}: {what} ({measured})" for what, ok, measured in checks]
+    lines += [f"- {'N/A' if ok is None else 'PASS' if ok else 'FAIL'}: {what} ({measured})"
+              for what, ok, measured in checks]
     lines += ["", "## Without control: what is lost", "",
               f"- adhesion utilisation in the patch {_value(off.patch_utilisation, '%')} (the wheel runs at "
               f"{_value(off.patch_peak_creepage, '%')} creepage, far past the curve's peak);",

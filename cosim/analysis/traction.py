@@ -3,9 +3,10 @@ the adhesion the rail offers the drive uses, how soon the train reaches its targ
 far the wheel slips for it and at what cost.
 
 - adhesion utilisation: the creep force used over the peak of the creep curve (eq. 2-8 to 2-10)
-  at that moment, at the row's speed V and friction condition (rig.mu0, A, B, k_A, k_S);
+  at that moment, at the row's speed V and friction condition (rig.mu0, A, B, k_A, k_S); in the
+  patch while the drive still accelerates the train (cruising, it asks for its resistance only);
 - time and distance to the target speed: until the roller surface (the train) first reaches
-  ``share`` of the target;
+  ``share`` of the target (either direction: the speeds' magnitudes);
 - peak and mean |creepage| while the drive accelerates the train;
 - slip energy: the integral of the creep force times the slip velocity over both contacts [J]
   (the energy the contacts turn into heat and wear);
@@ -91,22 +92,40 @@ def _between(frame: pd.DataFrame, t0: float, t1: float) -> np.ndarray:
     return (t >= t0 - 1e-12) & (t <= t1 + 1e-12)
 
 
-def _patch(frame: pd.DataFrame) -> pd.DataFrame:
-    """The rows of the low-adhesion patch but its first (which holds the friction of the step before)."""
+class TractionError(ValueError):
+    """The run is not one the sustained-traction figures describe; the message says why."""
+
+
+def _patch(frame: pd.DataFrame, until: float = math.inf) -> pd.DataFrame:
+    """The rows of the low-adhesion patch but its first (which holds the friction of the step
+    before), up to ``until`` [s]."""
     rows = _between(frame, *low_adhesion_patch(frame))
     rows[np.argmax(rows)] = False
+    rows &= frame["time"].to_numpy() <= until
     return frame[rows]
 
 
-def patch_utilisation(frame: pd.DataFrame, contact: Contact) -> float:
-    """Mean adhesion utilisation over the low-adhesion patch."""
-    return float(utilisation(_patch(frame), contact).mean())
+def _while_driven(frame: pd.DataFrame, R_wheel: float, gear_ratio: float) -> float:
+    """The time [s] until which the drive accelerates the train: when it reaches 99 % of its target."""
+    return frame["time"].to_numpy()[0] + time_to_speed(frame, target_speed(frame, R_wheel, gear_ratio))[0]
 
 
-def patch_creepages(frame: pd.DataFrame, contact: Contact) -> tuple[float, float]:
-    """(peak |creepage|, mean optimum creepage) over the low-adhesion patch: what the wheel
-    reached, and where the creep curve peaks there."""
-    part = _patch(frame)
+def patch_utilisation(frame: pd.DataFrame, contact: Contact, R_wheel: float = 0.1, gear_ratio: float = 3.0) -> float:
+    """Mean adhesion utilisation over the low-adhesion patch while the drive still accelerates the
+    train (a cruising train asks the rail for its running resistance only); nan if the train
+    reached its target before the patch."""
+    part = _patch(frame, _while_driven(frame, R_wheel, gear_ratio))
+    return float(utilisation(part, contact).mean()) if len(part) else math.nan
+
+
+def patch_creepages(frame: pd.DataFrame, contact: Contact, R_wheel: float = 0.1,
+                    gear_ratio: float = 3.0) -> tuple[float, float]:
+    """(peak |creepage|, mean optimum creepage) over the low-adhesion patch while the drive
+    accelerates the train: what the wheel reached, and where the creep curve peaks there (nan if
+    the train reached its target before the patch)."""
+    part = _patch(frame, _while_driven(frame, R_wheel, gear_ratio))
+    if not len(part):
+        return math.nan, math.nan
     return float(part["rig.creepage"].abs().max()), float(curve_peak(part, contact)[1].mean())
 
 
@@ -115,11 +134,21 @@ def target_speed(frame: pd.DataFrame, R_wheel: float, gear_ratio: float) -> floa
     return float(frame["controller.omega_ref"].to_numpy()[-1]) * R_wheel / gear_ratio
 
 
+def check_traction_run(frame: pd.DataFrame, R_wheel: float = 0.1, gear_ratio: float = 3.0) -> None:
+    """TractionError unless the run drives its train to a higher speed (in either direction)."""
+    target = abs(target_speed(frame, R_wheel, gear_ratio))
+    start = abs(float(frame["rig.v_roller"].to_numpy()[0]))
+    if not target > start:
+        raise TractionError(f"the sustained-traction figures are of a train driven to a higher speed; this "
+                            f"run's target {target:g} m/s is not above its start speed {start:g} m/s")
+
+
 def time_to_speed(frame: pd.DataFrame, target: float, share: float = 0.99) -> tuple[float, float]:
-    """(time [s], distance [m]) from the start until the roller surface first reaches ``share``
-    of ``target`` [m/s], the crossing interpolated between rows; (inf, inf) if it never does."""
-    t, v = frame["time"].to_numpy(), frame["rig.v_roller"].to_numpy()
-    level = share * target
+    """(time [s], distance [m]) from the start until the roller surface's speed (its magnitude:
+    either direction) first reaches ``share`` of ``target``'s [m/s], the crossing interpolated
+    between rows; (inf, inf) if it never does."""
+    t, v = frame["time"].to_numpy(), np.abs(frame["rig.v_roller"].to_numpy())
+    level = share * abs(target)
     reached = np.flatnonzero(v >= level)
     if not len(reached):
         return math.inf, math.inf
@@ -187,11 +216,13 @@ def traction_figures(frame: pd.DataFrame, contact: Contact, R_wheel: float = 0.1
                      gear_ratio: float = 3.0) -> TractionFigures:
     """Every key figure of a sustained-traction run (the rig's R_wheel and gear ratio give the
     target surface speed from the speed command)."""
+    check_traction_run(frame, R_wheel, gear_ratio)
     target = target_speed(frame, R_wheel, gear_ratio)
     t_reach, distance = time_to_speed(frame, target)
     rows = accelerating(frame, target)
     creepage = np.abs(frame["rig.creepage"].to_numpy())
-    return TractionFigures(patch_utilisation(frame, contact), *patch_creepages(frame, contact),
+    return TractionFigures(patch_utilisation(frame, contact, R_wheel, gear_ratio),
+                           *patch_creepages(frame, contact, R_wheel, gear_ratio),
                            t_reach, distance, float(creepage[rows].max()),
                            float(creepage[rows].mean()), slip_energy(frame), torque_ripple(frame, rows),
                            float(frame["motor.T_e"].to_numpy()[rows].mean()))

@@ -85,7 +85,7 @@ def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool
     inputs = r.inputs(loaded)
     parameters = r.parameters(loaded)
     events = r.events(loaded, start_ns, stop_ns)
-    r.check_drivers(connections, inputs, loaded)
+    r.check_drivers(connections, inputs, loaded, parameters)
     order = r.order(connections)
     output = r.output(loaded, base_ns)
     roles = r.roles(loaded)

@@ -22,6 +22,11 @@ from cosim.scenario.values import parse_override, type_problem
 from cosim.scenario.model import NS, Connection, Event, InputSignal, Output, Overrides, derive_order, to_ns
 
 
+#: an input an FMU reads only when a Boolean parameter of its is true: input -> parameter (the
+#: controller's speed reference, docs/line-speed.md); undriven while it is read, it is an error
+READ_WITH = {"omega_roller": "speed_reference"}
+
+
 class Resolver:
     """Builds a Scenario from a checked document; collects every problem."""
 
@@ -258,8 +263,10 @@ class Resolver:
             result.append(Event(float(spec["time"]), port, spec["action"], float(spec.get("value", 0.0))))
         return result
 
-    def check_drivers(self, connections, inputs, loaded) -> None:
-        """No input may have two sources; an undriven input keeps its start value (warning)."""
+    def check_drivers(self, connections, inputs, loaded, parameters=None) -> None:
+        """No input may have two sources; an undriven input keeps its start value (warning), except
+        an input that a Boolean parameter of its FMU switches (``READ_WITH``): undriven while it is
+        read, an error; while it is not, nothing."""
         drivers: dict[tuple[str, str], str] = {}
         for k, c in enumerate(connections):
             self._drive(drivers, c.target, f"a connection from {'.'.join(c.source)}")
@@ -267,9 +274,19 @@ class Resolver:
             self._drive(drivers, signal.target, signal.where)
         for name, (path, md) in loaded.items():
             for var in variables_of(md).values():
-                if var.causality == "input" and (name, var.name) not in drivers:
-                    self.warnings.append(f"{self.path}: {name}.{var.name} is not connected and has no "
-                                         f"signal; it keeps its start value {var.start}")
+                if var.causality != "input" or (name, var.name) in drivers:
+                    continue
+                switch = READ_WITH.get(var.name)
+                if switch and switch in variables_of(md) and (parameters or {}).get(name, {}).get(switch) is not True:
+                    continue  # not read: nothing to warn of
+                if switch and switch in variables_of(md):
+                    self.problem(f"fmus.{name}.parameters.{switch}",
+                                 f"is true, so {name} reads {var.name}, which is not connected and has no "
+                                 f"signal: it would read {var.start} (a train standing still); connect the "
+                                 f"vehicle's speed to it, e.g. {{from: rig.omega_roller, to: {name}.{var.name}}}")
+                    continue
+                self.warnings.append(f"{self.path}: {name}.{var.name} is not connected and has no "
+                                     f"signal; it keeps its start value {var.start}")
 
     def _drive(self, drivers, target, origin):
         name = ".".join(target)

@@ -74,16 +74,32 @@ def _run_spec(path: Path, label: str, run, overrides):
     return run_path, replace(overrides, set={**overrides.set, **given}, out=csv)
 
 
+def _check_runs(path: Path, document: dict, scenarios: dict) -> None:
+    """Before anything runs: every run writes a CSV of its own, and the report names runs."""
+    writers = {}
+    for label, scenario in scenarios.items():
+        csv = Path(scenario.output.csv).resolve()
+        if csv in writers:
+            raise InputError(f"{path}: runs.{writers[csv]} and runs.{label} would write the same CSV {csv}: "
+                             f"give one of them a csv of its own (runs.{label}.csv)")
+        writers[csv] = label
+    report = document.get("report") or {}
+    for key in ("without", "with", "published"):
+        if (key != "published" or key in report) and report and report.get(key) not in scenarios:
+            raise InputError(f"{path}: report.{key}: must name one of the runs ({', '.join(scenarios)}), "
+                             f"got {report.get(key)!r}")
+
+
 def validate_study(path: Path) -> list[list[str]]:
     from cosim.scenario.load import load_scenario
     from cosim.scenario.model import Overrides
 
     path = Path(path)
     document = _load(path)
-    warnings = []
-    for label, run in document["runs"].items():
-        warnings.append(load_scenario(*_run_spec(path, label, run, Overrides())).warnings)
-    return warnings
+    scenarios = {label: load_scenario(*_run_spec(path, label, run, Overrides()))
+                 for label, run in document["runs"].items()}
+    _check_runs(path, document, scenarios)
+    return [scenario.warnings for scenario in scenarios.values()]
 
 
 def run_study(path: Path, overrides, force: bool, progress: Optional[bool], timeout: Optional[float],
@@ -104,8 +120,10 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
     for label, run in document["runs"].items():  # check everything before running anything
         scenarios[label] = load_scenario(*_run_spec(path, label, run, overrides))
         warn(scenarios[label].warnings)
+    _check_runs(path, document, scenarios)
     frames, ok = {}, True
     for label, scenario in scenarios.items():
+        echo(f"run {label!r}:")
         summary = run_scenario(scenario.path, force=force, progress=progress, timeout=timeout,
                                scenario=scenario)
         print_run_summary(summary, echo, profile=profile)
@@ -130,11 +148,6 @@ def _write_report(path: Path, report: dict, frames: dict, scenarios: dict, echo)
     if report:
         from cosim.analysis import line_speed_report, paper_report
 
-        missing = [k for k in ("without", "with", "published")
-                   if (k != "published" or k in report) and report.get(k) not in frames]
-        if missing:
-            raise InputError(f"{path}: report.{missing[0]}: must name one of the runs "
-                             f"({', '.join(frames)})")
         from cosim.analysis.roles import role_view
 
         in_roles = {label: role_view(frame, scenarios[label].roles) for label, frame in frames.items()}

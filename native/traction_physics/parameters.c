@@ -95,6 +95,10 @@ int tp_field_weakening_check(const FieldWeakeningParams* p, tp_error* err)
     for (int k = 0; k < 2; ++k)
         if (!(0.0 < values[k] && values[k] <= 1.0))
             return fail(err, "FieldWeakeningParams", names[k], values[k], "in (0, 1]");
+    if (!(p->voltage_margin > p->flux_voltage_share))
+        return fail(err, "FieldWeakeningParams", "voltage_margin", p->voltage_margin,
+                    "above flux_voltage_share (the flux alone takes that share of U_max above base speed: "
+                    "no voltage would be left for torque)");
     return 0;
 }
 
@@ -116,7 +120,9 @@ double tp_load_resistance(const LoadParams* p, double v)
 {
     if (v == 0.0) return 0.0;
     const double speed = fabs(v);
-    const double magnitude = p->resistance_A + speed * (p->resistance_B + speed * p->resistance_C);
+    /* the constant A reached linearly over the first TP_REST_SPEED (LoadParams.resistance) */
+    const double rolling = speed >= TP_REST_SPEED ? p->resistance_A : p->resistance_A * (speed / TP_REST_SPEED);
+    const double magnitude = rolling + speed * (p->resistance_B + speed * p->resistance_C);
     return v > 0.0 ? magnitude : -magnitude;
 }
 

@@ -7,6 +7,9 @@
 #include "errors.h"
 
 /* Induction machine, T-equivalent circuit referred to the stator (paper 3.2). */
+/* [m/s] below this speed the Davis constant A grows linearly from 0 (parameters.REST_SPEED) */
+#define TP_REST_SPEED 0.01
+
 typedef struct {
     double L_m, L_s, L_r; /* [H] */
     double R_s, R_r;      /* [ohm] */

@@ -144,6 +144,10 @@ class RigParams:
         return self.J_roller / self.R_roller**2
 
 
+#: [m/s] below this speed the Davis constant A grows linearly from 0 (``LoadParams.resistance``)
+REST_SPEED = 0.01
+
+
 @dataclass(frozen=True)
 class LoadParams:
     """The roller rig as a train: what the roller's load motor emulates (docs/physics.md).
@@ -169,12 +173,14 @@ class LoadParams:
 
     def resistance(self, v: float) -> float:
         """Davis running resistance at the roller surface speed v [m/s]: A + B |v| + C v^2
-        against the motion [N] (0 at rest: a vehicle at rest has no rolling resistance to
-        overcome until it moves)."""
+        against the motion [N]; 0 at rest, its constant A reached linearly over the first
+        ``REST_SPEED`` (a vehicle at rest has no rolling resistance to overcome until it moves,
+        and a sign that flipped with the speed's last bits at rest would chatter)."""
         if v == 0.0:
             return 0.0
         speed = abs(v)
-        magnitude = self.resistance_A + speed * (self.resistance_B + speed * self.resistance_C)
+        rolling = self.resistance_A if speed >= REST_SPEED else self.resistance_A * (speed / REST_SPEED)
+        magnitude = rolling + speed * (self.resistance_B + speed * self.resistance_C)
         return magnitude if v > 0.0 else -magnitude
 
 
@@ -271,6 +277,9 @@ class FieldWeakeningParams:
         _check_finite(self)
         for name in ("flux_voltage_share", "voltage_margin"):
             _check(self, name, 0.0 < getattr(self, name) <= 1.0, "in (0, 1]")
+        _check(self, "voltage_margin", self.voltage_margin > self.flux_voltage_share,
+               "above flux_voltage_share (the flux alone takes that share of U_max above base speed: "
+               "no voltage would be left for torque)")
 
 
 def speed_pi_gains(bandwidth: float, inertia: float) -> tuple[float, float]:
