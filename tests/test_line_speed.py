@@ -38,13 +38,30 @@ def _run(folder: Path, fmus: dict, control: bool) -> pd.DataFrame:
 
 
 @pytest.fixture(scope="module", params=["native", pytest.param("python", marks=pytest.mark.slow)])
-def line_speed_runs(request, tmp_path_factory, built_fmus):
+def line_speed_tables(request, tmp_path_factory, built_fmus):
     fmus = dict(built_fmus)
     if request.param == "native":
         fmus.update(request.getfixturevalue("native_fmus"))
     folder = tmp_path_factory.mktemp(f"line-speed-{request.param}")
+    return folder, {control: _run(folder, fmus, control) for control in (False, True)}
+
+
+@pytest.fixture(scope="module")
+def line_speed_runs(line_speed_tables):
     contact = traction.Contact.of()
-    return {control: traction.traction_figures(_run(folder, fmus, control), contact) for control in (False, True)}
+    return {control: traction.traction_figures(frame, contact) for control, frame in line_speed_tables[1].items()}
+
+
+def test_the_report_shows_every_key_figure_and_its_verdicts_with_figures(line_speed_tables):
+    from cosim.sweep.rig_parameters import RigParameters
+    folder, tables = line_speed_tables
+    rig = RigParameters(0.1, 3.0, 0.2, 5000.0, 0.895, 8.08e10, 1.3e-3, 1.2e-3, 4.37)  # the scenario's rig
+    report = line_speed_report.write(tables[False], tables[True], folder / "report", rig).read_text()
+    for _, label, _ in traction.TractionFigures.ROWS:
+        assert f"| {label} |" in report
+    assert report.count("- PASS:") == 3  # the three requirements with control
+    for name in ("line-speed-overview.png", "line-speed-patch.png"):
+        assert f"![{name}]({name})" in report and (folder / "report" / name).stat().st_size > 20_000
 
 
 def test_with_control_the_drive_uses_at_least_90_percent_of_the_patchs_adhesion(line_speed_runs):

@@ -88,6 +88,7 @@ def _assert_bit_for_bit(python: pd.DataFrame, native: pd.DataFrame) -> None:
     assert not differing, f"not bit for bit: {differing} (worst {_worst(python, native)})"
 
 
+@pytest.mark.slow  # (the patch's test below and tests/test_native_speed_reference.py run through this dry start too)
 @pytest.mark.parametrize("build", ["native-plant", "native"])
 def test_line_speed_on_dry_rail_is_bit_for_bit_on_the_native_plant(line_speed, build):
     """1.5 s: the train accelerating at full tractive effort, in field weakening from the start

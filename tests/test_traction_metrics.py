@@ -117,6 +117,7 @@ def test_the_line_speed_criteria_measure_utilisation_time_ratio_and_creepage_ove
     assert over == pytest.approx(0.01 - traction.patch_creepages(on, CONTACT)[1], rel=1e-12)
 
 
+@pytest.mark.slow  # (tests/test_line_speed.py writes the report from its runs on every test run)
 def test_the_line_speed_study_writes_its_report_with_both_runs(tmp_path):
     """scenarios/line-speed-study.yaml in a scratch copy of the project, cut to 2.5 s (the patch's
     first half): both runs, the figures and a report with every key figure."""
