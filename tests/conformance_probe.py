@@ -6,8 +6,9 @@ usage: python conformance_probe.py FMU [CASE ...]
 
 A case answered by fmi2Fatal ends the process: FMI 2.0 (section 2.1.3) lets a host call nothing
 more on any instance after it, so its outputs are not read again ("outputs_unchanged": null), the
-results so far are printed, and the process ends with os._exit (no library destructor runs). The
-caller runs the remaining cases in a new process (tests/test_conformance.py).
+results so far are printed, and the process ends with os._exit (no library destructor runs; so it
+ends after the last case too: pythonfmu 0.7's teardown frees its state twice). The caller runs the
+remaining cases in a new process (tests/test_conformance.py).
 """
 from __future__ import annotations
 
@@ -200,9 +201,12 @@ def main():
     for name in sys.argv[2:] or list(found):
         results[name] = run_case(path, unzip, md, *found[name])
         if results[name]["status"] == FATAL:
-            print(json.dumps(results), flush=True)
-            os._exit(0)
-    print(json.dumps(results))
+            break
+    # the verdicts printed, the process ends without the interpreter's teardown: after fmi2Fatal a
+    # host may call nothing more, and otherwise the teardown is where pythonfmu 0.7 frees its global
+    # state twice (docs/fmus.md), which corrupted the heap once in some hundred runs under load
+    print(json.dumps(results), flush=True)
+    os._exit(0)
 
 
 if __name__ == "__main__":
