@@ -44,3 +44,45 @@ def compile_physics(folder: Path, modules: tuple[str, ...], wrapper: str, name: 
     subprocess.run(["gcc", *flags, "-Werror", f"-I{source}", str(folder / f"{name}_wrapper.c"), *files,
                     "-o", str(library), "-lm"], check=True)
     return ctypes.CDLL(str(library))
+
+
+#: the sanitizers the native code's tests run once under, and the environment of their runs (no Python)
+SANITIZERS = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined")
+SANITIZER_ENV = {"PATH": "/nonexistent", "LANG": "C", "ASAN_OPTIONS": "detect_leaks=1",
+                 "UBSAN_OPTIONS": "print_stacktrace=1"}
+
+
+def sanitized_fmu_host(folder: Path, name: str):
+    """The native FMU ``name`` and tests/c_host/init_params_host.c (parameters at initialisation,
+    Real inputs before every step), both built under SANITIZERS in ``folder``: the host's command
+    up to its STEPS argument (host, library, resource URI, GUID) and the FMU's variables by name."""
+    import fmpy
+    from fmpy import read_model_description
+
+    from cosim.build.native_build import build_native
+
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    source = Path(__file__).parent / "c_host" / "init_params_host.c"
+    host = folder / "host"
+    subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", *SANITIZERS, "-o", str(host), str(source),
+                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-ldl"], check=True)
+    fmu, _ = build_native(name, folder / "sanitized", extra_flags=SANITIZERS)
+    md = read_model_description(fmu)
+    shutil.unpack_archive(fmu, folder / "fmu", "zip")
+    command = [str(host), str(folder / "fmu" / "binaries" / "linux64" / f"{name}.so"),
+               (folder / "fmu" / "resources").as_uri(), md.guid]
+    return command, {v.name: v for v in md.modelVariables}
+
+
+def host_argument(variable, value, slope=None) -> str:
+    """One of init_params_host's settings: a parameter (p Real, b Boolean, i Integer) or a Real input
+    (r), its value, and for an input the slope of its ramp (VALUE + SLOPE t)."""
+    kind = {"Boolean": "b", "Integer": "i"}.get(variable.type, "r" if variable.causality == "input" else "p")
+    text = f"{kind}:{variable.valueReference}={int(value) if kind in 'bi' else repr(float(value))}"
+    return text if slope is None else f"{text}:{slope!r}"
+
+
+def assert_sanitizer_clean(result) -> None:
+    assert result.returncode == 0, result.stderr
+    assert "Sanitizer" not in result.stderr and "runtime error" not in result.stderr, result.stderr

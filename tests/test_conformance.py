@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+from native_lib import SANITIZERS
+
 PROBE = Path(__file__).resolve().parent / "conformance_probe.py"
 DEFERRED = {"set Real NaN on an input", "set Real infinity on an input"}  # answered by the next doStep
 PYTHONFMU_OK = {"get Real, unknown reference", "set Real, unknown reference", "get Integer, unknown reference",
@@ -156,7 +158,7 @@ def test_a_plain_c_host_gets_fmi2error_and_a_message_for_every_misuse_of_the_nat
 
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")
-    flags = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined") \
+    flags = SANITIZERS \
         if sanitized else ()
     host = _misuse_host(tmp_path, flags)
     env = {"PATH": "/nonexistent", "LANG": "C", "ASAN_OPTIONS": "detect_leaks=1"}  # nothing of Python

@@ -23,6 +23,7 @@ from cosim.build.native_build import NATIVE_FMU_NAMES, build_native, built_nativ
 from cosim.master.run import run_scenario
 from cosim.scenario.load import load_scenario
 from fmu_util import LoadedFmu
+from native_lib import SANITIZERS
 from scenario_util import PROJECT, plant_step_document, write_scenario
 
 H = 1e-4
@@ -167,7 +168,7 @@ def test_a_c_program_runs_the_native_fmu_with_no_python_anywhere(native_fmus, na
 def test_native_fmus_pass_their_c_host_runs_under_address_and_undefined_behaviour_sanitizers(tmp_path):
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")
-    flags = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined")
+    flags = SANITIZERS
     host = _compile_host(tmp_path, flags)
     env = {**BARE_ENV, "ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "print_stacktrace=1"}
     for name in NATIVE_FMU_NAMES:

@@ -14,24 +14,20 @@ import copy
 import ctypes
 import math
 import random
-import shutil
 import struct
 import subprocess
-import zipfile
 from pathlib import Path
 
-import fmpy
 import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from fmpy import read_model_description
 
-from cosim.build.native_build import build_native
 from cosim.master.run import run_scenario
 from cosim.scenario.model import Overrides
 from fmu_util import LoadedFmu
-from native_lib import PARAMETERS_OF, compile_physics
+from native_lib import (PARAMETERS_OF, SANITIZER_ENV, assert_sanitizer_clean, compile_physics, host_argument,
+                        sanitized_fmu_host)
 from scenario_util import PROJECT, write_scenario
 from traction_physics.foc import FieldOrientedControl
 from traction_physics.mechanics import RigIntegrator, SolverError
@@ -381,8 +377,6 @@ def test_a_rig_step_with_the_train_load_is_the_pythons(lib):
 
 # ---- under the sanitizers ---------------------------------------------------------------
 
-#: parameters in initialisation mode only, Real inputs before every step (its usage: the file)
-HOST = (Path(__file__).parent / "c_host" / "init_params_host.c").read_text()
 
 
 #: each plant FMU as the line-speed scenario has it, driven at line speed: (parameters, inputs, output)
@@ -397,37 +391,17 @@ SANITIZED = {
 
 @pytest.mark.parametrize("name", list(SANITIZED))
 def test_the_load_and_field_weakening_run_clean_under_address_and_undefined_behaviour_sanitizers(tmp_path, name):
-    if shutil.which("gcc") is None:
-        pytest.skip("needs gcc")
-    flags = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined")
-    (tmp_path / "host.c").write_text(HOST)
-    host = tmp_path / "host"
-    subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", *flags, "-o", str(host), str(tmp_path / "host.c"),
-                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-ldl"], check=True)
-    fmu, _ = build_native(name, tmp_path / "sanitized", extra_flags=flags)
-    md = read_model_description(fmu)
-    with zipfile.ZipFile(fmu) as archive:
-        archive.extractall(tmp_path / "fmu")
-    variables = {v.name: v for v in md.modelVariables}
+    host, variables = sanitized_fmu_host(tmp_path, name)
     parameters, inputs, output = SANITIZED[name]
-
-    def argument(variable, value):
-        kind = {"Boolean": "b", "Integer": "i"}.get(variable.type, "r" if variable.causality == "input" else "p")
-        return f"{kind}:{variable.valueReference}={int(value) if kind in 'bi' else repr(float(value))}"
-
-    args = [str(host), str(tmp_path / "fmu" / "binaries" / "linux64" / f"{name}.so"),
-            (tmp_path / "fmu" / "resources").as_uri(), md.guid, "200", "0.0001",
-            str(variables[output].valueReference),
-            *(argument(variables[n], v) for n, v in {**parameters, **inputs}.items())]
-    env = {"PATH": "/nonexistent", "LANG": "C", "ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "print_stacktrace=1"}
-    result = subprocess.run(args, capture_output=True, text=True, env=env)
-    assert result.returncode == 0, result.stderr
-    assert "Sanitizer" not in result.stderr and "runtime error" not in result.stderr, result.stderr
+    args = [*host, "200", "0.0001", str(variables[output].valueReference),
+            *(host_argument(variables[n], v) for n, v in {**parameters, **inputs}.items())]
+    result = subprocess.run(args, capture_output=True, text=True, env=SANITIZER_ENV)
+    assert_sanitizer_clean(result)
     values = [float(line) for line in result.stdout.split()]
     assert len(values) == 200 and all(math.isfinite(v) and v > 0 for v in values)
     # a bad parameter: the failed initialisation and the refused step, clean too
     bad = {"TractionMotor": {"voltage_margin": 1.5}, "RollerRig": {"vehicle_mass": -1.0}}[name]
-    result = subprocess.run([*args, *(argument(variables[n], v) for n, v in bad.items())], capture_output=True,
-                            text=True, env=env)
+    result = subprocess.run([*args, *(host_argument(variables[n], v) for n, v in bad.items())], capture_output=True,
+                            text=True, env=SANITIZER_ENV)
     assert result.returncode == 1 and "must be" in result.stderr, result.stderr
     assert "Sanitizer" not in result.stderr and "runtime error" not in result.stderr, result.stderr

@@ -30,6 +30,7 @@ import pytest
 import yaml
 
 from controller_replay_util import replay_outputs
+from native_lib import SANITIZER_ENV, assert_sanitizer_clean, host_argument, sanitized_fmu_host
 from scenario_util import PROJECT
 from test_native_robust_controller import (CONTACT, ESTIMATES, LIMIT, MACHINE, OUTPUTS, RIG, SPEED, D, _array,
                                            _fields, _python_observer_outputs, _python_outputs, _recorded, _setup,
@@ -253,53 +254,27 @@ def test_the_robust_controller_with_a_speed_reference_is_pythons_bit_for_bit(lib
         assert sum(not f[6] for f in fed) == len(fed) // 2
 
 
-# ---- under the sanitizers ---------------------------------------------------------------
-
-#: parameters in initialisation mode only, Real inputs before every step (its usage: the file)
-HOST = (Path(__file__).parent / "c_host" / "init_params_host.c").read_text()
-
+# ---- under the sanitizers (native_lib.sanitized_fmu_host) --------------------------------
 
 def test_the_speed_reference_runs_clean_under_address_and_undefined_behaviour_sanitizers(tmp_path):
     """The controller FMU built with -fsanitize=address,undefined, the line-speed scenario's
     parameters (the speed reference, the noisy sensors), moving inputs: every sample fresh, the
     roller speed corrected each time; no sanitizer report, the commands finite."""
-    import fmpy
-    from fmpy import read_model_description
-
-    from cosim.build.native_build import build_native
-
-    if shutil.which("gcc") is None:
-        pytest.skip("needs gcc")
-    flags = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined")
-    (tmp_path / "host.c").write_text(HOST)
-    host = tmp_path / "host"
-    subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", *flags, "-o", str(host), str(tmp_path / "host.c"),
-                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-ldl"], check=True)
-    fmu, _ = build_native("ReadhesionController", tmp_path / "sanitized", extra_flags=flags)
-    md = read_model_description(fmu)
-    shutil.unpack_archive(fmu, tmp_path / "fmu", "zip")
-    variables = {v.name: v for v in md.modelVariables}
+    host, variables = sanitized_fmu_host(tmp_path, "ReadhesionController")
     parameters = yaml.safe_load(SCENARIO.read_text())["fmus"]["controller"]["parameters"]
     assert parameters["speed_reference"] is True
     # about the scenario at 2 s: 450 rad/s, the roller 1 % behind the wheel, accelerating, 50 A, 400 V
     inputs = {"omega_ref": (600.0, 0.0), "omega_motor": (450.0, 30.0), "omega_roller": (330.0, 22.0),
               "i_a": (50.0, 100.0), "i_b": (-25.0, -300.0), "i_c": (-25.0, 200.0),
               "u_a": (400.0, 1000.0), "u_b": (-200.0, -2000.0), "u_c": (-200.0, 1000.0)}
-
-    def parameter(name, value):
-        kind = {"Boolean": "b", "Integer": "i"}.get(variables[name].type, "p")
-        return f"{kind}:{variables[name].valueReference}={int(value) if kind in 'bi' else repr(float(value))}"
-
-    args = [str(host), str(tmp_path / "fmu" / "binaries" / "linux64" / "ReadhesionController.so"),
-            (tmp_path / "fmu" / "resources").as_uri(), md.guid, "300", "0.0001",
-            str(variables["T_e_ref"].valueReference), *(parameter(n, v) for n, v in parameters.items()),
-            *(f"r:{variables[n].valueReference}={v!r}:{slope!r}" for n, (v, slope) in inputs.items())]
-    env = {"PATH": "/nonexistent", "LANG": "C", "ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "print_stacktrace=1"}
-    result = subprocess.run(args, capture_output=True, text=True, env=env)
-    assert result.returncode == 0, result.stderr
-    assert "Sanitizer" not in result.stderr and "runtime error" not in result.stderr, result.stderr
+    args = [*host, "300", "0.0001", str(variables["T_e_ref"].valueReference),
+            *(host_argument(variables[n], v) for n, v in parameters.items()),
+            *(host_argument(variables[n], v, slope) for n, (v, slope) in inputs.items())]
+    result = subprocess.run(args, capture_output=True, text=True, env=SANITIZER_ENV)
+    assert_sanitizer_clean(result)
     values = [float(line) for line in result.stdout.split()]
     assert len(values) == 300 and all(np.isfinite(values)) and len(set(values)) > 100
-    without = subprocess.run([*args, parameter("speed_reference", False)], capture_output=True, text=True, env=env)
+    without = subprocess.run([*args, host_argument(variables["speed_reference"], False)], capture_output=True,
+                             text=True, env=SANITIZER_ENV)
     assert without.returncode == 0 and "Sanitizer" not in without.stderr, without.stderr
     assert [float(line) for line in without.stdout.split()] != values  # the reference was read

@@ -273,17 +273,17 @@ class Resolver:
         for signal in inputs:
             self._drive(drivers, signal.target, signal.where)
         for name, (path, md) in loaded.items():
-            for var in variables_of(md).values():
+            variables = variables_of(md)
+            for var in variables.values():
                 if var.causality != "input" or (name, var.name) in drivers:
                     continue
                 switch = READ_WITH.get(var.name)
-                if switch and switch in variables_of(md) and (parameters or {}).get(name, {}).get(switch) is not True:
-                    continue  # not read: nothing to warn of
-                if switch and switch in variables_of(md):
-                    self.problem(f"fmus.{name}.parameters.{switch}",
-                                 f"is true, so {name} reads {var.name}, which is not connected and has no "
-                                 f"signal: it would read {var.start} (a train standing still); connect the "
-                                 f"vehicle's speed to it, e.g. {{from: rig.omega_roller, to: {name}.{var.name}}}")
+                if switch in variables:  # read only while the switch is true: else nothing to warn of
+                    if (parameters or {}).get(name, {}).get(switch) is True:
+                        self.problem(f"fmus.{name}.parameters.{switch}",
+                                     f"is true, so {name} reads {var.name}, which is not connected and has no "
+                                     f"signal: it would read {var.start} (a train standing still); connect the "
+                                     f"vehicle's speed to it, e.g. {{from: rig.omega_roller, to: {name}.{var.name}}}")
                     continue
                 self.warnings.append(f"{self.path}: {name}.{var.name} is not connected and has no "
                                      f"signal; it keeps its start value {var.start}")

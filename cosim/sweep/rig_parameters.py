@@ -3,6 +3,7 @@ curve of a patch): from a case's scenario document, else from its rig FMU's star
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 #: the rig's instance: the criteria read its columns (rig.*) and these of its parameters
 RIG_PARAMETERS = ("R_wheel", "gear_ratio", "R_roller", "F_N", "J_roller", "contact_G", "contact_a", "contact_b",
@@ -22,10 +23,10 @@ class RigParameters:
     contact_C11: float
 
 
-def rig_parameters(document: dict, rig: str) -> RigParameters | str:
+def rig_parameters(document: dict, rig: str, folder: Path | None = None) -> RigParameters | str:
     """The rig's parameters the bound needs, from the case's scenario: the rig instance's
-    parameters there (``rig``: the rig's instance), else its FMU's start values; or why they
-    cannot be had."""
+    parameters there (``rig``: the rig's instance), else its FMU's start values (its path, if
+    relative, from ``folder``: the scenario file's); or why they cannot be had."""
     spec = document.get("fmus", {}).get(rig)
     if not isinstance(spec, dict):
         return f"the scenario has no instance {rig!r}"
@@ -36,7 +37,8 @@ def rig_parameters(document: dict, rig: str) -> RigParameters | str:
         try:
             from fmpy import read_model_description
 
-            starts = {v.name: v.start for v in read_model_description(spec["path"]).modelVariables}
+            fmu = Path(spec["path"]) if folder is None else Path(folder) / spec["path"]  # (an absolute path stays)
+            starts = {v.name: v.start for v in read_model_description(str(fmu)).modelVariables}
         except Exception as exc:  # a missing or broken FMU: the criteria that need the rig are not evaluated
             return f"cannot read the rig's parameters {', '.join(missing)} from its FMU: {exc}"
         values.update({name: starts[name] for name in missing if starts.get(name) is not None})

@@ -145,27 +145,20 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
 
 def _write_report(path: Path, report: dict, frames: dict, scenarios: dict, echo) -> None:
     """The study's report (``report.kind``) from its runs' tables, in role names."""
-    if report:
-        from cosim.analysis import line_speed_report, paper_report
+    from cosim.analysis import line_speed_report, paper_report
+    from cosim.analysis.roles import role_view
 
-        from cosim.analysis.roles import role_view
+    in_roles = {label: role_view(frame, scenarios[label].roles) for label, frame in frames.items()}
+    folder = (path.parent / report["folder"]).resolve()
+    if report["kind"] == "line-speed":
+        from cosim.sweep.rig_parameters import rig_parameters
 
-        in_roles = {label: role_view(frame, scenarios[label].roles) for label, frame in frames.items()}
-        folder = (path.parent / report["folder"]).resolve()
-        if report["kind"] == "line-speed":
-            from cosim.sweep.rig_parameters import rig_parameters
-
-            scenario = scenarios[report["with"]]
-            rig_name = scenario.roles.get("rig", "rig")
-            document = json.loads(json.dumps(scenario.document))  # the rig's FMU path from the scenario's folder
-            spec = document.get("fmus", {}).get(rig_name)
-            if isinstance(spec, dict) and "path" in spec:
-                spec["path"] = str(Path(scenario.path).parent / spec["path"])
-            rig = rig_parameters(document, rig_name)
-            if isinstance(rig, str):
-                raise InputError(f"{path}: report: {rig}")
-            written = line_speed_report.write(in_roles[report["without"]], in_roles[report["with"]], folder, rig)
-        else:
-            written = paper_report.write(in_roles[report["without"]], in_roles[report["with"]], folder,
-                                         in_roles.get(report.get("published")))
-        echo(f"  report {written}")
+        scenario = scenarios[report["with"]]
+        rig = rig_parameters(scenario.document, scenario.roles.get("rig", "rig"), Path(scenario.path).parent)
+        if isinstance(rig, str):
+            raise InputError(f"{path}: report: {rig}")
+        written = line_speed_report.write(in_roles[report["without"]], in_roles[report["with"]], folder, rig)
+    else:
+        written = paper_report.write(in_roles[report["without"]], in_roles[report["with"]], folder,
+                                     in_roles.get(report.get("published")))
+    echo(f"  report {written}")
