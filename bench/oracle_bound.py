@@ -3,16 +3,18 @@ how many samples its torque cut takes to reach the contact: the bound behind cri
 
 The motor and rig FMU classes run in-process (Gauss-Seidel, motor then rig, 1e-4 s, the
 paper scenario's settings) from rest at 2 pi rad/s on a rail already at the low friction.
-An oracle stands in for the controller: it commands ``torque`` (default: what a pi rad/s
-step asks of the drive, 852 N.m) until it *knows* the true creepage has passed 0.2 %, then 0 N.m for
-two samples, then the torque the rail carries. ``lag`` is how many samples after the
-creepage passes its threshold the cut is commanded: 0 is a controller that sees the slip
-in the very sample it begins and acts at once, which no estimator from the motor's
-measurements can (the slip must first show in the speed); Gauss-Seidel in the order
-controller-motor-rig gives a real controller lag 1 at best, Jacobi and the orders that
-step the controller after the motor add a sample or two.
+The oracle (``traction_physics.oracle``, the OracleController FMU's logic; docs/robustness.md)
+stands in for the controller: it commands ``torque`` (default: what a pi rad/s step asks of
+the drive, 852 N.m) until it *knows* the true contact has saturated (Polach's epsilon 3:
+0.2 % creepage at mu0 0.06), then 0 N.m until the wheel re-adheres, then the torque the rail
+carries. ``lag`` is how many samples after the contact saturates the cut is commanded: 0 is a
+controller that sees the slip in the very sample it begins and acts at once, which no
+estimator from the motor's measurements can (the slip must first show in the speed);
+Gauss-Seidel in the order controller-motor-rig gives a real controller lag 1 at best, Jacobi
+and the orders that step the controller after the motor add a sample or two.
+``tests/test_oracle.py`` checks that the OracleController FMU in a scenario gives these peaks.
 
-    python bench/oracle_bound.py [--mu0 0.06 --B 0.2 --hold 90] [--jacobi] [--torque 452]
+    python bench/oracle_bound.py [--mu0 0.06 --B 0.2] [--jacobi] [--torque 452]
 
 prints the peak creepage for lags 0 to 3 (docs/estimator.md, "Loop delay").
 """
@@ -27,8 +29,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "pythonfmu_src")
 
 from RollerRig import RollerRig  # noqa: E402
 from TractionMotor import TractionMotor  # noqa: E402
+from traction_physics.oracle import Oracle, OracleParams  # noqa: E402
+from traction_physics.parameters import ContactParams, RigParams  # noqa: E402
 
-H = 1e-4
+H_NS = 100_000  # the step [ns]: times on the master's grid, (k H_NS) / 1e9 (cosim.master.algorithm)
+H = H_NS / 1e9
 STEP_TORQUE = 852.0  # N.m: what the speed PI asks for a pi rad/s step (the drive's first samples)
 
 
@@ -41,9 +46,9 @@ def _slave(cls, name, **parameters):
     return slave
 
 
-def peak_creepage(mu0: float, B: float, hold: float, lag: int, jacobi: bool = False, torque: float = STEP_TORQUE,
-                  threshold: float = 0.002, duration: float = 0.01) -> float:
-    """The largest |creepage| within ``duration`` of the oracle with this ``lag``; ``jacobi``:
+def peak_creepage(mu0: float, B: float, lag: int, jacobi: bool = False, torque: float = STEP_TORQUE,
+                  duration: float = 0.01) -> float:
+    """The largest |creepage| from 0 to ``duration`` of the oracle with this ``lag``; ``jacobi``:
     the exchanges of a Jacobi master (the motor takes the command of the step before, the
     rig the motor's torque of the step before)."""
     omega0 = 2 * math.pi
@@ -52,33 +57,28 @@ def peak_creepage(mu0: float, B: float, hold: float, lag: int, jacobi: bool = Fa
     motor.omega_motor = omega0
     motor.exit_initialization_mode()
     rig.exit_initialization_mode()
-    creepages, detected, peak = [], None, 0.0
-    command_before = 0.0
+    oracle = Oracle(RigParams(), ContactParams(), OracleParams(lag=lag))
+    peak, command, command_before = 0.0, 0.0, 0.0
     for k in range(int(round(duration / H))):
-        creepages.append(rig.creepage)
         peak = max(peak, abs(rig.creepage))
-        if detected is None and len(creepages) > lag and abs(creepages[-1 - lag]) > threshold:
-            detected = k
-        if detected is None:
-            command = torque
-        else:
-            command = 0.0 if k < detected + 2 else hold
+        limit = oracle.sample(rig.creepage, rig.mu, command).torque
+        command = max(-limit, min(limit, torque))  # the demand saturated at the limit, as the speed PI does
         motor.T_e_ref = command_before if jacobi else command
         before = (motor.T_e, motor.T_e_mean, motor.T_e_start)  # the motor's outputs before its step
         motor.omega_motor = rig.omega_motor
-        motor.do_step(k * H, H)
+        t = (k * H_NS) / 1e9
+        motor.do_step(t, H)
         after = (motor.T_e, motor.T_e_mean, motor.T_e_start)
         rig.T_e, rig.T_e_mean, rig.T_e_start = before if jacobi else after
-        rig.do_step(k * H, H)
+        rig.do_step(t, H)
         command_before = command
-    return peak
+    return max(peak, abs(rig.creepage))  # (the end too, as a result table's last row)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mu0", type=float, default=0.06)
     parser.add_argument("--B", type=float, default=0.2)
-    parser.add_argument("--hold", type=float, default=90.0, help="torque after the cut [N.m] (below the rail's 100)")
     parser.add_argument("--jacobi", action="store_true", help="exchange as a Jacobi master does")
     parser.add_argument("--torque", type=float, default=STEP_TORQUE,
                         help="command before the cut [N.m] (default: the drive's step; 452 is the wet phase's "
@@ -87,7 +87,7 @@ def main() -> None:
     coupling = "Jacobi" if args.jacobi else "Gauss-Seidel controller-motor-rig"
     for lag in range(4):
         print(f"mu0 {args.mu0:g}, {coupling}: cut commanded {lag} sample(s) after the slip begins -> peak "
-              f"creepage {100 * peak_creepage(args.mu0, args.B, args.hold, lag, args.jacobi, args.torque):.2f} %")
+              f"creepage {100 * peak_creepage(args.mu0, args.B, lag, args.jacobi, args.torque):.2f} %")
 
 
 if __name__ == "__main__":

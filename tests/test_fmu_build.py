@@ -80,7 +80,7 @@ def test_outputs_have_no_direct_feedthrough_and_are_initial_unknowns(plant_fmus,
     # dependency on all knowns, which a container reads as an algebraic loop at initialisation)
     parameters = {v.name for v in md.modelVariables if v.causality == "parameter"}
     initial_inputs = {"TractionMotor": {"omega_motor"}, "RollerRig": {"mu0", "k_A", "k_S", "A", "B"},
-                      "ReadhesionController": {"omega_motor"}}[name]
+                      "ReadhesionController": {"omega_motor"}, "OracleController": set()}[name]
     for unknown in md.initialUnknowns:
         assert {v.name for v in unknown.dependencies} == parameters | initial_inputs, unknown.variable.name
 

@@ -33,8 +33,10 @@ DRIVE = {
     "RollerRig": {"T_e": 300.0, "T_e_mean": 300.0, "T_e_start": 300.0, "mu0": 0.06, "B": 0.2},
     "ReadhesionController": {"omega_ref": 6.283185307179586, "omega_motor": 6.28, "i_a": 13.85, "i_b": -6.9,
                              "i_c": -6.95, "u_a": 50.0, "u_b": -25.0, "u_c": -25.0},
+    "OracleController": {"omega_ref": 6.283185307179586, "omega_motor": 6.28, "creepage": -0.08, "mu": 0.05},
 }
-OUTPUT = {"TractionMotor": "T_e", "RollerRig": "creepage", "ReadhesionController": "T_e_ref"}
+OUTPUT = {"TractionMotor": "T_e", "RollerRig": "creepage", "ReadhesionController": "T_e_ref",
+          "OracleController": "T_e_ref"}
 
 
 def _has_compiler() -> bool:
@@ -95,7 +97,8 @@ def test_native_fmu_declares_the_python_fmus_variables(built_fmus, native_fmus, 
     assert [u.name for u in native.unitDefinitions] == [u.name for u in python.unitDefinitions]
     assert native.version.endswith(f"+native.{built_native_digest(native_fmus[name])}")
     sources = native.buildConfigurations[0].sourceFileSets[0].sourceFiles
-    physics = "traction_physics/mechanics.c" if name == "RollerRig" else "traction_physics/machine.c"
+    physics = {"RollerRig": "traction_physics/mechanics.c", "OracleController": "traction_physics/oracle.c"}.get(
+        name, "traction_physics/machine.c")
     assert f"{name}.c" in sources and "fmu_shell.c" in sources and physics in sources
     with zipfile.ZipFile(native_fmus[name]) as archive:
         names = archive.namelist()

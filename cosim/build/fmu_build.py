@@ -28,7 +28,7 @@ from xml.etree import ElementTree
 
 from cosim.errors import InputError, RunError
 
-FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController")
+FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
 SUPPORT_MODULE = "fmu_support"
 PHYSICS_PACKAGE = "traction_physics"
 HASH_LENGTH = 12

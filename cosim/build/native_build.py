@@ -29,7 +29,7 @@ from xml.etree import ElementTree
 from cosim.errors import InputError, RunError
 from cosim.build.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
 
-NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController")
+NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
 PLANT_FMU_NAMES = ("TractionMotor", "RollerRig")  # --native-plant: these native, the controller Python
 SHARED_SOURCES = ("fmu_shell.c", "fmu_shell.h")
 #: The physics modules each model compiles (native/traction_physics/<module>.c)
@@ -39,6 +39,7 @@ MODEL_PHYSICS = {
     "ReadhesionController": ("errors", "parameters", "polach", "machine", "clarke", "random", "speed_control",
                              "optimum", "estimator", "readhesion", "flux_observer", "rigid_body", "slip_observer",
                              "adhesion_limit", "robust_controller"),
+    "OracleController": ("errors", "parameters", "speed_control", "oracle"),
 }
 #: -ffp-contract=off: no fused multiply-add, so the C arithmetic rounds as Python's does
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off",
