@@ -13,11 +13,13 @@ idle CPU's wake-up), as long as a step. The master writes time, step size and
 inputs into a block of doubles and releases a semaphore; the process writes the
 inputs into its FMU, steps, writes the outputs back into the block and releases
 the reply semaphore. Each side polls its semaphore without blocking for up to
-``SPIN_SECONDS``, then blocks, so a long wait costs no CPU: waking a blocked
-process costs about 20 us here, and the waits are short but for the moments the
-CSV writer takes a core (paper-with-controller under Jacobi, the controller in its
-own process: 4.3 s with 20 ms of polling, 4.9 to 5.0 s with 0.2 ms). The semaphores order the memory
-accesses on both sides. A failed step answers with a status word and its message
+``SPIN_SECONDS``, yielding the core between polls, then blocks, so a long wait costs no CPU.
+Spinning long pays only with a free core for each side: measured on the 2-core machine with
+other work on it (a native case of the robustness envelope, the controller in its own process at
+2e-4 s, the plant at 5e-5 s, 0.3 s of simulated time), two such runs at once took 11-12 s each
+with 20 ms of plain polling, 3.7-4.1 s with 20 ms of polling that yields, 2.6 s blocking at once
+and 2.3-2.5 s with 0.2 ms of polling that yields (one run alone: 3.1-3.4, 1.24, 1.38, 1.36 s).
+The semaphores order the memory accesses on both sides. A failed step answers with a status word and its message
 on the pipe.
 """
 from __future__ import annotations
@@ -32,8 +34,9 @@ from typing import Sequence
 
 from cosim.errors import RunError
 
-SPIN_SECONDS = 0.02  # [s] of non-blocking polls of a semaphore before a blocking wait
-_POLLS = 256  # polls between looks at the clock
+SPIN_SECONDS = 0.0002  # [s] of non-blocking polls of a semaphore before a blocking wait
+_POLLS = 16  # polls between looks at the clock
+_yield = os.sched_yield
 _CONTROL, _STEP = 1.0, 2.0  # request kinds (the block's first double)
 _HEADER = struct.Struct("3d")  # the start of a request: kind, time, step size
 
@@ -57,6 +60,7 @@ def _acquire(semaphore, alive) -> bool:
         for _ in range(_POLLS):
             if take(False):
                 return True
+            _yield()
     while not take(True, _ALIVE_CHECK):
         if not alive():
             return False

@@ -1,13 +1,15 @@
-"""Running a sweep's cases in parallel, each in a process of its own, locally or on Dask workers.
+"""Running a sweep's cases in parallel, in processes apart from the sweep's, locally or on Dask workers.
 
-Every case runs as ``python -m cosim.sweep.case CASE_FOLDER`` (``sweep_case``):
-a fresh interpreter per case, so no case sees another's FMU modules or state
-(pythonfmu's module clash), a crash ends only that case's process, and the local
-pool and Dask run the very same command on the very same files, which is why
-their results are byte-identical. Locally, each of ``workers`` threads starts
-case processes and waits for them; on Dask, each task does the same on its
-worker (``run_case_on_dask``), so the case folders and FMUs must be on a
-filesystem the workers share.
+On Dask every case runs as ``python -m cosim.sweep.case CASE_FOLDER``: a fresh interpreter per
+case, so no case sees another's FMU modules or state (pythonfmu's module clash), and a crash
+ends only that case's process; each task starts it on its worker (``run_case_on_dask``), so the
+case folders and FMUs must be on a filesystem the workers share. Locally, each of ``workers``
+threads hands its cases to one process of its own that it reuses from case to case
+(``cosim.sweep.case_worker``: the interpreter's start and the imports paid once, not per case);
+the process runs each case with the very same function as ``cosim.sweep.case``, retires after a
+case that loaded pythonfmu (so Python FMUs still get a fresh interpreter per case), and is
+started again after a crash, which fails only the case it ran. Local and Dask results are
+byte-identical.
 
 A case whose metadata says completed, for the inputs it has now (the recorded
 input hash), is skipped. On Ctrl-C or SIGTERM no further case starts; the
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import select
 import subprocess
 import sys
 import threading
@@ -78,16 +81,78 @@ def run_case(folder: str, input_hash: str, timeout: Optional[float], stop: Calla
         process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
         # a Ctrl-C at the terminal reaches the case process too, and may end it before stop() is seen
         stopped = _wait(process, stop) or stop()
+    return _outcome(folder, input_hash, process.returncode, stopped, started)
+
+
+def _outcome(folder: Path, input_hash: str, exit_code, stopped: bool, started: float) -> Outcome:
+    """What became of a case run in ``folder``: its recorded outcome, else why there is none."""
     recorded = recorded_outcome(folder, input_hash)
     if recorded is not None:
         return recorded
     last = _last_line(folder / CASE_LOG)
     wall = time.perf_counter() - started
     if stopped:
-        return Outcome("interrupted", f"stopped before it recorded a result (exit code {process.returncode})",
-                       wall)
-    return Outcome("failed", f"the case process ended with exit code {process.returncode}"
+        return Outcome("interrupted", f"stopped before it recorded a result (exit code {exit_code})", wall)
+    return Outcome("failed", f"the case process ended with exit code {exit_code}"
                    + (f": {last}" if last else ""), wall)
+
+
+class CaseProcess:
+    """A case process reused from case to case (``cosim.sweep.case_worker``): one per local worker
+    thread, started when first needed and again after it retired or died."""
+
+    def __init__(self):
+        self._process: Optional[subprocess.Popen] = None
+
+    def run(self, folder: str, input_hash: str, timeout: Optional[float], stop: Callable[[], bool]) -> Outcome:
+        """As ``run_case``, in this reused process."""
+        folder = Path(folder)
+        metadata_path(folder / CASE_CSV).unlink(missing_ok=True)
+        started = time.perf_counter()
+        process = self._started()
+        process.stdin.write(json.dumps({"folder": str(folder), "timeout": timeout}) + "\n")
+        process.stdin.flush()
+        reply, stopped = _reply(process, stop)
+        if reply is None or reply.get("retire"):
+            self.close()
+        code = reply["exit"] if reply is not None else process.returncode
+        return _outcome(folder, input_hash, code, stopped or stop(), started)
+
+    def _started(self) -> subprocess.Popen:
+        if self._process is None or self._process.poll() is not None:
+            self._process = subprocess.Popen([sys.executable, "-m", "cosim.sweep.case_worker"],
+                                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                             stderr=subprocess.DEVNULL, text=True)
+        return self._process
+
+    def close(self) -> None:
+        """End the process: the end of its requests, then waiting for it."""
+        process, self._process = self._process, None
+        if process is None:
+            return
+        try:
+            process.stdin.close()
+            process.wait(timeout=30)
+        except (OSError, subprocess.TimeoutExpired):
+            process.kill()
+            process.wait()
+
+
+def _reply(process: subprocess.Popen, stop: Callable[[], bool]) -> tuple[Optional[dict], bool]:
+    """The reused process's reply to its case (None if it died first), and whether a stop request
+    was passed on to it (once, as SIGTERM, which ends the case's run cleanly)."""
+    stopped = False
+    while True:
+        ready, _, _ = select.select([process.stdout], [], [], POLL_SECONDS)
+        if ready:
+            line = process.stdout.readline()
+            if not line:  # the process ended without replying: a crash, or a signal between cases
+                process.wait()
+                return None, stopped
+            return json.loads(line), stopped
+        if not stopped and stop():
+            process.terminate()
+            stopped = True
 
 
 def _wait(process: subprocess.Popen, stop: Callable[[], bool]) -> bool:
@@ -118,16 +183,26 @@ def run_case_on_dask(folder: str, input_hash: str, timeout: Optional[float], sto
 # ---- where cases run -------------------------------------------------------------
 
 class LocalWorkers:
-    """Cases on this machine: ``workers`` threads, each starting case processes and waiting for them."""
+    """Cases on this machine: ``workers`` threads, each handing its cases to a case process of its
+    own that is reused from case to case (``CaseProcess``)."""
 
     def __init__(self, workers: int):
         self.slots = workers
         self.description = f"{workers} local worker{'s' if workers > 1 else ''}"
         self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="cosim-case")
         self._stop = threading.Event()
+        self._thread = threading.local()
+        self._processes: list[CaseProcess] = []
 
     def submit(self, case: Case, timeout: Optional[float]):
-        return self._pool.submit(run_case, str(case.folder), case.input_hash, timeout, self._stop.is_set)
+        return self._pool.submit(self._run, str(case.folder), case.input_hash, timeout)
+
+    def _run(self, folder: str, input_hash: str, timeout: Optional[float]) -> Outcome:
+        process = getattr(self._thread, "process", None)
+        if process is None:
+            process = self._thread.process = CaseProcess()
+            self._processes.append(process)
+        return process.run(folder, input_hash, timeout, self._stop.is_set)
 
     def request_stop(self) -> None:
         self._stop.set()
@@ -137,6 +212,8 @@ class LocalWorkers:
 
     def __exit__(self, *exc) -> None:
         self._pool.shutdown(wait=True)
+        for process in self._processes:
+            process.close()
 
 
 class DaskWorkers:
