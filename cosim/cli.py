@@ -212,8 +212,16 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
 @click.option("--fmu", "fmus", multiple=True, metavar="INSTANCE=PATH",
               help="Run the cases on this FMU file for INSTANCE instead of the scenario's (not built); "
                    "repeatable.")
+@click.option("--python", "builds", flag_value="python", default=None,
+              help="Run every project FMU as its Python build (the default unless the sweep file's builds says otherwise).")
+@click.option("--native-plant", "builds", flag_value="native-plant",
+              help="Run the motor and the rig as their native (C) builds (docs/native.md).")
+@click.option("--native", "builds", flag_value="native",
+              help="Run every FMU that has a native (C) build as that build: no Python in any FMU.")
+@click.option("--case", "case_name", metavar="NAME", default=None,
+              help="Run and score only the named case NAME (a drawn envelope case such as env-007, say).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, quiet):
+def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, builds, case_name, quiet):
     """Run the scenario of a SWEEP file over a grid or random samples of values, a case per process.
 
     Each case writes its own folder (OUT/cases/<id>/: scenario, CSV, metadata); cases complete
@@ -223,15 +231,17 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, q
     table (docs/robustness.md). Exit code 0 if every case completed (and, with a scorecard,
     every criterion of every case passed), 1 if not, 2 for a bad sweep file.
     """
-    from cosim.sweep.sweep_file import load_sweep
+    from cosim.sweep.sweep_file import load_sweep, only_case
     from cosim.sweep.runner import DaskWorkers, LocalWorkers, plan_sweep, run_pending
 
     from cosim.scenario.model import parse_assignments
 
-    loaded = load_sweep(sweep_file, out, parse_assignments(fmus, "--fmu"))
+    loaded = load_sweep(sweep_file, out, parse_assignments(fmus, "--fmu"), builds)
+    if case_name is not None:
+        loaded = only_case(loaded, case_name)
     _echo_warnings(loaded.scenario.warnings)
     plan = plan_sweep(loaded, rerun)
-    click.echo(f"{loaded.name}: {len(loaded.cases)} cases of {loaded.scenario.path}; "
+    click.echo(f"{loaded.name}: {len(loaded.cases)} cases of {loaded.scenario.path} ({loaded.builds} builds); "
                f"{len(plan.skipped)} complete and unchanged (skipped), "
                f"{len(plan.outcomes) - len(plan.skipped)} invalid, {len(plan.pending)} to run")
     if plan.pending:

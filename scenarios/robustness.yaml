@@ -5,6 +5,7 @@ description: >
   rates, other friction schedules and speeds, each case with and without re-adhesion control,
   and a scorecard of the criteria (a) to (e) for every case.
 scenario: paper-with-controller.yaml
+builds: native   # all-native: the campaign in seconds a case; --python runs it on the Python builds
 grid:
   controller.readhesion_enabled: [false, true]
 cases:
@@ -77,8 +78,9 @@ figure: {x: case_name, y: peak_creepage, group: controller.readhesion_enabled, f
 # ratio as a share (0.06 = 6 %), times in s, t90 ratios as ratios.
 scorecard:
   control: controller.readhesion_enabled
+  oracle: {lag: 1}   # every case also run by the oracle: (a)'s limit is at least 1.1 x its peak there
   criteria:
-    low_adhesion_peak_creepage: {limit: 0.06, mu0_max: 0.15}           # (a)
+    low_adhesion_peak_creepage: {limit: 0.06, mu0_max: 0.15, oracle_margin: 1.1}   # (a)
     t90_ratio_to_no_control: {limit: 1.25}                              # (b)
     t90_ratio_to_bound: {limit: 1.3, adhesion_limited: 0.8}             # (b)
     speed_hold_error: {limit: 0.01}                                     # (c)
@@ -86,7 +88,7 @@ scorecard:
     friction_estimate_below_half: {limit: 0.02}                         # (d)
     ample_adhesion_torque_ratio: {limit: 0.95, mu0_min: 0.5}            # (e)
   cases:
-    nominal: {low_adhesion_peak_creepage: {limit: 0.055}}
+    nominal: {low_adhesion_peak_creepage: {limit: 0.055, oracle_margin: 0}}   # the paper's figure
     noise-1: &noisy {friction_estimate_error: {limit: 0.25}}
     noise-2: *noisy
     noise-3: *noisy

@@ -41,14 +41,15 @@ def test_bad_input_is_one_line_and_exit_code_2(args, fragment, tmp_path):
     assert not (tmp_path / "x.csv").exists()
 
 
-def test_build_writes_three_fmus_then_reports_them_up_to_date(tmp_path):
+def test_build_writes_every_fmu_then_reports_them_up_to_date(tmp_path):
     first = cosim("build", "--out", str(tmp_path))
     assert first.returncode == 0, first.stderr
     assert sorted(p.name for p in tmp_path.glob("*.fmu")) == [
-        "ReadhesionController.fmu", "RollerRig.fmu", "TractionMotor.fmu"]
-    assert first.stdout.count(" built ") == 3
+        "OracleController.fmu", "ReadhesionController.fmu", "RollerRig.fmu",
+        "TractionMotor.fmu"]
+    assert first.stdout.count(" built ") == 4
     second = cosim("build", "--out", str(tmp_path))
-    assert second.stdout.count("up to date") == 3
+    assert second.stdout.count("up to date") == 4
 
 
 def test_build_of_an_unknown_fmu_is_bad_input():

@@ -70,7 +70,13 @@ def test_the_limits_are_the_campaign_files_and_the_values_the_runs_own(campaign)
         assert frame["time"].iloc[-1] == pytest.approx(0.6)
         assert row["low_adhesion_peak_creepage"] == metrics.low_adhesion_peak_creepage(frame)
         assert row["speed_hold_error"] == metrics.speed_hold_error(frame)
-    assert list(pd.read_csv(out / "summary.csv")["case_name"]) == ["nominal"] * 2 + ["noise-1"] * 2
+    summary = pd.read_csv(out / "summary.csv")
+    # each case without and with control, then each case by the lag-1 oracle (scorecard.oracle)
+    assert list(summary["case_name"]) == ["nominal"] * 2 + ["noise-1"] * 2 + ["nominal", "noise-1"]
+    assert list(summary["oracle_lag"].fillna(-1)) == [-1] * 4 + [1, 1]
+    for name, row in card.iterrows():
+        oracle = pd.read_csv(out / "cases" / row["oracle"] / "result.csv")
+        assert row["low_adhesion_peak_creepage_oracle"] == metrics.low_adhesion_peak_creepage(oracle)
 
 
 def test_a_rerun_skips_the_runs_and_scores_them_the_same(campaign):
@@ -78,5 +84,5 @@ def test_a_rerun_skips_the_runs_and_scores_them_the_same(campaign):
     before = (out / "scorecard.csv").read_text()
     rerun = subprocess.run(command, capture_output=True, text=True)
     assert rerun.returncode == first.returncode
-    assert "4 complete and unchanged (skipped)" in rerun.stdout and "0 to run" in rerun.stdout
+    assert "6 complete and unchanged (skipped)" in rerun.stdout and "0 to run" in rerun.stdout
     assert (out / "scorecard.csv").read_text() == before

@@ -50,9 +50,6 @@ KNOWN = {
     "the adhesion memory",
     ("L_m-10", B_BOUND): "1.65 against 1.3: as t90 against no control",
     ("L_m-10", D_HALF): "39 ms against 20 ms: the phantom slip's friction, at the floor",
-    ("jacobi", A): "15.0 % against 6 %: no controller meets 6 % under Jacobi: python bench/oracle_bound.py "
-    "--jacobi --torque 531 peaks at 10.4 % even for a cut in the very sample the slip begins, 15.0 % one "
-    "sample after (docs/estimator.md, 'Loop delay')",
     ("own-process", A): "10.5 % against 6 %: the remote exchange delays the controller's inputs a step: "
     + _LOOP_DELAY.format(extra="a sample"),
     ("controller-500us", D_END): "817 % against 15 %: at a 2 kHz sample the estimate at a slip episode's end "

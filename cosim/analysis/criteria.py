@@ -49,6 +49,7 @@ class Criterion:
     at_least: bool = False  # the value must be >= the limit (else <=)
     needs_rig: bool = False  # reads the rig's parameters
     defaults: dict = field(default_factory=dict)  # settings other than the limit
+    oracle_bounded: bool = False  # with the oracle's run: the limit is at least oracle_margin x its value
 
     def passes(self, value: float, limit: float) -> bool:
         return value >= limit if self.at_least else value <= limit
@@ -189,7 +190,8 @@ _CURVE = frozenset({"time", "rig.creep_force", *traction.CURVE_COLUMNS})
 CRITERIA = {
     "low_adhesion_peak_creepage": Criterion(
         "(a) low-adhesion peak creepage", "(a) creepage\nat low mu0", "%",
-        frozenset({"time", "rig.creepage", "rig.mu0"}), _low_adhesion_peak_creepage, defaults={"mu0_max": 0.15}),
+        frozenset({"time", "rig.creepage", "rig.mu0"}), _low_adhesion_peak_creepage,
+        defaults={"mu0_max": 0.15, "oracle_margin": 1.1}, oracle_bounded=True),
     "t90_ratio_to_no_control": Criterion(
         "(b) t90 / without control", "(b) t90 / t90\nwithout control", "", _T90, _t90_ratio_to_no_control,
         compares=True, needs_rig=True),

@@ -62,3 +62,43 @@ def _kept(name: str, controller: str, variables: set[str]) -> bool:
     if instance != controller:
         return True
     return any(fnmatch.fnmatchcase(v, variable) for v in variables)
+
+
+# ---- the oracle's cases of a sweep -----------------------------------------------------
+
+def oracle_fmu(scenario) -> Path:
+    """The oracle FMU beside the scenario's rig (fmus/ or fmus/native/, as the rig's build is),
+    built there if missing or out of date; so the oracle is Python or native as the plant is."""
+    from cosim.build.fmu_build import build
+    from cosim.build.native_build import build_native
+    from cosim.scenario.model import NATIVE_FOLDER
+
+    folder = scenario.fmus[scenario.roles.get("rig", "rig")].path.parent
+    path, _ = (build_native if folder.name == NATIVE_FOLDER else build)(ORACLE_FMU, folder)
+    return path
+
+
+def oracle_cases(cases: list, control: str, scenario, folder: Path, lag: int) -> list:
+    """An oracle case for every case with control on (``control`` true): the same values and
+    name, its document run by the oracle with ``lag``, after every case of the sweep."""
+    import hashlib
+    import json
+
+    from fmpy import read_model_description
+
+    from cosim.build.fmu_info import file_sha256
+    from cosim.sweep.sweep_file import Case, case_id
+
+    fmu = oracle_fmu(scenario)
+    variables = {v.name for v in read_model_description(str(fmu), validate=False).modelVariables}
+    fmu_hash = file_sha256(fmu)
+    made = []
+    for case in (c for c in cases if c.values.get(control) is True):
+        index = len(cases) + len(made)
+        document = oracle_document(case.document, scenario.roles, fmu, variables, lag)
+        digest = hashlib.sha256(json.dumps({"case": case.input_hash, "oracle": fmu_hash, "lag": lag},
+                                           sort_keys=True).encode()).hexdigest()
+        identifier = case_id(index, {**case.values, "oracle_lag": lag}, case.name)
+        made.append(Case(index, identifier, case.values, folder / "cases" / identifier, document, digest,
+                         case.name, oracle_lag=lag))
+    return made

@@ -30,8 +30,13 @@ def report_scorecard(loaded, plan, echo: Callable[[str], None], command: str) ->
     if loaded.scorecard is None:
         return True
     card = score_sweep(loaded, plan.outcomes)
-    paths = write_scorecard(card, loaded.folder, command)
-    echo(f"\n{markdown_table(card)}\n\n{card.verdict}")
+    paths = write_scorecard(card, loaded.folder, command, loaded.envelope)
+    if loaded.envelope and len(card.rows) > 1:  # drawn cases: what the envelope says, not every row
+        from cosim.sweep.pass_rates import markdown as pass_rates
+
+        echo(f"\n{pass_rates(card)}\n{card.verdict}")
+    else:
+        echo(f"\n{markdown_table(card)}\n\n{card.verdict}")
     for path in paths:
         echo(f"wrote {path}")
     return card.passed

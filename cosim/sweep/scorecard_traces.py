@@ -1,5 +1,5 @@
 """The traces of a scorecard's failing cases: for each case that fails a criterion, its run with
-control against its run without, over the whole run and zoomed where it fails: on the peak
+control against its run without (and the oracle's, with scorecard.oracle), over the whole run and zoomed where it fails: on the peak
 creepage at low adhesion if criterion (a) fails, else where the motor speed with control
 departs most from the speed without (a slower step, a cut torque); creepage, motor torque
 (and the controller's limit), friction (true and estimated) and motor speed (and its
@@ -39,9 +39,23 @@ def file_name(label: str) -> str:
 
 
 def _failed(row) -> str:
+    """Each failed criterion, its value, its limit and (where it has one) the oracle's value."""
     from cosim.analysis.criteria import CRITERIA
-    return ", ".join(f"{CRITERIA[k].short} {CRITERIA[k].text(c.value)}" for k, c in row.cells.items()
-                     if c.passed is False)
+
+    def text(key, cell):
+        criterion = CRITERIA[key]
+        oracle = "" if math.isnan(cell.bound) else f"; oracle {criterion.text(cell.bound)}"
+        return f"{criterion.label} {criterion.text(cell.value)} (limit {criterion.text(cell.limit)}{oracle})"
+    return ", ".join(text(k, c) for k, c in row.cells.items() if c.passed is False)
+
+
+def _limit_line(ax, row, column: str) -> None:
+    """On the creepage panels, criterion (a)'s limit of the case where (a) failed."""
+    cell = row.cells.get("low_adhesion_peak_creepage")
+    if column == "rig.creepage" and cell is not None and cell.passed is False:
+        for sign in (1, -1):
+            ax.axhline(sign * 100 * cell.limit, color="tab:red", lw=0.6, ls="-.",
+                       label="(a) limit" if sign == 1 else None)
 
 
 def _centre(row, on: pd.DataFrame, off: pd.DataFrame | None) -> tuple[float, str]:
@@ -65,6 +79,7 @@ def draw_case(row, path: Path) -> Path | None:
 
     on = _read(row.pair.on.csv) if row.pair.on else None
     off = _read(row.pair.off.csv) if row.pair.off else None
+    oracle = _read(row.pair.oracle.csv) if getattr(row.pair, "oracle", None) else None
     if on is None or "rig.creepage" not in on:
         return None
     centre, what = _centre(row, on, off)
@@ -73,8 +88,9 @@ def draw_case(row, path: Path) -> Path | None:
     for col, window in enumerate(((-math.inf, math.inf), (centre - ZOOM, centre + ZOOM))):
         for ax, (label, column, off_column, extra) in zip(axes[:, col], PANELS):
             scale = 100.0 if column == "rig.creepage" else 1.0
-            for frame, name, style in ((off, "without control", {"color": "0.6"}), (on, "with control", {})):
-                wanted = column if frame is on else off_column
+            for frame, name, style in ((off, "without control", {"color": "0.6"}), (on, "with control", {}),
+                                       (oracle, "oracle", {"color": "tab:green", "ls": ":"})):
+                wanted = off_column if frame is off or frame is oracle else column
                 if frame is None or wanted is None or wanted not in frame:
                     continue
                 sel = frame[(frame["time"] >= window[0]) & (frame["time"] <= window[1])]
@@ -83,6 +99,7 @@ def draw_case(row, path: Path) -> Path | None:
                     for other in extra:
                         if other in frame:
                             ax.plot(sel["time"], sel[other], lw=0.8, ls="--", label=other)
+            _limit_line(ax, row, column)
             ax.set_ylabel(label, fontsize=8)
             ax.tick_params(labelsize=7)
             if col == 0:

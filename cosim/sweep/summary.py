@@ -21,18 +21,22 @@ from cosim.analysis.key_figures import FIGURES, axis_label, drawing_scale, figur
 from cosim.sweep.runner import Outcome
 
 SUMMARY_CSV = "summary.csv"
+ORACLE_LAG = "oracle_lag"  # a column of the oracle's cases (scorecard.oracle): its lag, empty for others
 
 
 def summary_table(sweep: Sweep, outcomes: dict[str, Outcome]) -> pd.DataFrame:
     rows = []
     for case in sweep.cases:
         outcome = outcomes[case.id]
-        rows.append({"case": case.id, CASE_NAME: case.name, **case.values, "status": outcome.status,
+        rows.append({"case": case.id, CASE_NAME: case.name, **case.values, ORACLE_LAG: case.oracle_lag,
+                     "status": outcome.status,
                      "message": outcome.message, "wall_time": outcome.wall_time, **outcome.figures})
     frame = pd.DataFrame(rows)
     figures = sorted({*FIGURES, *(c for o in outcomes.values() for c in o.figures)}, key=figure_order)
     named = [CASE_NAME] if sweep.case_names else []
-    return frame.reindex(columns=["case", *named, *sweep.varied, "status", "message", "wall_time", *figures])
+    oracle = [ORACLE_LAG] if any(case.oracle_lag is not None for case in sweep.cases) else []
+    return frame.reindex(columns=["case", *named, *sweep.varied, *oracle, "status", "message", "wall_time",
+                                  *figures])
 
 
 def _exact(value):
@@ -90,17 +94,21 @@ def draw_figure(sweep: Sweep, frame: pd.DataFrame) -> Optional[Path]:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(max(8, 0.3 * points[x].nunique()) if named else 8, 4.5),
                            constrained_layout=True)
-    for value, part in (points.groupby(group, sort=True) if group else [(None, points)]):
+    by_oracle = points[ORACLE_LAG].notna() if ORACLE_LAG in points else pd.Series(False, index=points.index)
+    series = [(f"{group} = {value}", part) for value, part in points[~by_oracle].groupby(group, sort=True)] \
+        if group else [(None, points[~by_oracle])]
+    if by_oracle.any():
+        series += [(f"oracle (lag {lag:g})", part) for lag, part in points[by_oracle].groupby(ORACLE_LAG)]
+    for label, part in series:
         part = part if named else part.sort_values(x)  # named cases in file order
-        ax.plot(part[x], part[y] * drawing_scale(y), marker="o", linestyle=style,
-                label=None if group is None else f"{group} = {value}")
+        ax.plot(part[x], part[y] * drawing_scale(y), marker="o", linestyle=style, label=label)
     if named:
         ax.tick_params(axis="x", labelrotation=90)
     ax.set_xlabel(_x_label(sweep, x))
     ax.set_ylabel(axis_label(y))
     against = "case" if named else x
     ax.set_title(spec["title"] or f"{sweep.name}: {axis_label(y).rsplit(' [', 1)[0]} against {against}")
-    if group:
+    if group or by_oracle.any():
         ax.legend(loc="best")
     ax.grid(True, lw=0.3)
     path = Path(spec["file"])

@@ -59,6 +59,7 @@ class Case:
     document: dict
     input_hash: str
     name: Optional[str] = None  # of a named case (cases:)
+    oracle_lag: Optional[int] = None  # of a case run by the oracle (scorecard.oracle; cosim.sweep.oracle)
 
     @property
     def scenario_file(self) -> Path:
@@ -71,7 +72,8 @@ class Case:
     @property
     def plan(self) -> dict:
         named = {} if self.name is None else {CASE_NAME: self.name}
-        return {"case": self.id, "index": self.index, **named, "values": self.values,
+        oracle = {} if self.oracle_lag is None else {"oracle_lag": self.oracle_lag}
+        return {"case": self.id, "index": self.index, **named, **oracle, "values": self.values,
                 "input_hash": self.input_hash}
 
 
@@ -87,6 +89,8 @@ class Sweep:
     figure: dict  # x, y, group (or None), file (a Path), title
     case_names: tuple[str, ...] = ()  # the named cases, in file order
     scorecard: Optional[dict] = None  # the sweep file's scorecard section (cosim.sweep.scorecard)
+    builds: str = "python"  # which builds of the project FMUs the cases run on (BUILDS)
+    envelope: Optional[dict] = None  # the sweep file's envelope section (cosim.sweep.envelope)
 
 
 # ---- the file --------------------------------------------------------------------
@@ -308,9 +312,18 @@ def is_sweep(path: Path) -> bool:
     return "scenario" in read_document(Path(path))
 
 
-def load_sweep(path: Path, out: Optional[Path] = None, fmus: Optional[dict[str, str]] = None) -> Sweep:
+BUILDS = ("python", "native-plant", "native")  # a sweep file's ``builds``, --python/--native-plant/--native
+
+
+def _overrides(builds: str, fmus: dict[str, Path]) -> Overrides:
+    return Overrides(fmus=fmus, native_plant=builds == "native-plant", native=builds == "native")
+
+
+def load_sweep(path: Path, out: Optional[Path] = None, fmus: Optional[dict[str, str]] = None,
+               builds: Optional[str] = None) -> Sweep:
     """Read and check a sweep file and its scenario; every case planned, nothing written.
-    ``fmus``: instance -> FMU file (``--fmu``) replacing the scenario's and the sweep file's."""
+    ``fmus``: instance -> FMU file (``--fmu``) replacing the scenario's and the sweep file's;
+    ``builds``: one of ``BUILDS`` in place of the sweep file's (default python)."""
     from cosim.analysis.criteria import spec_problems  # (pandas: not for cosim run's is_sweep)
 
     from cosim.sweep.study import is_study
@@ -329,7 +342,10 @@ def load_sweep(path: Path, out: Optional[Path] = None, fmus: Optional[dict[str, 
                          f"{scenario_path.resolve()})")
     if is_study(scenario_path):
         raise InputError(f"{path}: scenario: {document['scenario']} is a study; a sweep varies one scenario")
-    scenario = load_scenario(scenario_path, Overrides(fmus=_fmu_files(document, path, scenario_path, fmus or {})))
+    builds = builds or document.get("builds", "python")
+    scenario = load_scenario(scenario_path, _overrides(builds, _fmu_files(document, path, scenario_path, fmus or {})))
+    if "envelope" in document:
+        document = _with_envelope(document, scenario, path)
     varied, case_varied, problems = _varied(document, scenario, path)
     folder = Path(out).resolve() if out is not None else (
         path.parent / document.get("output", {}).get("folder", f"../results/{path.stem}")).resolve()
@@ -344,8 +360,39 @@ def load_sweep(path: Path, out: Optional[Path] = None, fmus: Optional[dict[str, 
     if problems + figure_problems:
         raise ScenarioError(problems + figure_problems)
     cases = _cases(base_document(scenario), document, varied, case_varied, scenario, folder)
+    oracle = (document.get("scorecard") or {}).get("oracle")
+    if oracle is not None:
+        from cosim.analysis.criteria import control_of
+        from cosim.sweep.oracle import oracle_cases
+
+        cases += oracle_cases(cases, control_of(document["scorecard"], scenario.roles), scenario, folder,
+                              oracle.get("lag", 1))
     return Sweep(path, document.get("name", path.stem), scenario, varied, grid_names, cases, folder, figure,
-                 case_names, document.get("scorecard"))
+                 case_names, document.get("scorecard"), builds, document.get("envelope"))
+
+
+def only_case(sweep: Sweep, name: str) -> Sweep:
+    """The sweep with the runs of its named case ``name`` alone (``cosim sweep --case``): the same
+    case folders and ids, so a rerun of one case is the run the whole sweep makes of it."""
+    import dataclasses
+
+    if name not in sweep.case_names:
+        raise InputError(f"--case {name}: {sweep.path} has no named case {name!r}"
+                         f"{did_you_mean(name, sweep.case_names)}")
+    return dataclasses.replace(sweep, cases=[case for case in sweep.cases if case.name == name], case_names=(name,))
+
+
+def _with_envelope(document: dict, scenario: Scenario, path: Path) -> dict:
+    """The sweep file with its envelope's drawn cases among its named cases (cosim.sweep.envelope)."""
+    from cosim.sweep.envelope import ENVELOPE_CASE, envelope_problems, expand_envelope
+
+    problems = [f"{path}: {where}: {what}" for where, what in envelope_problems(document["envelope"])]
+    drawn = {ENVELOPE_CASE.format(i) for i in range(1, document["envelope"]["samples"] + 1)}
+    clash = sorted(set(document.get("cases") or {}) & drawn)
+    problems += [f"{path}: cases.{name}: the name of a drawn envelope case; name it otherwise" for name in clash]
+    if problems:
+        raise ScenarioError(problems)
+    return expand_envelope(document, scenario.document, scenario.roles)
 
 
 # ---- case folders ----------------------------------------------------------------

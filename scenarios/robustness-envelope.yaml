@@ -1,0 +1,30 @@
+name: robustness-envelope
+description: >
+  The robustness campaign's envelope as distributions (docs/robustness.md, "The envelope"):
+  200 cases of the paper scenario drawn by a seeded generator over what the matrix
+  (robustness.yaml) samples -- sensor noise and its seed, the estimator's model errors, the
+  coupling, the controller's and the plant's steps, the low adhesion, when it drops and whether it
+  recovers, the speed scale -- each run without control, with the controller and by the oracle,
+  and scored on the matrix's criteria, with pass rates and their 95 % confidence intervals.
+scenario: paper-with-controller.yaml
+builds: native   # every FMU native: --python runs the Python builds
+grid:
+  controller.readhesion_enabled: [false, true]
+envelope:
+  samples: 200
+  seed: 2026
+  noisy: {friction_estimate_error: {limit: 0.25}}   # as the matrix's noise cases
+output:
+  folder: ../results/robustness-envelope
+figure: {x: case_name, y: peak_creepage, group: controller.readhesion_enabled, file: peak-creepage.png}
+scorecard:
+  control: controller.readhesion_enabled
+  oracle: {lag: 1}
+  criteria:
+    low_adhesion_peak_creepage: {limit: 0.06, mu0_max: 0.15, oracle_margin: 1.1}   # (a)
+    t90_ratio_to_no_control: {limit: 1.25}                              # (b)
+    t90_ratio_to_bound: {limit: 1.3, adhesion_limited: 0.8}             # (b)
+    speed_hold_error: {limit: 0.01}                                     # (c)
+    friction_estimate_error: {limit: 0.15, slip_threshold: 0.01}        # (d)
+    friction_estimate_below_half: {limit: 0.02}                         # (d)
+    ample_adhesion_torque_ratio: {limit: 0.95, mu0_min: 0.5}            # (e)
