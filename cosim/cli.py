@@ -197,8 +197,7 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
 @main.command()
 @click.argument("sweep_file", metavar="SWEEP", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="Cases run at once, each in a process of its own (default: the number of CPUs; "
-                   "with --scheduler, the cluster's worker threads).")
+              help="Cases run at once (default: the number of CPUs; with --scheduler, the cluster's threads).")
 @click.option("--dask", "use_dask", is_flag=True,
               help="Run the cases on Dask: a local cluster of --workers processes, or --scheduler's.")
 @click.option("--scheduler", metavar="ADDRESS", default=None,
@@ -212,17 +211,14 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
 @click.option("--fmu", "fmus", multiple=True, metavar="INSTANCE=PATH",
               help="Run the cases on this FMU file for INSTANCE instead of the scenario's (not built); "
                    "repeatable.")
-@click.option("--python", "builds", flag_value="python", default=None,
-              help="Run every project FMU as its Python build (the default unless the sweep file's builds says otherwise).")
-@click.option("--native-plant", "builds", flag_value="native-plant",
-              help="Run the motor and the rig as their native (C) builds (docs/native.md).")
-@click.option("--native", "builds", flag_value="native",
-              help="Run every FMU that has a native (C) build as that build: no Python in any FMU.")
+@click.option("--python", "builds", flag_value="python", default=None, help="Every project FMU as its Python build.")
+@click.option("--native-plant", "builds", flag_value="native-plant", help="The motor and rig as their C builds.")
+@click.option("--native", "builds", flag_value="native", help="Every FMU with a C build as that build (docs/native.md).")
 @click.option("--case", "case_name", metavar="NAME", default=None,
               help="Run and score only the named case NAME (a drawn envelope case such as env-007, say).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, builds, case_name, quiet):
-    """Run the scenario of a SWEEP file over a grid or random samples of values, a case per process.
+    """Run the scenario of a SWEEP file over a grid, random samples, named or drawn cases.
 
     Each case writes its own folder (OUT/cases/<id>/: scenario, CSV, metadata); cases complete
     for unchanged inputs are skipped; OUT/summary.csv has a row per case (values, status, key
@@ -241,9 +237,9 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, b
         loaded = only_case(loaded, case_name)
     _echo_warnings(loaded.scenario.warnings)
     plan = plan_sweep(loaded, rerun)
-    click.echo(f"{loaded.name}: {len(loaded.cases)} cases of {loaded.scenario.path} ({loaded.builds} builds); "
-               f"{len(plan.skipped)} complete and unchanged (skipped), "
-               f"{len(plan.outcomes) - len(plan.skipped)} invalid, {len(plan.pending)} to run")
+    from cosim.sweep.report import plan_line, report_scorecard, report_summary
+
+    click.echo(plan_line(loaded, plan))
     if plan.pending:
         count = workers or os.cpu_count() or 1
         backend = (DaskWorkers(scheduler, workers if scheduler else count) if use_dask or scheduler
@@ -251,8 +247,6 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, b
         with backend:
             click.echo(f"running on {backend.description}")
             run_pending(plan, loaded, backend, timeout, progress=False if quiet else None)
-    from cosim.sweep.report import report_scorecard, report_summary
-
     completed = report_summary(loaded, plan, click.echo)
     scored = report_scorecard(loaded, plan, click.echo, shlex.join(["cosim", *sys.argv[1:]]))
     sys.exit(0 if scored and completed else 1)
@@ -283,14 +277,12 @@ def validate(scenario):
 
 
 def _validate_sweep(path: Path) -> None:
+    from cosim.sweep.report import validity_line
     from cosim.sweep.sweep_file import load_sweep
 
     loaded = load_sweep(path)
     _echo_warnings(loaded.scenario.warnings)
-    scored = (f"; a scorecard of {len(loaded.scorecard['criteria'])} criteria for {len(loaded.case_names)} named cases"
-              if loaded.scorecard else "")
-    click.echo(f"{path}: valid sweep ({len(loaded.cases)} cases of {loaded.scenario.path.name}{scored}; "
-               f"each case's values are checked when it runs)")
+    click.echo(validity_line(path, loaded))
 
 
 @main.command()

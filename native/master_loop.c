@@ -1,7 +1,7 @@
 /* The master's fixed-step loop, compiled (cosim/master/compiled_loop.py): the same steps as
  * Execution.run with the Gauss-Seidel or Jacobi algorithm (cosim/master/algorithm.py) for a
- * run whose FMUs are all in this process and share one step, without the Python work per
- * call. Python hands over the FMUs' fmi2 functions and components, the wiring (which input
+ * run whose FMUs are all in this process, at one rate or several (each FMU steps at the ticks
+ * that are multiples of its own), without the Python work per call. Python hands over the FMUs' fmi2 functions and components, the wiring (which input
  * slot takes which producer's output slot, or a signal's value from a table Python fills
  * ahead), and the recorded columns; this loop sets the inputs, steps and reads the outputs
  * in the scenario's order, tick by tick over a chunk of ticks, and writes the rows (time,
@@ -51,23 +51,32 @@ static int call_get(LoopNode* n, const Batch* b)
     return status;
 }
 
-static void record(const LoopNode* nodes, const Columns* c, double time, double* row)
+/* Node.outputs_as_of(k), the hold rule: a node whose step in progress began at or before k and
+ * ends after it still shows the outputs it had when that step began. */
+static const double* outputs_as_of(const LoopNode* n, long long k)
+{
+    return n->tick_end <= k ? n->outputs : n->held;
+}
+
+static void record(const LoopNode* nodes, const Columns* c, long long k, double time, double* row)
 {
     row[0] = time;
     for (int j = 0; j < c->n_columns; ++j) {
         const int kind = c->kind[j];
-        row[1 + j] = kind == 2 ? c->constants[c->index[j]]
-                               : (kind == 0 ? nodes[c->node[j]].outputs : nodes[c->node[j]].inputs)[c->index[j]];
+        const LoopNode* n = &nodes[c->node[j]];
+        row[1 + j] = kind == 2 ? c->constants[c->index[j]] : (kind == 0 ? outputs_as_of(n, k) : n->inputs)[c->index[j]];
     }
 }
 
-/* One node's step at tick k (Algorithm._advance): its inputs, then set, step, get. */
-static int advance(LoopNode* nodes, int i, int jacobi, const double* signals, double t, Failure* failure)
+/* One node's step at tick k (Algorithm._advance, _stepped): its inputs (Gauss-Seidel: the newest
+ * outputs; Jacobi: those as of k), then set, step, get; its outputs before the step kept in held. */
+static int advance(LoopNode* nodes, int i, int jacobi, const double* signals, long long k, double t,
+                   Failure* failure)
 {
     LoopNode* n = &nodes[i];
     for (int j = 0; j < n->n_links; ++j) {
         const LoopNode* producer = &nodes[n->link_node[j]];
-        n->inputs[n->link_slot[j]] = (jacobi ? producer->held : producer->outputs)[n->link_output[j]];
+        n->inputs[n->link_slot[j]] = (jacobi ? outputs_as_of(producer, k) : producer->outputs)[n->link_output[j]];
     }
     for (int j = 0; j < n->n_signals; ++j) n->inputs[n->signal_slot[j]] = signals[n->signal_offset + j];
     const double started = seconds();
@@ -79,6 +88,8 @@ static int advance(LoopNode* nodes, int i, int jacobi, const double* signals, do
     const int status = n->do_step(n->component, t, n->step_size, 1);
     const double stepped = seconds();
     if (status > FMI2_WARNING) return failure->what = 2, failure->status = status, -1;
+    for (int j = 0; j < n->n_outputs; ++j) n->held[j] = n->outputs[j];
+    n->tick_end = k + n->ticks;
     for (int b = 0; b < n->n_out_batches; ++b) {
         const int got = call_get(n, &n->out_batches[b]);
         if (got > FMI2_WARNING) return failure->what = 3, failure->status = got, -1;
@@ -101,15 +112,13 @@ __attribute__((visibility("default"))) long long cosim_run_ticks(
     for (long long k = k0; k < k1; ++k) {
         const double t = (double)(start_ns + k * base_ns) / 1e9; /* Algorithm.time: integer ns, never summed */
         if (k % out_every == 0) {
-            record(nodes, columns, t, rows + n_rows * (1 + columns->n_columns));
+            record(nodes, columns, k, t, rows + n_rows * (1 + columns->n_columns));
             ++n_rows;
         }
-        if (jacobi)
-            for (int i = 0; i < n_nodes; ++i)
-                for (int j = 0; j < nodes[i].n_outputs; ++j) nodes[i].held[j] = nodes[i].outputs[j];
         const double* tick_signals = signals + (k - k0) * n_signal_columns;
         for (int i = 0; i < n_nodes; ++i) {
-            if (advance(nodes, i, jacobi, tick_signals, t, failure)) {
+            if (k % nodes[i].ticks != 0) continue; /* not due: in the middle of a longer step */
+            if (advance(nodes, i, jacobi, tick_signals, k, t, failure)) {
                 failure->tick = k;
                 failure->node = i;
                 return n_rows;

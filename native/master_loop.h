@@ -29,7 +29,7 @@ typedef struct {
     int n_inputs, n_outputs;
     double* inputs;  /* the values last set (Node.last_inputs); constant slots filled once */
     double* outputs; /* Node.current */
-    double* held;    /* the outputs as of this tick (Jacobi reads these) */
+    double* held;    /* Node.previous: the outputs at the start of its step in progress */
     int n_in_batches, n_out_batches;
     Batch in_batches[3], out_batches[3];
     int n_links;
@@ -38,6 +38,8 @@ typedef struct {
     const int* signal_slot;
     int signal_offset; /* its signals' columns in the signal table */
     double step_seconds, exchange_seconds;
+    int ticks;          /* Node.ticks: it steps at the ticks that are multiples of this */
+    long long tick_end; /* Node.tick: the tick its last step ended at; before it, readers see held */
 } LoopNode;
 
 typedef struct {

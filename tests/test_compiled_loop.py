@@ -50,6 +50,24 @@ def test_the_compiled_loop_writes_the_python_loops_csv_on_the_native_fmus(native
     _assert_same(*_both(path))
 
 
+@pytest.mark.parametrize("algorithm, controller_step, plant_step, order", [
+    ("gauss-seidel", 2.0e-4, 5.0e-5, None), ("jacobi", 1.5e-4, 1.0e-4, None),
+    ("gauss-seidel", 5.0e-5, 1.0e-4, ["motor", "rig", "controller"]), ("jacobi", 1.0e-3, 5.0e-5, None)])
+def test_fmus_at_several_rates_give_the_python_loops_csv(native_fmus, tmp_path, algorithm, controller_step,
+                                                          plant_step, order):
+    """Multi-rate, as the robustness envelope draws it: each FMU steps at the multiples of its own
+    ticks, and a reader sees a producer's outputs from the start of its step in progress (the hold
+    rule) under Jacobi and in the recorded rows."""
+    path = _paper(tmp_path, native_fmus, stop_time=2.301, algorithm=algorithm, **({"order": order} if order else {}))
+    doc = yaml.safe_load(path.read_text())
+    doc["fmus"]["controller"]["step"] = controller_step
+    doc["fmus"]["controller"]["parameters"]["sample_time"] = controller_step
+    doc["fmus"]["motor"]["step"] = doc["fmus"]["rig"]["step"] = plant_step
+    doc["output"]["interval"] = 5.0e-5
+    path = write_scenario(tmp_path, doc, "multirate.yaml")
+    _assert_same(*_both(path))
+
+
 def test_the_compiled_loop_writes_the_python_loops_csv_on_the_python_fmus(built_fmus, tmp_path):
     path = write_scenario(tmp_path, plant_step_document(built_fmus, stop_time=0.05))
     _assert_same(*_both(path))
@@ -111,7 +129,9 @@ def test_without_a_c_compiler_a_run_says_so_in_one_line_and_takes_the_python_loo
 
 
 def _by_hand(jacobi: bool) -> list[str]:
-    """tests/c_host/master_loop_harness.c's two fake FMUs, stepped here as the loop must step them."""
+    """tests/c_host/master_loop_harness.c's two fake FMUs, stepped here as the loop must step them:
+    the gain every tick, the integrator every second tick over two (multi-rate); rows on the even
+    ticks, before the steps, when both have just ended a step."""
     gain_y, integ_y, integ_u, lines = 0.0, 1.0, 0.0, []
     for k in range(8):
         t = k * 100000 / 1e9
@@ -119,11 +139,13 @@ def _by_hand(jacobi: bool) -> list[str]:
             lines.append("\t".join(["1" if jacobi else "0", *(f"{v!r}" for v in (t, gain_y, integ_y, integ_u, 42.0))]))
         held = gain_y
         gain_y = 0.5 * (1.0 + k)
-        integ_u = held if jacobi else gain_y
+        if k % 2:
+            continue  # the integrator is in the middle of its step
+        integ_u = held if jacobi else gain_y  # Jacobi: the gain's output as of tick k, from before its step
         if t >= 0.00045:
             lines.append(f"failure\t{int(jacobi)}\t{k}\t1\t2\t3")
             return lines
-        integ_y = integ_y + 1e-4 * integ_u
+        integ_y = integ_y + 2e-4 * integ_u
     return lines
 
 

@@ -124,3 +124,19 @@ def test_a_failing_cases_trace_draws_the_oracle_and_writes_the_value_limit_and_b
     limit = next(line for line in creepage.get_lines() if line.get_label() == "(a) limit")
     assert limit.get_ydata()[0] == pytest.approx(6.0)
     plt.close(figure)
+
+
+def test_a_traces_line_keeps_every_rows_extreme_in_a_thousandth_of_the_points():
+    import numpy as np
+
+    from cosim.sweep.scorecard_traces import envelope_points
+
+    time = np.arange(35_000) * 1e-4
+    values = np.sin(time)
+    values[12_345] = 9.0  # a one-row spike
+    values[30_001] = -4.0
+    t, v = envelope_points(time, values)
+    assert len(v) <= 2000 and v.max() == 9.0 and v.min() == -4.0
+    assert t[v.argmax()] == time[12_345] and np.all(np.diff(t) > 0)
+    short = np.arange(10.0)
+    assert envelope_points(short, short)[1] is not None and len(envelope_points(short, short)[1]) == 10

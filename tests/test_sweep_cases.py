@@ -63,11 +63,11 @@ def test_a_case_value_may_be_any_yaml_value_and_a_path_may_end_in_a_new_key(name
 
 
 def test_the_case_name_is_in_case_json_and_in_the_summary(named):
-    from cosim.sweep.sweep_file import prepare_cases
+    from cosim.sweep.cases import prepare_cases
     from cosim.sweep.runner import Outcome
     from cosim.sweep.summary import summary_table
 
-    assert prepare_cases(named) == {}  # every case's document loads
+    assert prepare_cases(named.cases) == {}  # every case's document loads
     for case in named.cases:
         plan = json.loads((case.folder / "case.json").read_text())
         assert plan["case_name"] == case.name and plan["values"] == case.values

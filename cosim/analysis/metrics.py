@@ -18,12 +18,10 @@ def friction_phases(frame: pd.DataFrame) -> list[tuple[float, float, float]]:
     if "rig.mu0" not in frame:
         return [(float(time[0]), float(time[-1]), float("nan"))]
     mu0 = frame["rig.mu0"].to_numpy()
-    phases, start = [], 0
-    for k in range(1, len(mu0) + 1):
-        if k == len(mu0) or mu0[k] != mu0[start]:
-            phases.append((float(time[start]), float(time[k - 1]), float(mu0[start])))
-            start = k
-    return phases
+    # a phase starts at row 0 and at every row whose mu0 differs from the row before's
+    starts = [0, *(np.flatnonzero(mu0[1:] != mu0[:-1]) + 1).tolist()]
+    ends = [k - 1 for k in starts[1:]] + [len(mu0) - 1]
+    return [(float(time[a]), float(time[b]), float(mu0[a])) for a, b in zip(starts, ends)]
 
 
 def command_steps(frame: pd.DataFrame) -> list[float]:
@@ -34,8 +32,8 @@ def command_steps(frame: pd.DataFrame) -> list[float]:
     """
     if "controller.omega_ref" not in frame:
         return []
-    w = frame["controller.omega_ref"].to_numpy()
-    return [float(frame["time"].iloc[k - 1]) for k in range(1, len(w)) if w[k] != w[k - 1]]
+    w, time = frame["controller.omega_ref"].to_numpy(), frame["time"].to_numpy()
+    return [float(time[k]) for k in np.flatnonzero(w[1:] != w[:-1])]  # row k-1 of each new value at k
 
 
 def in_phase(frame: pd.DataFrame, phase) -> pd.DataFrame:

@@ -1,5 +1,5 @@
 """The step loop in C (``native/master_loop.c``) for the runs it fits: every FMU in this
-process, one communication step for all, no scenario events. It does what
+process (at one rate or several), no scenario events. It does what
 ``Execution.run``'s loop does with the Gauss-Seidel or Jacobi algorithm, tick by tick,
 without the Python work around each FMU call (a native FMU's doStep costs microseconds,
 and the Python loop's own work per step was the larger part of an all-native run).
@@ -40,7 +40,7 @@ class _Node(Structure):
                 ("out_batches", _Batch * 3), ("n_links", c_int), ("link_slot", POINTER(c_int)),
                 ("link_node", POINTER(c_int)), ("link_output", POINTER(c_int)), ("n_signals", c_int),
                 ("signal_slot", POINTER(c_int)), ("signal_offset", c_int), ("step_seconds", c_double),
-                ("exchange_seconds", c_double)]
+                ("exchange_seconds", c_double), ("ticks", c_int), ("tick_end", c_longlong)]
 
 
 class _Columns(Structure):
@@ -60,8 +60,6 @@ def unfit_reason(execution) -> str:
     for node in nodes:
         if node.concurrent or not hasattr(node.sim, "input_batch"):
             return f"{node.sim.name} runs in a process of its own"
-        if node.ticks != 1:
-            return "the FMUs step at different rates"
         if node.override or node.bias:
             return "an input is overridden"
     return ""
@@ -111,8 +109,9 @@ class CompiledLoop:
         s.do_step, s.component = adapter.sim.c_calls()
         s.step_size = node.step_size
         s.n_inputs, s.n_outputs = len(inputs), len(node.current)
-        values = self._keep_all(_doubles(inputs), _doubles(node.current), _doubles(node.current))
+        values = self._keep_all(_doubles(inputs), _doubles(node.current), _doubles(node.previous))
         s.inputs, s.outputs, s.held = values
+        s.ticks, s.tick_end = node.ticks, node.tick
         for field, count, batch in (("in_batches", "n_in_batches", adapter.input_batch),
                                     ("out_batches", "n_out_batches", adapter.output_batch)):
             calls = batch.c_calls() if batch is not None else []
@@ -182,9 +181,9 @@ class CompiledLoop:
     def _update_nodes(self, tick: int) -> None:
         """The nodes as the Python loop leaves them (outputs, last inputs, timings)."""
         for s, node in zip(self.nodes, self.order):
-            node.current = s.outputs[:s.n_outputs]
+            node.current, node.previous = s.outputs[:s.n_outputs], s.held[:s.n_outputs]
             node.last_inputs = s.inputs[:s.n_inputs]
-            node.tick = tick
+            node.tick = s.tick_end
             node.step_seconds, node.exchange_seconds = s.step_seconds, s.exchange_seconds
         self.tick = tick
 
@@ -197,4 +196,4 @@ class CompiledLoop:
             return adapter.sim.step_failure(time(failure.tick), failure.status)
         if failure.what == 3:
             return adapter.output_batch.failure("getting", failure.status)
-        return NonFiniteOutput(adapter, node.current, time(failure.tick + 1))
+        return NonFiniteOutput(adapter, node.current, time(failure.tick + node.ticks))

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Optional
 
 from cosim.build import pythonfmu_exit
-from cosim.sweep.sweep_file import CASE_DOCUMENT, CASE_PLAN
+from cosim.sweep.cases import CASE_DOCUMENT, CASE_PLAN
 
 
 def run_case(folder: Path, timeout: Optional[float]) -> bool:

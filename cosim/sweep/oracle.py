@@ -87,7 +87,7 @@ def oracle_cases(cases: list, control: str, scenario, folder: Path, lag: int) ->
     from fmpy import read_model_description
 
     from cosim.build.fmu_info import file_sha256
-    from cosim.sweep.sweep_file import Case, case_id
+    from cosim.sweep.cases import Case, case_id
 
     fmu = oracle_fmu(scenario)
     variables = {v.name for v in read_model_description(str(fmu), validate=False).modelVariables}

@@ -9,6 +9,21 @@ from cosim.sweep.scorecard import markdown_table, score_sweep, write_scorecard
 from cosim.sweep.summary import draw_figure, format_table, summary_table, write_summary
 
 
+def plan_line(loaded, plan) -> str:
+    """What the sweep will do: its cases, builds, and how many are skipped, invalid, to run."""
+    return (f"{loaded.name}: {len(loaded.cases)} cases of {loaded.scenario.path} ({loaded.builds} builds); "
+            f"{len(plan.skipped)} complete and unchanged (skipped), "
+            f"{len(plan.outcomes) - len(plan.skipped)} invalid, {len(plan.pending)} to run")
+
+
+def validity_line(path, loaded) -> str:
+    """``cosim validate``'s line for a sweep file that loaded."""
+    scored = (f"; a scorecard of {len(loaded.scorecard['criteria'])} criteria for {len(loaded.case_names)} named cases"
+              if loaded.scorecard else "")
+    return (f"{path}: valid sweep ({len(loaded.cases)} cases of {loaded.scenario.path.name}{scored}; "
+            f"each case's values are checked when it runs)")
+
+
 def report_summary(loaded, plan, echo: Callable[[str], None]) -> bool:
     """Print and write the summary table, draw the figure; True if every case completed."""
     table = summary_table(loaded, plan.outcomes)

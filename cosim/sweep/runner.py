@@ -34,7 +34,8 @@ from typing import Callable, Optional
 from cosim.errors import InputError
 from cosim.master.interrupts import StopSignals
 from cosim.analysis.csvio import metadata_path
-from cosim.sweep.sweep_file import CASE_CSV, Case, Sweep, prepare_cases
+from cosim.sweep.cases import CASE_CSV, Case, prepare_cases
+from cosim.sweep.sweep_file import Sweep
 
 POLL_SECONDS = 0.2
 CASE_LOG = "case.log"
@@ -268,7 +269,7 @@ class SweepRun:
 def plan_sweep(sweep: Sweep, rerun: bool = False) -> SweepRun:
     """Write and check every case; those invalid fail, those done are skipped (unless ``rerun``)."""
     outcomes = {case_id: Outcome("failed", f"invalid value: {why}", math.nan)
-                for case_id, why in prepare_cases(sweep).items()}
+                for case_id, why in prepare_cases(sweep.cases).items()}
     skipped, pending = [], []
     for case in sweep.cases:
         if case.id in outcomes:

@@ -10,6 +10,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from cosim.analysis.roles import read_role_table
@@ -22,7 +23,27 @@ PANELS = (
     ("omega_motor [rad/s]", "rig.omega_motor", "rig.omega_motor", ("controller.omega_ref",)),
 )
 ZOOM = 0.015  # s either side of the zoom's centre
+PIXELS = 1000  # buckets of a panel's line, two points each: more than its 600 pixels (6 in at 100 dpi)
 LOW_ADHESION = 0.15  # mu0 at most this: where criterion (a) looks for the peak creepage
+
+
+def envelope_points(time, values, buckets: int = PIXELS):
+    """At most 2 ``buckets`` points that draw as the whole line does at this width: in each of
+    ``buckets`` runs of rows, the row of its least and of its largest value, in time order, so a
+    one-row spike of a 35,000-row run stays in the figure (a plain stride would drop it). A
+    series of fewer rows is returned as it is."""
+    time, values = np.asarray(time, dtype=float), np.asarray(values, dtype=float)
+    if len(values) <= 2 * buckets:
+        return time, values
+    edges = np.linspace(0, len(values), buckets + 1).astype(int)
+    rows = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        chunk = values[a:b]
+        if np.isnan(chunk).all():
+            rows.append(a)
+            continue
+        rows += sorted({a + int(np.nanargmin(chunk)), a + int(np.nanargmax(chunk))})
+    return time[rows], values[rows]
 
 
 def _read(csv: Path) -> pd.DataFrame | None:
@@ -94,11 +115,12 @@ def draw_case(row, path: Path) -> Path | None:
                 if frame is None or wanted is None or wanted not in frame:
                     continue
                 sel = frame[(frame["time"] >= window[0]) & (frame["time"] <= window[1])]
-                ax.plot(sel["time"], scale * sel[wanted], lw=0.8, label=f"{wanted} {name}", **style)
+                ax.plot(*envelope_points(sel["time"], scale * sel[wanted]), lw=0.8, label=f"{wanted} {name}",
+                        **style)
                 if frame is on:
                     for other in extra:
                         if other in frame:
-                            ax.plot(sel["time"], sel[other], lw=0.8, ls="--", label=other)
+                            ax.plot(*envelope_points(sel["time"], sel[other]), lw=0.8, ls="--", label=other)
             _limit_line(ax, row, column)
             ax.set_ylabel(label, fontsize=8)
             ax.tick_params(labelsize=7)

@@ -16,7 +16,8 @@ from typing import Optional
 import pandas as pd
 
 from cosim.analysis.csvio import write_csv_atomically
-from cosim.sweep.sweep_file import CASE_NAME, Sweep
+from cosim.sweep.cases import CASE_NAME
+from cosim.sweep.sweep_file import Sweep
 from cosim.analysis.key_figures import FIGURES, axis_label, drawing_scale, figure_order, is_figure, unit_of
 from cosim.sweep.runner import Outcome
 

@@ -14,67 +14,29 @@ key new to an existing mapping (``fmus.controller.process``).
 Loading checks the file (JSON schema ``sweep.schema.json``, the scenario, then
 every name against the scenario and its FMUs) and raises ``ScenarioError`` with
 one line per problem naming the sweep file and key; nothing is written before.
-Each case then gets a folder ``<output>/cases/<id>/`` with its own scenario
-document (``scenario.yaml``: the scenario with the case's values written in,
-standalone) and its plan (``case.json``: id, the case's name if it has one,
-values and the hash of its inputs). A case whose document the scenario loader
-rejects is an invalid value of that case, not of the sweep: it fails alone
-(``prepare_cases``).
+Each case then gets a folder of its own (``cosim.sweep.cases``). With an ``envelope`` the
+named cases are drawn (``cosim.sweep.envelope``); with ``scorecard.oracle`` every case with
+control gets an oracle's case beside it (``cosim.sweep.oracle``).
 """
 from __future__ import annotations
 
-import copy
 import hashlib
 import itertools
 import json
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Optional
-
-import yaml
-
-from traction_physics.parameters import ParameterError
+from typing import Optional
 
 from cosim.errors import InputError
 from cosim.problems import ScenarioError, did_you_mean, key_path, schema_problem
 from cosim.scenario.document import read_document
 from cosim.scenario.model import Overrides, Scenario
 from cosim.scenario.load import load_scenario
+from cosim.sweep.cases import CASE_NAME, Case, base_document, canonical, case_id, with_values
 from cosim.sweep.varied import Varied, checked
 
-CASE_DOCUMENT = "scenario.yaml"
-CASE_PLAN = "case.json"
-CASE_CSV = "result.csv"
 DEFAULT_FIGURE = "summary.png"
-CASE_NAME = "case_name"  # a named case's name: a key of case.json, a column of the summary
-
-
-@dataclass(frozen=True)
-class Case:
-    index: int
-    id: str
-    values: dict[str, Any]
-    folder: Path
-    document: dict
-    input_hash: str
-    name: Optional[str] = None  # of a named case (cases:)
-    oracle_lag: Optional[int] = None  # of a case run by the oracle (scorecard.oracle; cosim.sweep.oracle)
-
-    @property
-    def scenario_file(self) -> Path:
-        return self.folder / CASE_DOCUMENT
-
-    @property
-    def csv(self) -> Path:
-        return self.folder / CASE_CSV
-
-    @property
-    def plan(self) -> dict:
-        named = {} if self.name is None else {CASE_NAME: self.name}
-        oracle = {} if self.oracle_lag is None else {"oracle_lag": self.oracle_lag}
-        return {"case": self.id, "index": self.index, **named, **oracle, "values": self.values,
-                "input_hash": self.input_hash}
 
 
 @dataclass(frozen=True)
@@ -233,42 +195,6 @@ def case_values(document: dict) -> list[tuple[Optional[str], dict]]:
             for combination in combinations for sample in samples]
 
 
-def _canonical(data) -> bytes:
-    return json.dumps(data, sort_keys=True, separators=(",", ":"), default=str).encode()
-
-
-def case_id(index: int, values: dict, name: Optional[str] = None) -> str:
-    """Stable across reruns: the case's place and a short hash of its values (and name)."""
-    named = values if name is None else {CASE_NAME: name, "values": values}
-    return f"{index:04d}-{hashlib.sha256(_canonical(named)).hexdigest()[:8]}"
-
-
-def base_document(scenario: Scenario) -> dict:
-    """The scenario's document made standalone for a case folder: FMU and CSV-signal paths
-    absolute, no ``build`` (the sweep built the FMUs once; a case only reads them), the result
-    ``result.csv`` beside the document."""
-    document = copy.deepcopy(scenario.document)
-    for name, spec in document["fmus"].items():
-        spec["path"] = str(scenario.fmus[name].path)
-        spec.pop("build", None)
-    for signal in document.get("inputs", {}).values():
-        if isinstance(signal, dict) and "csv" in signal:
-            signal["csv"]["file"] = str((scenario.path.parent / signal["csv"]["file"]).resolve())
-    document.setdefault("output", {})["csv"] = CASE_CSV
-    return document
-
-
-def _with_values(document: dict, values: dict, varied: dict[str, Varied]) -> dict:
-    document = copy.deepcopy(document)
-    for name, value in values.items():
-        node = document
-        *parents, last = varied[name].keys
-        for key in parents:
-            node = node.setdefault(key, {}) if isinstance(node, dict) else node[key]
-        node[last] = copy.deepcopy(value)
-    return document
-
-
 def _cases(document: dict, sweep_doc: dict, varied: dict[str, Varied], case_varied: dict[str, dict[str, Varied]],
            scenario: Scenario, folder: Path) -> list[Case]:
     from cosim.build.fmu_info import file_sha256
@@ -276,8 +202,8 @@ def _cases(document: dict, sweep_doc: dict, varied: dict[str, Varied], case_vari
     fmu_hashes = {name: file_sha256(fmu.path) for name, fmu in scenario.fmus.items()}
     cases = []
     for index, (name, values) in enumerate(case_values(sweep_doc)):
-        case_document = _with_values(document, values, {**varied, **case_varied.get(name, {})})
-        digest = hashlib.sha256(_canonical({"document": case_document, "fmus": fmu_hashes,
+        case_document = with_values(document, values, {**varied, **case_varied.get(name, {})})
+        digest = hashlib.sha256(canonical({"document": case_document, "fmus": fmu_hashes,
                                             "values": values})).hexdigest()
         identifier = case_id(index, values, name)
         cases.append(Case(index, identifier, values, folder / "cases" / identifier, case_document, digest, name))
@@ -395,25 +321,3 @@ def _with_envelope(document: dict, scenario: Scenario, path: Path) -> dict:
     return expand_envelope(document, scenario.document, scenario.roles)
 
 
-# ---- case folders ----------------------------------------------------------------
-
-def _write_if_changed(path: Path, text: str) -> None:
-    """Rewrite only a changed file, so an unchanged case keeps its folder as it was."""
-    if not path.is_file() or path.read_text(encoding="utf-8") != text:
-        path.write_text(text, encoding="utf-8")
-
-
-def prepare_cases(sweep: Sweep) -> dict[str, str]:
-    """Write every case's folder and load its scenario; returns case id -> why it is invalid."""
-    invalid = {}
-    for case in sweep.cases:
-        case.folder.mkdir(parents=True, exist_ok=True)
-        _write_if_changed(case.scenario_file, yaml.safe_dump(case.document, sort_keys=False))
-        _write_if_changed(case.folder / CASE_PLAN, json.dumps(case.plan, indent=2) + "\n")
-        try:
-            load_scenario(case.scenario_file, build=False)
-        except ScenarioError as exc:
-            invalid[case.id] = "; ".join(p.removeprefix(f"{case.scenario_file}: ") for p in exc.problems)
-        except (InputError, ParameterError) as exc:
-            invalid[case.id] = str(exc)
-    return invalid

@@ -1,5 +1,5 @@
 /* native/master_loop.c driven by a C program, for the sanitizers (tests/test_compiled_loop.py):
- * two fake FMUs (a gain and an integrator, fmi2-shaped functions) wired in a loop, one signal,
+ * two fake FMUs (a gain every tick, an integrator every second tick: fmi2-shaped functions) wired in a loop, one signal,
  * Gauss-Seidel then Jacobi, rows recorded every other tick, a failing step at last. Prints the
  * rows and the failure; the test checks them against the arithmetic done here by hand. */
 #include <math.h>
@@ -53,12 +53,12 @@ int main(void)
         nodes[0] = (LoopNode){gain, do_step, 1e-4, 1, 1, in0, out0, held0, 1, 1,
                               {{0, (void*)set_real, &vr_u, 1, &p0, scratch, ints}},
                               {{0, (void*)get_real, &vr_y, 1, &p0, scratch + 1, ints}},
-                              0, NULL, NULL, NULL, 1, &signal_slot, 0, 0.0, 0.0};
-        nodes[1] = (LoopNode){integrator, do_step, 1e-4, 1, 2, in1, out1, held1, 1, 2,
+                              0, NULL, NULL, NULL, 1, &signal_slot, 0, 0.0, 0.0, 1, 0};
+        nodes[1] = (LoopNode){integrator, do_step, 2e-4, 1, 2, in1, out1, held1, 1, 2,
                               {{0, (void*)set_real, &vr_u, 1, &p0, scratch + 2, ints}},
                               {{0, (void*)get_real, &vr_y, 1, &p0, scratch + 3, ints},
                                {1, (void*)get_int, vr_yy + 1, 1, p01 + 1, scratch + 4, ints}},
-                              1, &link_slot, &link_node, &link_output, 0, NULL, 0, 0.0, 0.0};
+                              1, &link_slot, &link_node, &link_output, 0, NULL, 0, 0.0, 0.0, 2, 0};
         const int col_node[4] = {0, 1, 1, -1}, col_kind[4] = {0, 0, 1, 2}, col_index[4] = {0, 0, 0, 0};
         const double constants[1] = {42.0};
         const Columns columns = {4, col_node, col_kind, col_index, constants};
