@@ -1,6 +1,6 @@
 /* Doubles as CSV text, each exactly as Python's repr writes it (the shortest digits that read
  * back to the same double; fixed notation for a decimal exponent in [-4, 16), else d.ddde+XX),
- * about ten times faster than repr: the CSV writer's formatter (cosim/master/csv_sink.py).
+ * about ten times faster than repr: the CSV writer's formatter (native/csv_writer.c).
  *
  * The shortest digits are Ryu's (Ulf Adams, "Ryu: fast float-to-string conversion", PLDI
  * 2018; github.com/ulfjack/ryu, d2s.c, Apache 2.0 / Boost), written here from its published
@@ -8,8 +8,10 @@
  * (float_repr_tables.h, cosim/master/float_format.py). tests/test_float_format.py checks the
  * text against repr on edge cases and on a million random doubles. */
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "float_repr.h"
 #include "float_repr_tables.h" /* DOUBLE_POW5_INV_SPLIT[342][2], DOUBLE_POW5_SPLIT[326][2] (low, high) */
 
 #define MANTISSA_BITS 52
@@ -133,6 +135,46 @@ static void shortest(uint64_t ieee_mantissa, uint32_t ieee_exponent, uint64_t* d
     *exponent = e10 + removed;
 }
 
+static const char DIGIT_PAIRS[201] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+/* The number of decimal digits of m (1 <= m < 10^17: a double's shortest digits), tried from the
+ * most: most recorded values need 16 or 17. */
+static int decimal_length(uint64_t m)
+{
+    int n = 17;
+    for (uint64_t bound = 10000000000000000ull; n > 1 && m < bound; bound /= 10) --n;
+    return n;
+}
+
+static void write_pair(char* at, uint32_t pair) { memcpy(at, DIGIT_PAIRS + 2 * pair, 2); }
+
+/* m's digits, the last one just before end: eight at a time in 32-bit arithmetic while m needs
+ * 64 bits, then two at a time (Ryu's d2s.c writes its digits so). */
+static void write_digits(uint64_t m, char* end)
+{
+    while (m >> 32) {
+        const uint64_t q = m / 100000000;
+        const uint32_t low = (uint32_t)(m - 100000000 * q), high = low / 10000, rest = low % 10000;
+        write_pair(end - 2, rest % 100);
+        write_pair(end - 4, rest / 100);
+        write_pair(end - 6, high % 100);
+        write_pair(end - 8, high / 100);
+        end -= 8;
+        m = q;
+    }
+    uint32_t v = (uint32_t)m;
+    while (v >= 100) {
+        end -= 2;
+        write_pair(end, v % 100);
+        v /= 100;
+    }
+    if (v >= 10) write_pair(end - 2, v);
+    else *--end = (char)('0' + v);
+}
+
 /* repr(x) into out (at least 32 bytes); returns its length. */
 static int format_double(double x, char* out)
 {
@@ -156,14 +198,9 @@ static int format_double(double x, char* out)
     uint64_t m;
     int32_t e;
     shortest(ieee_mantissa, ieee_exponent, &m, &e);
-    char d[20] = {'0'}; /* (m > 0: at least one digit) */
-    int n = 0;
-    for (uint64_t v = m; v; v /= 10) d[n++] = (char)('0' + v % 10); /* backwards */
-    for (int a = 0, b = n - 1; a < b; ++a, --b) {
-        const char t = d[a];
-        d[a] = d[b];
-        d[b] = t;
-    }
+    char d[20];
+    const int n = decimal_length(m);
+    write_digits(m, d + n);
     const int sci = e + n - 1; /* the decimal exponent of the first digit */
     if (sci < -4 || sci >= 16) {
         *p++ = d[0];
@@ -200,17 +237,29 @@ static int format_double(double x, char* out)
     return (int)(p - out);
 }
 
-/* n_rows rows of n_columns doubles as CSV lines into out (room for 25 bytes a value plus a
- * newline a row: a value's repr is at most 24 characters); returns the bytes written. */
+/* n_rows rows of n_columns doubles as CSV lines into out (room for FLOAT_REPR_MAX bytes a value
+ * plus a newline a row); returns the bytes written. A value
+ * with the same bits as the one above it (a parameter, a held input: a fifth of a paper run's
+ * values) copies that one's text instead of formatting it again. */
 __attribute__((visibility("default"))) long long cosim_format_rows(const double* values, long long n_rows,
                                                                    int n_columns, char* out)
 {
+    long long* above = n_rows > 1 ? malloc(sizeof *above * (size_t)n_columns) : NULL; /* where its text starts */
     char* p = out;
     for (long long r = 0; r < n_rows; ++r) {
+        const double* row = values + r * n_columns;
         for (int c = 0; c < n_columns; ++c) {
-            p += format_double(values[r * n_columns + c], p);
+            const char* start = p;
+            if (above && r > 0 && memcmp(row + c, row + c - n_columns, sizeof *row) == 0) {
+                const char* text = out + above[c];
+                while (*text != ',' && *text != '\n') *p++ = *text++;
+            } else {
+                p += format_double(row[c], p);
+            }
+            if (above) above[c] = start - out;
             *p++ = c + 1 < n_columns ? ',' : '\n';
         }
     }
+    free(above);
     return p - out;
 }

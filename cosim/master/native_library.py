@@ -1,9 +1,10 @@
 """The C helpers of the master, compiled on first use: the step loop (``native/master_loop.c``,
-``compiled_loop``) and the CSV writer's float formatter (``native/float_repr.c``,
-``float_format``), one shared library in the user's cache folder (``$COSIM_CACHE``, else
-``$XDG_CACHE_HOME/readhesion-cosim``, else ``~/.cache/readhesion-cosim``), named by the hash
-of its sources, its generated table and its flags, written whole or not at all. Without a C
-compiler, or with ``COSIM_LOOP=python``, there is none and both fall back to Python.
+``compiled_loop``), the CSV writer's float formatter (``native/float_repr.c``, ``float_format``)
+and the CSV writer's thread (``native/csv_writer.c``, ``results.CsvRecorder``), one shared
+library in the user's cache folder (``cosim.cache``), named by the hash of its sources, of this
+module (which generates the formatter's tables and holds the flags), written whole or not at
+all. Without a C compiler, or with ``COSIM_LOOP=python``, there is none and all three fall back
+to Python.
 """
 from __future__ import annotations
 
@@ -16,9 +17,12 @@ from ctypes import c_int, c_longlong, c_void_p
 from pathlib import Path
 from typing import Optional
 
-SOURCES = ("master_loop.c", "float_repr.c")
-HEADERS = ("master_loop.h",)  # (in the library's hash too)
-FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra")
+from cosim.cache import cache_folder
+
+SOURCES = ("master_loop.c", "float_repr.c", "csv_writer.c")
+HEADERS = ("master_loop.h", "float_repr.h")  # (in the library's hash too)
+FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-pthread", "-Wall",
+         "-Wextra")
 
 
 INV_SIZE, SPLIT_SIZE, BITS = 342, 326, 125  # Ryu's table sizes and bit counts for doubles
@@ -51,14 +55,6 @@ _library: Optional[ctypes.CDLL] = None
 _tried = False
 
 
-def cache_folder() -> Path:
-    given = os.environ.get("COSIM_CACHE")
-    if given:
-        return Path(given)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "readhesion-cosim"
-
-
 _why_not = ""  # why there is no library (for ``notices``)
 
 
@@ -84,18 +80,16 @@ def _load() -> Optional[ctypes.CDLL]:
     from cosim.errors import InputError
 
     sources = [native_source_dir() / name for name in SOURCES]
-    header = tables_header()
     digest = hashlib.sha256(b"".join((native_source_dir() / name).read_bytes() for name in (*SOURCES, *HEADERS)) +
-                            header.encode() +
-                            " ".join(FLAGS).encode()).hexdigest()[:16]
+                            Path(__file__).read_bytes()).hexdigest()[:16]
     target = cache_folder() / f"master_loop-{digest}.so"
     global _why_not
     slower = "the step loop and the CSV writer run in Python, slower; the results are the same (docs/native.md)"
     try:
-        if not target.exists() and not _compile(sources, header, target, find_compiler()):
+        if not target.exists() and not _compile(sources, tables_header(), target, find_compiler()):
             _why_not = f"compiling the master's C helpers into {target.parent} failed: {slower}"
             return None
-        lib = ctypes.CDLL(str(target))
+        lib = ctypes.CDLL(str(target), use_errno=True)
     except InputError:
         _why_not = f"no C compiler found (cc, gcc, clang or $CC): {slower}"
         return None
@@ -105,6 +99,14 @@ def _load() -> Optional[ctypes.CDLL]:
     lib.cosim_run_ticks.restype = c_longlong  # (its arguments: compiled_loop's structures, by pointer)
     lib.cosim_format_rows.restype = c_longlong
     lib.cosim_format_rows.argtypes = [c_void_p, c_longlong, c_int, ctypes.c_char_p]
+    lib.cosim_writer_open.restype = c_void_p
+    lib.cosim_writer_open.argtypes = [ctypes.c_char_p, ctypes.c_char_p, c_int]
+    lib.cosim_writer_push.restype = None
+    lib.cosim_writer_push.argtypes = [c_void_p, c_void_p, c_longlong]
+    lib.cosim_writer_wait_seconds.restype = ctypes.c_double
+    lib.cosim_writer_wait_seconds.argtypes = [c_void_p]
+    lib.cosim_writer_close.restype = c_int
+    lib.cosim_writer_close.argtypes = [c_void_p]
     return lib
 
 

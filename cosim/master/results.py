@@ -17,19 +17,16 @@ from __future__ import annotations
 import array
 import os
 import platform
-import subprocess
 import sys
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Optional
 
 from cosim.analysis.csvio import metadata_path
-from cosim.master.float_format import format_rows
+from cosim.master.csv_writers import open_writer
 from cosim.errors import InputError, RunError
 
 CHUNK_ROWS = 1000
-PIPE_BYTES = 1 << 20  # the writer's pipe: room for a few chunks, so a write does not wait for it
-F_SETPIPE_SZ = 1031  # fcntl command (Linux; elsewhere the pipe keeps its size)
 
 
 def package_versions() -> dict[str, str]:
@@ -56,40 +53,31 @@ def check_output_target(csv: Path, force: bool) -> None:
 class CsvRecorder:
     """An observer that streams rows to ``<csv>.part`` and renames it when finished.
 
-    Rows are collected as doubles and sent in chunks to a ``csv_sink`` process that
-    formats and writes them (the master's core stays on the simulation); with
-    ``inline=True``, or where no Python can be started, they are formatted here.
+    Rows are collected as doubles and handed over in chunks to a writer that formats and writes
+    them beside the loop (``csv_writers``: the C writer thread, else a ``csv_sink`` process);
+    ``writer`` names one of ``csv_writers.WRITERS`` instead ("inline": formatted here).
     """
 
-    def __init__(self, csv: Path, columns: list[str], inline: bool = False):
+    def __init__(self, csv: Path, columns: list[str], writer: str = "auto"):
         self.csv = Path(csv)
         self.columns = list(columns)
-        self.inline = inline
+        self.writer = writer
         self.rows = 0
         self._values = array.array("d")
-        self._chunk_size = CHUNK_ROWS * (len(self.columns) + 1)  # doubles sent at once
-        self._sink: Optional[subprocess.Popen] = None
-        self._stream = None
+        self._chunk_size = CHUNK_ROWS * (len(self.columns) + 1)  # doubles handed over at once
+        self._writer = None
+        self.writer_kind, self.wait_seconds = "", 0.0  # which writer wrote, and how long the loop waited for it
 
     @property
     def part(self) -> Path:
         return self.csv.with_name(self.csv.name + ".part")
 
     def open(self) -> None:
+        """Create the part file with its header; RunError naming it if it cannot be written."""
         self.csv.parent.mkdir(parents=True, exist_ok=True)
         header = ",".join(["time", *self.columns]) + "\n"
-        if not self.inline:
-            try:
-                self._sink = subprocess.Popen(
-                    [sys.executable, "-m", "cosim.master.csv_sink", str(self.part), str(len(self.columns) + 1)],
-                    stdin=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
-                _enlarge_pipe(self._sink.stdin)
-                self._sink.stdin.write(header.encode("utf-8"))
-                return
-            except OSError:  # no interpreter to start (an embedded Python): format here
-                self._sink = None
-        self._stream = open(self.part, "w", newline="\n", encoding="utf-8")
-        self._stream.write(header)
+        self._writer = open_writer(self.part, header, len(self.columns) + 1, self.writer)
+        self.writer_kind = self._writer.kind
 
     def on_row(self, time: float, values) -> None:
         chunk = self._values
@@ -102,59 +90,31 @@ class CsvRecorder:
     def on_rows(self, block, n_rows: int) -> None:
         """``n_rows`` rows at once, as the bytes of their doubles (time, then the columns; the
         compiled loop's block)."""
-        self._values.frombytes(block)
+        self._flush()
+        self._writer.write_block(block, n_rows)
         self.rows += n_rows
-        if len(self._values) >= self._chunk_size:
-            self._flush()
 
     def on_progress(self, time: float) -> None:
         pass
 
     def _flush(self) -> None:
-        if not self._values:
-            return
-        if self._sink is not None:
-            try:
-                self._sink.stdin.write(self._values)
-            except BrokenPipeError:
-                pass  # the sink has ended; finish() reports why
-        else:
-            self._stream.write(format_rows(self._values, len(self.columns) + 1))
-        self._values = array.array("d")
+        if self._values:
+            self._writer.write(self._values)
+            self._values = array.array("d")
 
     def finish(self) -> None:
         """Write every row so far, close, and move the part file into place.
 
-        Raises RunError, leaving the part file, if the sink could not write them all."""
-        if self._sink is None and self._stream is None:
+        Raises RunError, leaving the part file, if the writer could not write them all."""
+        if self._writer is None:
             return
         self._flush()
-        if self._sink is not None:
-            sink, self._sink = self._sink, None
-            try:
-                sink.stdin.close()
-            except BrokenPipeError:
-                pass
-            error = sink.stderr.read().decode("utf-8", errors="replace").strip()
-            if sink.wait() != 0:
-                last = error.splitlines()[-1] if error else f"exit code {sink.returncode}"
-                raise RunError(f"{self.part}: writing the CSV failed: {last}")
-        else:
-            self._stream.close()
-            self._stream = None
+        writer, self._writer = self._writer, None
+        try:
+            writer.close()
+        finally:
+            self.wait_seconds = writer.wait_seconds
         os.replace(self.part, self.csv)
-
-
-def _enlarge_pipe(stream) -> None:
-    """Give the pipe to the writer PIPE_BYTES where the system allows it: a 64 KiB pipe
-    made each chunk's write wait until the writer had formatted most of it (measured:
-    7 % of a paper run's wall time blocked)."""
-    try:
-        import fcntl
-
-        fcntl.fcntl(stream.fileno(), F_SETPIPE_SZ, PIPE_BYTES)
-    except (ImportError, OSError):  # not Linux, or above /proc/sys/fs/pipe-max-size
-        pass
 
 
 class ProgressBar:
