@@ -162,19 +162,19 @@ def _echo_warnings(warnings) -> None:
 def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant, native, profile,
         algorithm):
     """Run a SCENARIO (or a study of several) and write CSV results, metadata and figures."""
-    from cosim.sweep.study import is_study, run_study
-
-    from cosim.sweep.sweep_file import is_sweep
-
+    from cosim.scenario.document import document_kind
     from cosim.scenario.model import Overrides
     from cosim.master.native_library import notices
 
     overrides = Overrides.from_options(set_values, stop_time, steps, out, native_plant, algorithm, native)
     progress = False if quiet else None
-    if is_sweep(scenario):
+    kind = document_kind(scenario)  # (the sweep package only for a sweep or a study: a plain run needs none of it)
+    if kind == "sweep":
         raise InputError(f"{scenario}: this is a sweep (it names a scenario and the values to run it with): "
                          f"run it with cosim sweep {scenario}")
-    if is_study(scenario):
+    if kind == "study":
+        from cosim.sweep.study import run_study
+
         if native_plant or native:
             option = "--native" if native else "--native-plant"
             raise InputError(f"{scenario}: {option} runs one scenario, not a study; for example "
@@ -256,13 +256,15 @@ def sweep(sweep_file, workers, use_dask, scheduler, out, timeout, rerun, fmus, b
 @click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
 def validate(scenario):
     """Check a SCENARIO (or study, or sweep) against the schema and its FMUs, without running it."""
-    from cosim.sweep.study import is_study, validate_study
-    from cosim.sweep.sweep_file import is_sweep
+    from cosim.scenario.document import document_kind
 
-    if is_sweep(scenario):
+    kind = document_kind(scenario)
+    if kind == "sweep":
         _validate_sweep(scenario)
         return
-    if is_study(scenario):
+    if kind == "study":
+        from cosim.sweep.study import validate_study
+
         for warning_list in validate_study(scenario):
             _echo_warnings(warning_list)
         click.echo(f"{scenario}: valid study")
@@ -353,12 +355,11 @@ def export(scenario, kind, out, instances):
     archive, or some of its FMUs as one FMU with the scenario around it (docs/third-party.md)."""
     from cosim.interop.export import export_scenario
     from cosim.scenario.load import load_scenario
-    from cosim.sweep.study import is_study
-    from cosim.sweep.sweep_file import is_sweep
+    from cosim.scenario.document import document_kind
 
-    if is_sweep(scenario) or is_study(scenario):
-        raise InputError(f"{scenario}: this is a {'sweep' if is_sweep(scenario) else 'study'}, not a scenario: "
-                         f"export one of the scenarios it runs")
+    kind_of_file = document_kind(scenario)
+    if kind_of_file != "scenario":
+        raise InputError(f"{scenario}: this is a {kind_of_file}, not a scenario: export one of the scenarios it runs")
     instances = instances.split(",") if instances else None
     for path in export_scenario(load_scenario(scenario), kind, out, instances,
                                 lambda note: click.echo(f"cosim: note: {note}", err=True)):

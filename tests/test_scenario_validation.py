@@ -5,7 +5,7 @@ import pytest
 from click.testing import CliRunner
 
 from cosim.cli import main
-from scenario_util import plant_step_document, write_scenario
+from scenario_util import PROJECT, plant_step_document, write_scenario
 
 
 def validate(path):
@@ -154,6 +154,26 @@ def test_exponent_numbers_are_numbers_as_an_engineer_writes_them(built_fmus, tmp
     assert {fmu.step_ns for fmu in scenario.fmus.values()} == {100_000}
     import yaml  # and PyYAML's own loader is left as it was
     assert yaml.safe_load("a: 1e-4") == {"a": "1e-4"}
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (PROJECT / "scenarios").glob("*.yaml")))
+def test_the_c_yaml_loader_reads_every_shipped_file_as_the_pure_python_one(name, monkeypatch):
+    """The loader on libyaml (where PyYAML has it) gives the documents the pure-Python loader gives."""
+    import yaml
+
+    from cosim.scenario import document
+
+    if document.SAFE_LOADER is yaml.SafeLoader:
+        pytest.skip("PyYAML without libyaml here: only the pure-Python loader")
+    path = PROJECT / "scenarios" / name
+    with_c = document.read_document(path)
+
+    class PureLoader(yaml.SafeLoader):
+        pass
+
+    PureLoader.yaml_implicit_resolvers = document._Loader.yaml_implicit_resolvers
+    monkeypatch.setattr(document, "_Loader", PureLoader)
+    assert with_c == document.read_document(path)
 
 
 def test_running_a_sweep_file_says_it_is_a_sweep(tmp_path):

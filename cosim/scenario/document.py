@@ -3,6 +3,7 @@ bombs refused, and the scenario's JSON schema (``scenario.schema.json``), whose 
 line each (``cosim.problems.schema_problem``)."""
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from importlib import resources
@@ -10,10 +11,17 @@ from pathlib import Path
 
 import yaml
 
+from cosim.cache import read_entry, write_entry
 from cosim.errors import InputError
 
 
-class _Loader(yaml.SafeLoader):
+#: PyYAML's safe loader on its C parser (libyaml) where PyYAML was built with it (a tenth of the
+#: pure-Python loader's time a scenario), else the pure-Python one: the same documents either way
+#: (tests/test_scenario_document.py)
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Loader(SAFE_LOADER):
     """PyYAML's safe loader with YAML 1.2's numbers: ``1e-4`` and ``1E-4`` are floats.
 
     PyYAML follows YAML 1.1, whose float needs a dot (``1.0e-4``), so ``1e-4`` would be
@@ -55,6 +63,13 @@ def read_document(path: Path) -> dict:
     return document
 
 
+def document_kind(path: Path) -> str:
+    """What a file for ``cosim run`` is, from its top-level keys: "sweep" (it names a
+    ``scenario``), "study" (it has ``runs``) or "scenario"; read without the sweep package."""
+    document = read_document(path)
+    return "sweep" if "scenario" in document else "study" if "runs" in document else "scenario"
+
+
 #: More values than a scenario needs (long tables belong in a csv signal): only alias
 #: expansion ("billion laughs") gets there.
 MAX_DOCUMENT_NODES = 1_000_000
@@ -83,11 +98,43 @@ def schema() -> dict:
 
 
 def schema_errors(document: dict) -> list:
-    """The scenario schema's ValidationErrors of ``document``, in the order of their key paths."""
+    """The scenario schema's ValidationErrors of ``document``, in the order of their key paths.
+
+    A document the schema has accepted before (the same JSON, the same schema) is not checked
+    again: its digest is kept in the cache folder (``cosim.cache``), so a rerun does not import
+    jsonschema (a fifth of a short run's time)."""
+    key = _accepted_key(document)
+    if key is not None and read_entry(ACCEPTED, key) is not None:
+        return []
     import jsonschema
 
     validator = jsonschema.Draft202012Validator(schema())
-    return sorted(validator.iter_errors(document), key=lambda e: (list(map(str, e.absolute_path)), e.validator))
+    errors = sorted(validator.iter_errors(document), key=lambda e: (list(map(str, e.absolute_path)), e.validator))
+    if not errors and key is not None:
+        write_entry(ACCEPTED, key, b"")
+    return errors
+
+
+def _string_keys(node) -> bool:
+    if isinstance(node, dict):
+        return all(isinstance(k, str) and _string_keys(v) for k, v in node.items())
+    return all(_string_keys(v) for v in node) if isinstance(node, list) else True
+
+
+ACCEPTED = "schema-accepted"  # the cache's folder of accepted documents' digests
+
+
+def _accepted_key(document: dict):
+    """The digest of the document's JSON and of the schema, or None for a document that is not
+    plain JSON (a YAML date, a key that is not a string: the schema is asked each time)."""
+    if not _string_keys(document):
+        return None  # (JSON would write a key 1 as "1")
+    try:
+        text = json.dumps(document, sort_keys=True)
+    except (TypeError, ValueError):
+        return None
+    schema_text = resources.files("cosim.scenario").joinpath("scenario.schema.json").read_bytes()
+    return hashlib.sha256(schema_text + b"\0" + text.encode("utf-8")).hexdigest()
 
 
 def article(causality: str) -> str:
