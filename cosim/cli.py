@@ -13,10 +13,8 @@ from pathlib import Path
 
 import click
 
-from traction_physics.parameters import ParameterError
-
 from cosim import __version__
-from cosim.errors import CosimError, InputError
+from cosim.errors import CosimError, InputError, is_parameter_error
 
 DEFAULT_REFERENCE_OUT = Path("results/paper-reference.csv")
 
@@ -55,8 +53,6 @@ class _Group(click.Group):
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
-        except ParameterError as exc:
-            _fail(str(exc), 2)
         except CosimError as exc:
             _fail(str(exc), exc.exit_code)
         except ArithmeticError as exc:
@@ -70,6 +66,8 @@ class _Group(click.Group):
         except (click.exceptions.ClickException, click.exceptions.Exit, click.Abort):
             raise  # usage errors: main() turns them into one line
         except Exception as exc:  # a bug of ours: still one line, the traceback on request
+            if is_parameter_error(exc):
+                _fail(str(exc), 2)
             if os.environ.get("COSIM_DEBUG"):
                 raise
             _fail(f"internal error: {type(exc).__name__}: {exc} (set COSIM_DEBUG=1 for the traceback, "

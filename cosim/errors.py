@@ -4,6 +4,7 @@
 (exit code 1). ``traction_physics.parameters.ParameterError`` (a meaningless
 physical parameter) counts as bad input.
 """
+import sys
 
 
 class CosimError(Exception):
@@ -22,3 +23,10 @@ class RunError(CosimError):
     """A run started but could not complete."""
 
     exit_code = 1
+
+
+def is_parameter_error(exc: Exception) -> bool:
+    """A physics parameter refused (bad input). Only a process that imported the physics can
+    raise one, so it is looked up, not imported (a run on native FMUs imports no physics)."""
+    physics = sys.modules.get("traction_physics.parameters")
+    return physics is not None and isinstance(exc, physics.ParameterError)

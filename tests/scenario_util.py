@@ -17,6 +17,15 @@ def plant_step_document(built_fmus, **changes) -> dict:
     return copy.deepcopy(doc)
 
 
+def paper_document(fmus, **changes) -> dict:
+    """scenarios/paper-with-controller.yaml on the FMU files ``fmus`` (by name: built_fmus or native_fmus)."""
+    doc = yaml.safe_load((PROJECT / "scenarios" / "paper-with-controller.yaml").read_text())
+    for spec in doc["fmus"].values():
+        spec["path"] = str(fmus[spec.pop("build")])
+    doc.update(changes)
+    return doc
+
+
 def write_scenario(folder: Path, doc: dict, name="scenario.yaml") -> Path:
     path = Path(folder) / name
     path.write_text(yaml.safe_dump(doc, sort_keys=False))

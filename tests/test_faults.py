@@ -164,5 +164,5 @@ def test_a_refused_read_of_outputs_is_an_error_not_stale_values(native_fmus, tmp
         with pytest.raises(RunError, match=r"rig: getting omega_motor, creepage returned error"):
             batch.read()
     finally:
-        sim._fmu.fmi2FreeInstance(sim._fmu.component)
-        sim._fmu.freeLibrary()
+        sim._fmu.free_instance()
+        sim._fmu.free_library()

@@ -12,9 +12,8 @@ import zipfile
 
 import pandas as pd
 import pytest
-import yaml
 
-from scenario_util import PROJECT, write_scenario
+from scenario_util import PROJECT, paper_document, write_scenario
 from ssp_hosts import assert_matches
 
 STOP, STEP = 0.3, 1e-4
@@ -26,9 +25,7 @@ SIGNALS = ["rig.omega_motor", "rig.creepage", "rig.creep_force", "motor.T_e", "c
 def exported(native_fmus, tmp_path_factory):
     """A speed step onto the low-adhesion rail, all native, exported and run here under Jacobi."""
     folder = tmp_path_factory.mktemp("native-ssp")
-    doc = yaml.safe_load((PROJECT / "scenarios" / "paper-with-controller.yaml").read_text())
-    for spec in doc["fmus"].values():
-        spec["path"] = str(native_fmus[spec.pop("build")])
+    doc = paper_document(native_fmus)
     # the rig starts at 2 pi rad/s (the scenario's start): a step to 3 pi from t = 0 on the low rail
     doc["inputs"].update({"controller.omega_ref": 9.42477796076938, "rig.mu0": 0.06, "rig.B": 0.2})
     doc.update(stop_time=STOP, algorithm="jacobi")

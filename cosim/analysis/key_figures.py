@@ -132,7 +132,7 @@ def phase_lines_of_file(csv: Path) -> list[str]:
 
 def phase_peaks(frame: pd.DataFrame) -> list[list[float]]:
     """[t_start, t_end, mu0, peak |creepage|, peak |creep force|, peak |T_e|] per friction phase."""
-    return phase_peaks_of(*(frame[c].to_numpy() for c in PHASE_COLUMNS))
+    return phase_peaks_of(*(frame[c].tolist() for c in PHASE_COLUMNS))
 
 
 def phase_lines(frame: pd.DataFrame) -> list[str]:

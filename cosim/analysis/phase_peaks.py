@@ -1,14 +1,12 @@
 """The run summary's key figures per friction phase (peak |creepage|, peak |creep force|, peak
 |T_e| while rig.mu0 holds a value), from arrays, in one pass over the rows as they come.
 
-numpy only, so a run computes them from its rows as it records them (``PhasePeaks``, an
-observer of the run) without importing pandas (0.4 s of a 1.2 s all-native run); the same
-functions compute them from a result file (``key_figures.phase_lines_of_file``), so both
-give the same lines.
+Plain Python over sequences (lists, columns of a memoryview, numpy arrays), so a run computes
+them from its rows as it records them (``PhasePeaks``, an observer of the run) importing neither
+pandas nor numpy (together half of a short all-native run's time); the same functions compute
+them from a result file (``key_figures.phase_lines_of_file``), so both give the same lines.
 """
 from __future__ import annotations
-
-import numpy as np
 
 PHASE_COLUMNS = ("time", "rig.mu0", "rig.creepage", "rig.creep_force", "motor.T_e")
 #: Friction phases a summary lists one by one; a run with more (mu0 a ramp or a table) gets one line
@@ -17,13 +15,17 @@ MAX_PHASE_LINES = 8
 
 def phase_peaks_of(time, mu0, creepage, force, torque) -> list[list[float]]:
     """[t_start, t_end, mu0, peak |creepage|, peak |creep force|, peak |T_e|] per run of constant mu0."""
-    mu0 = np.asarray(mu0)
-    if not len(mu0):
+    n = len(mu0)
+    if not n:
         return []
-    starts = [0, *(np.flatnonzero(mu0[1:] != mu0[:-1]) + 1).tolist()]
-    ends = [*starts[1:], len(mu0)]
-    return [[float(time[a]), float(time[b - 1]), float(mu0[a]), float(np.max(np.abs(creepage[a:b]))),
-             float(np.max(np.abs(force[a:b]))), float(np.max(np.abs(torque[a:b])))] for a, b in zip(starts, ends)]
+    starts = [0, *(k for k in range(1, n) if mu0[k] != mu0[k - 1])]
+    ends = [*starts[1:], n]
+    return [[float(time[a]), float(time[b - 1]), float(mu0[a]), _peak(creepage[a:b]), _peak(force[a:b]),
+             _peak(torque[a:b])] for a, b in zip(starts, ends)]
+
+
+def _peak(values) -> float:
+    return float(max(map(abs, values)))
 
 
 def merge_phases(phases: list[list[float]], more: list[list[float]]) -> None:
@@ -70,7 +72,7 @@ class PhasePeaks:
             self._take_pending()
 
     def on_rows(self, block, n_rows: int) -> None:
-        self._take(np.frombuffer(block, dtype=np.float64, count=n_rows * self.width).reshape(n_rows, self.width))
+        self._take(memoryview(block).cast("d")[:n_rows * self.width], n_rows)
 
     def on_progress(self, time: float) -> None:
         pass
@@ -81,9 +83,10 @@ class PhasePeaks:
 
     def _take_pending(self) -> None:
         if self._pending:
-            rows = np.array(self._pending).reshape(-1, self.width)
-            self._pending = []
-            self._take(rows)
+            rows, self._pending = self._pending, []
+            self._take(rows, len(rows) // self.width)
 
-    def _take(self, rows: np.ndarray) -> None:
-        merge_phases(self.phases, phase_peaks_of(*(rows[:, p] for p in self.positions)))
+    def _take(self, values, n_rows: int) -> None:
+        """``n_rows`` rows, one after another in ``values``: each column every ``width``-th value."""
+        columns = [values[p:n_rows * self.width:self.width] for p in self.positions]
+        merge_phases(self.phases, phase_peaks_of(*columns))

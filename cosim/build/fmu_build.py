@@ -78,14 +78,31 @@ class FmuSource:
         return [(rel, path.read_bytes()) for rel, path in entries]
 
     def digest(self) -> str:
-        import pythonfmu
-
         h = hashlib.sha256()
         for rel, content in self.files():
             h.update(rel.encode() + b"\0" + content + b"\0")
         h.update(Path(__file__).read_bytes())
-        h.update(f"pythonfmu {pythonfmu.__version__}".encode())
+        h.update(f"pythonfmu {pythonfmu_version()}".encode())
         return h.hexdigest()[:HASH_LENGTH]
+
+
+def pythonfmu_version() -> str:
+    """pythonfmu's ``__version__``, from its ``_version.py`` without importing the package (its
+    builder and slave modules: a tenth of a short run's time, for a check that builds nothing)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("pythonfmu")
+    if spec is not None and spec.origin:
+        try:
+            found = re.search(r'__version__\s*=\s*["\']([^"\']+)["\']',
+                              (Path(spec.origin).parent / "_version.py").read_text(encoding="utf-8"))
+        except OSError:
+            found = None
+        if found:
+            return found.group(1)
+    import pythonfmu
+
+    return pythonfmu.__version__
 
 
 def built_digest(fmu: Path, marker: str = "+src.") -> str | None:

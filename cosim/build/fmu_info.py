@@ -2,11 +2,17 @@
 and its digest."""
 from __future__ import annotations
 
+import dataclasses
+import functools
 import hashlib
+import json
+import os
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
+from cosim.cache import read_entry, write_entry
 from cosim.errors import InputError
 
 
@@ -25,18 +31,141 @@ class Variable:
 
 
 def variables_of(model_description) -> dict[str, Variable]:
+    """name: Variable of a model description (fmpy's, or ModelFacts: made once, shared; read only)."""
+    if isinstance(model_description, ModelFacts):
+        return model_description.variables
+    return _variables(model_description)
+
+
+def _variables(model_description) -> dict[str, Variable]:
     return {v.name: Variable(v.name, v.valueReference, v.type, v.causality, v.variability,
                              v.unit or "", v.start, v.description or "")
             for v in model_description.modelVariables}
 
 
 def file_sha256(path: Path) -> str:
-    """The SHA-256 of a file (an FMU's identity in a run's metadata and a sweep's plan)."""
+    """The SHA-256 of a file (an FMU's identity in a run's metadata and a sweep's plan), read
+    once a process while the file's size and modification time stay the same."""
+    status = os.stat(path)
+    return _sha256(str(Path(path).resolve()), status.st_size, status.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=256)
+def _sha256(path: str, size: int, mtime_ns: int) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as stream:
         for block in iter(lambda: stream.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+# ---- what a run reads of a model description, kept per FMU file ------------------------
+@dataclass(frozen=True)
+class VariableRef:
+    """A variable an initial unknown is, or depends on."""
+
+    name: str
+    causality: str
+
+
+@dataclass(frozen=True)
+class CoSimulationFacts:
+    modelIdentifier: str
+
+
+@dataclass(frozen=True)
+class VariableFacts:
+    name: str
+    valueReference: int
+    type: str
+    causality: str
+    variability: str
+    unit: Optional[str]
+    start: object
+    description: Optional[str]
+
+
+@dataclass(frozen=True)
+class UnknownFacts:
+    variable: VariableRef
+    dependencies: Optional[tuple]  # of VariableRef (None: not stated, FMI 2.0 2.2.8)
+
+
+@dataclass(frozen=True)
+class ModelFacts:
+    """The part of an FMU's model description that the scenario's checks and the master read,
+    under fmpy's attribute names (so either stands for the other there); made from fmpy's
+    reading once per FMU file and kept in the cache folder by the file's SHA-256
+    (``model_facts``)."""
+
+    fmiVersion: str
+    guid: str
+    version: Optional[str]
+    modelName: str
+    description: Optional[str]
+    coSimulation: Optional[CoSimulationFacts]
+    modelVariables: tuple
+    initialUnknowns: tuple
+
+    @functools.cached_property
+    def variables(self) -> dict[str, Variable]:
+        return _variables(self)
+
+    @classmethod
+    def of(cls, md) -> "ModelFacts":
+        """From fmpy's ``ModelDescription``."""
+        variables = tuple(VariableFacts(v.name, v.valueReference, v.type, v.causality, v.variability, v.unit,
+                                        v.start, v.description) for v in md.modelVariables)
+        unknowns = tuple(UnknownFacts(_ref(u.variable), None if u.dependencies is None else
+                                      tuple(_ref(d) for d in u.dependencies)) for u in md.initialUnknowns)
+        co_simulation = CoSimulationFacts(md.coSimulation.modelIdentifier) if md.coSimulation else None
+        return cls(md.fmiVersion, md.guid, md.version, md.modelName, md.description, co_simulation, variables,
+                   unknowns)
+
+    def to_json(self) -> bytes:
+        return json.dumps({"format": FACTS_FORMAT, **dataclasses.asdict(self)}).encode("utf-8")
+
+    @classmethod
+    def from_json(cls, text: bytes) -> Optional["ModelFacts"]:
+        """The facts of ``to_json``, or None for another format (a cache entry of another version)."""
+        data = json.loads(text)
+        if data.pop("format", None) != FACTS_FORMAT:
+            return None
+        co = data.pop("coSimulation")
+        return cls(**{**data, "coSimulation": CoSimulationFacts(**co) if co else None,
+                      "modelVariables": tuple(VariableFacts(**v) for v in data["modelVariables"]),
+                      "initialUnknowns": tuple(UnknownFacts(VariableRef(**u["variable"]),
+                                                            None if u["dependencies"] is None
+                                                            else tuple(VariableRef(**d) for d in u["dependencies"]))
+                                               for u in data["initialUnknowns"])})
+
+
+def _ref(variable) -> VariableRef:
+    return VariableRef(variable.name, variable.causality)
+
+
+FACTS_FORMAT = 1  # (a change of ModelFacts' fields changes it)
+FACTS_KIND = "model-description"  # the cache's folder of ModelFacts
+
+
+def model_facts(path: Path) -> ModelFacts:
+    """The ModelFacts of the FMU file at ``path``: from the cache folder when this file (by its
+    SHA-256) was read before, else read with fmpy (which raises on a malformed description) and
+    kept. fmpy, and numpy with it, is imported only here, only for a file not read before."""
+    key = file_sha256(path)
+    kept = read_entry(FACTS_KIND, key)
+    if kept is not None:
+        try:
+            facts = ModelFacts.from_json(kept)
+        except (ValueError, TypeError, KeyError, AttributeError):  # a damaged entry: read the file again
+            facts = None
+        if facts is not None:
+            return facts
+    from fmpy import read_model_description
+
+    facts = ModelFacts.of(read_model_description(str(path), validate=False))
+    write_entry(FACTS_KIND, key, facts.to_json())
+    return facts
 
 
 def _read(path: Path):

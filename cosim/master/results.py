@@ -15,28 +15,61 @@ finished result.
 from __future__ import annotations
 
 import array
+import hashlib
+import json
 import os
 import platform
 import sys
-from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Optional
 
 from cosim.analysis.csvio import metadata_path
+from cosim.cache import read_entry, write_entry
 from cosim.master.csv_writers import open_writer
 from cosim.errors import InputError, RunError
 
 CHUNK_ROWS = 1000
 
 
+VERSIONED = ("readhesion-cosim", "fmpy", "pythonfmu", "numpy", "scipy", "pandas", "matplotlib")
+VERSIONS_KIND = "package-versions"  # the cache's folder of package_versions' answers
+
+
 def package_versions() -> dict[str, str]:
+    """The Python version and the installed version of each of VERSIONED ("not installed" if
+    absent), for a run's metadata. Asking importlib.metadata takes a tenth of a short run, so the
+    answer is kept in the cache folder under the digest of the interpreter and of every folder on
+    its import path with its modification time (installing or removing a package changes its
+    folder's), and asked again only when one of those changed."""
+    key = _environment_key()
+    kept = read_entry(VERSIONS_KIND, key)
+    if kept is not None:
+        try:
+            versions = json.loads(kept)
+            if isinstance(versions, dict) and set(versions) == {"python", *VERSIONED}:
+                return versions
+        except ValueError:
+            pass
+    from importlib import metadata as importlib_metadata
+
     versions = {"python": platform.python_version()}
-    for name in ("readhesion-cosim", "fmpy", "pythonfmu", "numpy", "scipy", "pandas", "matplotlib"):
+    for name in VERSIONED:
         try:
             versions[name] = importlib_metadata.version(name)
         except importlib_metadata.PackageNotFoundError:
             versions[name] = "not installed"
+    write_entry(VERSIONS_KIND, key, json.dumps(versions).encode("utf-8"))
     return versions
+
+
+def _environment_key() -> str:
+    parts = [sys.executable, sys.version, *VERSIONED]
+    for folder in sys.path:
+        try:
+            parts.append(f"{folder}\0{os.stat(folder or '.').st_mtime_ns}")
+        except OSError:
+            parts.append(f"{folder}\0-")
+    return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
 
 
 def check_output_target(csv: Path, force: bool) -> None:
@@ -121,12 +154,13 @@ class ProgressBar:
     """A tqdm bar over simulated time (silent when stderr is not a terminal)."""
 
     def __init__(self, start: float, stop: float, label: str, enabled: Optional[bool] = None):
+        self._start = start
+        self._bar = None  # (tqdm is imported only for a bar that shows)
+        if enabled is False or (enabled is None and not _is_terminal(sys.stderr)):
+            return
         from tqdm import tqdm
 
-        self._start = start
-        # disable=None: tqdm switches itself off when stderr is not a terminal
         self._bar = tqdm(total=stop - start, desc=label, unit="s", file=sys.stderr,
-                         disable=None if enabled is None else not enabled,
                          bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s sim [{elapsed}<{remaining}]")
 
     wants_rows = False  # (the master sends it no rows: Execution._emit)
@@ -138,7 +172,17 @@ class ProgressBar:
         pass
 
     def on_progress(self, time: float) -> None:
-        self._bar.update(time - self._start - self._bar.n)
+        if self._bar is not None:
+            self._bar.update(time - self._start - self._bar.n)
 
     def close(self) -> None:
-        self._bar.close()
+        if self._bar is not None:
+            self._bar.close()
+
+
+def _is_terminal(stream) -> bool:
+    """As tqdm's ``disable=None`` decides: a bar only on a terminal."""
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False

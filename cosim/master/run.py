@@ -28,6 +28,7 @@ from cosim.analysis.roles import as_read
 from cosim.master.results import CsvRecorder, ProgressBar, check_output_target, package_versions
 from cosim.scenario.model import NS, Overrides, Scenario
 from cosim.scenario.load import load_scenario
+from cosim.master.fmi2 import extract
 from cosim.master.remote import RemoteSimulator
 from cosim.master.simulator import Simulator, close_all
 
@@ -48,10 +49,14 @@ class RunSummary:
         return simulated / self.status.wall_time if self.status.wall_time > 0 else float("inf")
 
 
-def _metadata(scenario: Scenario, status: str, extra: Optional[dict] = None) -> dict:
+def _metadata(facts: dict, status: str, extra: Optional[dict] = None) -> dict:
+    """The run's metadata: the facts of its scenario, FMUs and packages (``_facts``, gathered
+    once a run), its status and ``extra``."""
+    return {"status": status, "completed": status == "completed", **facts, **(extra or {})}
+
+
+def _facts(scenario: Scenario) -> dict:
     return {
-        "status": status,
-        "completed": status == "completed",
         "scenario": {"path": str(scenario.path.resolve()), "name": scenario.name,
                      "document": scenario.document},
         "start_time": scenario.start_time,
@@ -69,7 +74,6 @@ def _metadata(scenario: Scenario, status: str, extra: Optional[dict] = None) -> 
         "roles": scenario.roles,
         "versions": {"cosim": __version__, **package_versions()},
         "warnings": scenario.warnings,
-        **(extra or {}),
     }
 
 
@@ -89,11 +93,12 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
     simulators: dict[str, Simulator] = {}
     execution: Optional[Execution] = None
     started = wallclock.perf_counter()
+    facts = _facts(scenario)
     status = RunStatus(False, "failed", "", scenario.start_time, 0, 0.0, {})
     # signals only flag a stop (interrupts.py) until the metadata below is written
     with StopSignals() as signals:
         try:
-            write_json_atomically(_metadata(scenario, "running"), meta_file)
+            write_json_atomically(_metadata(facts, "running"), meta_file)
             recorder.open()
             simulators = _instantiate(scenario, workdir)
             execution = Execution(scenario, simulators)
@@ -115,7 +120,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
             close_problems = close_all(simulators)
             shutil.rmtree(workdir, ignore_errors=True)
             fmu_logs = {name: [m for m in sim.messages if m[0] >= 1] for name, sim in simulators.items()}
-            write_json_atomically(_metadata(scenario, status.status, {
+            write_json_atomically(_metadata(facts, status.status, {
                 "message": status.message, "time_reached": status.time_reached, "rows": recorder.rows,
                 "wall_time": wallclock.perf_counter() - started, "run_wall_time": status.wall_time,
                 "run_cpu_time": status.cpu_time, "fmu_seconds": status.fmu_seconds, "loop": status.loop,
@@ -155,8 +160,6 @@ def _peak_memory_mib() -> Optional[float]:
 
 
 def _instantiate(scenario: Scenario, workdir: Path) -> dict[str, Simulator]:
-    from fmpy import extract
-
     unzipped: dict[Path, str] = {}
     simulators: dict[str, Simulator] = {}
     try:

@@ -1,7 +1,7 @@
-"""One FMU instance in a co-simulation: fmpy's FMU2Slave addressed by variable names.
+"""One FMU instance in a co-simulation: its FMI 2.0 calls (``fmi2.Fmi2Slave``) addressed by variable names.
 
 Names are resolved to value references once; the per-step calls (set inputs,
-doStep, get outputs) go through the ctypes functions fmpy has bound, with
+doStep, get outputs) go through ctypes functions bound once, with
 arrays allocated once, so a step allocates nothing but the Python floats.
 The log of the FMU is collected with its status so that a failure can be
 reported with the FMU's own words.
@@ -13,10 +13,9 @@ from ctypes import POINTER, c_size_t
 from operator import itemgetter
 from typing import Sequence
 
-import fmpy
-from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
-                       fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference)
+from cosim.master.fmi2 import (Fmi2Slave, FmiCallError, calloc, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE,
+                               fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                               fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference, free)
 
 from cosim.build import pythonfmu_exit
 from cosim.build.fmu_info import variables_of
@@ -26,11 +25,11 @@ STATUS_NAMES = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: 
 FATAL = 4
 
 
-def bound_function(fmu: FMU2Slave, name: str):
+def bound_function(fmu: Fmi2Slave, name: str):
     """The FMU's C function ``name`` (fmi2Get*/fmi2Set* or fmi2DoStep) with its FMI 2.0
-    signature, straight from the loaded library: the per-step calls skip fmpy's logging
-    wrapper and use no private fmpy name. ``dll[name]`` gives a function object of our own,
-    so fmpy's bindings are left as they are."""
+    signature, straight from the loaded library: the per-step calls skip the status check's
+    wrapper. ``dll[name]`` gives a function object of our own, so the slave's bindings are left
+    as they are."""
     function = fmu.dll[name]
     if name == "fmi2DoStep":
         function.argtypes = [fmi2Component, fmi2Real, fmi2Real, fmi2Boolean]
@@ -46,7 +45,7 @@ class _Batch:
 
     _CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
 
-    def __init__(self, fmu: FMU2Slave, kind: str, vrs: Sequence[int], getter: bool):
+    def __init__(self, fmu: Fmi2Slave, kind: str, vrs: Sequence[int], getter: bool):
         self.n = len(vrs)
         self.vrs = (fmi2ValueReference * self.n)(*vrs)
         self.values = (self._CTYPES[kind] * self.n)()
@@ -65,19 +64,18 @@ class Simulator:
         self.variables = variables_of(model_description)
         self.messages: list[tuple[int, str]] = []
         self.fatal = False
-        self._fmu = FMU2Slave(guid=model_description.guid, unzipDirectory=unzip_dir,
-                              modelIdentifier=model_description.coSimulation.modelIdentifier,
-                              instanceName=instance_name)
+        self._fmu = Fmi2Slave(model_description.guid, unzip_dir, model_description.coSimulation.modelIdentifier,
+                              instance_name)
         callbacks = fmi2CallbackFunctions()
         callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._callbacks = callbacks  # the FMU keeps pointers into this struct
         self._instantiated = False
         self._do_step = bound_function(self._fmu, "fmi2DoStep")
         pythonfmu_exit.register()
         try:
-            self._fmu.instantiate(callbacks=callbacks, loggingOn=True)
+            self._fmu.instantiate(callbacks, logging_on=True)
         except Exception as exc:
             raise RunError(f"{instance_name}: fmi2Instantiate failed{self._last_error()}") from exc
         self._instantiated = True
@@ -95,36 +93,32 @@ class Simulator:
     def _checked(self, what: str, function, *args):
         try:
             return function(*args)
-        except fmpy.fmi1.FMICallException as exc:
+        except FmiCallError as exc:
             self.fatal = exc.status >= FATAL
             raise RunError(f"{self.name}: {what} returned {STATUS_NAMES.get(exc.status, exc.status)}"
                            f"{self._last_error()}") from exc
 
     def setup(self, start_time: float) -> None:
-        self._checked("fmi2SetupExperiment", self._fmu.setupExperiment, None, start_time)
-        self._checked("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
+        self._checked("fmi2SetupExperiment", self._fmu.setup_experiment, start_time)
+        self._checked("fmi2EnterInitializationMode", self._fmu.enter_initialization_mode)
 
     def exit_initialization(self) -> None:
         # the status decides (FMI 2.0, 2.1.3): a message logged at "error" by a call that returned
         # fmi2OK (fmu-manipulation-toolbox's container logs its solver's set-up so) goes to the log
-        self._checked("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+        self._checked("fmi2ExitInitializationMode", self._fmu.exit_initialization_mode)
 
     def set_values(self, values: dict[str, object]) -> None:
         """Set variables by name (any type), for parameters and start values."""
         for name, value in values.items():
             var = self.variables[name]
-            setter = {"Real": self._fmu.setReal, "Integer": self._fmu.setInteger,
-                      "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}[var.type]
             cast = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[var.type]
-            self._checked(f"setting {name}", setter, [var.value_reference], [cast(value)])
+            self._checked(f"setting {name}", self._fmu.set, var.type, [var.value_reference], [cast(value)])
 
     def get_values(self, names: Sequence[str]) -> list:
         out = []
         for name in names:
             var = self.variables[name]
-            getter = {"Real": self._fmu.getReal, "Integer": self._fmu.getInteger,
-                      "Boolean": self._fmu.getBoolean, "String": self._fmu.getString}[var.type]
-            out.append(self._checked(f"getting {name}", getter, [var.value_reference])[0])
+            out.append(self._checked(f"getting {name}", self._fmu.get, var.type, [var.value_reference])[0])
         return out
 
     def batch(self, names: Sequence[str], getter: bool) -> "VariableBatch":
@@ -156,11 +150,11 @@ class Simulator:
             return
         self._instantiated = False
         try:
-            self._fmu.fmi2Terminate(self._fmu.component)
+            self._fmu.terminate()
         finally:
-            self._fmu.fmi2FreeInstance(self._fmu.component)
+            self._fmu.free_instance()
             pythonfmu_exit.release(self._fmu.dll)  # while the handle is valid (pythonfmu_exit)
-            self._fmu.freeLibrary()
+            self._fmu.free_library()
 
 
 class VariableBatch:

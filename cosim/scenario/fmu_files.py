@@ -1,12 +1,14 @@
 """The FMU files a scenario names: where each is (a replacement, the native build), building
 the project's own when they are out of date, and the archive checks (a zip, no entry escaping
-its folder, FMI 2.0, co-simulation) before fmpy reads the model description."""
+its folder, FMI 2.0, co-simulation) before fmpy reads the model description (once a file:
+``fmu_info.model_facts``)."""
 from __future__ import annotations
 
 import zipfile
 from pathlib import Path
 from typing import Any, Callable
 
+from cosim.build.fmu_info import model_facts
 from cosim.build.native_build import NATIVE_FMU_NAMES, PLANT_FMU_NAMES
 from cosim.problems import did_you_mean
 from cosim.scenario.model import NATIVE_FOLDER, Overrides
@@ -64,8 +66,6 @@ def _build(name: str, fmu_name: str, path: Path, problem) -> bool:
 
 
 def _model_description(where: str, given: str, path: Path, problem):
-    from fmpy import read_model_description
-
     if not path.is_file():
         problem(where, f"FMU file {given} not found (looked for {path})")
         return None
@@ -98,7 +98,7 @@ def _model_description(where: str, given: str, path: Path, problem):
                        f"on one (in fmi2Instantiate), so it is refused: rebuild it (cosim build)")
         return None
     try:
-        md = read_model_description(str(path), validate=False)
+        md = model_facts(path)
     except Exception as exc:  # fmpy raises plain exceptions for malformed XML
         problem(where, f"{given}: unreadable modelDescription.xml ({exc})")
         return None
