@@ -1,7 +1,6 @@
 """Turning what is wrong with a scenario into one line each, naming file and key."""
 from __future__ import annotations
 
-import difflib
 from typing import Iterable
 
 from cosim.errors import InputError
@@ -22,6 +21,8 @@ def one_line(text: str) -> str:
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:
     """' (did you mean 'x'?)' for the closest candidate, or ''."""
+    import difflib  # (only for a problem found: a run without one does without it)
+
     match = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
     return f" (did you mean '{match[0]}'?)" if match else ""
 

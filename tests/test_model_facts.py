@@ -72,3 +72,16 @@ def test_file_sha256_is_read_again_when_the_file_changes(tmp_path):
     path.write_bytes(b"two!")  # (another size: seen even where the modification time does not move)
     assert file_sha256(path) != before
     assert fmu_info.file_sha256(path) == __import__("hashlib").sha256(b"two!").hexdigest()
+
+
+def test_the_versions_are_asked_again_when_a_distribution_changes_not_when_a_file_is_written(tmp_path, monkeypatch):
+    from cosim.master import results
+
+    folder = tmp_path / "site"
+    folder.mkdir()
+    monkeypatch.syspath_prepend(str(folder))
+    before = results._environment_key()
+    (folder / "result.csv").write_text("time\n")  # a run's output beside the script: not a package
+    assert results._environment_key() == before
+    (folder / "numpy-9.9.9.dist-info").mkdir()  # a package installed there (or upgraded: a new name)
+    assert results._environment_key() != before

@@ -125,16 +125,18 @@ def children(pid: int) -> list[tuple[int, str]]:
 
 
 def start_slow_run(fmu_folder, tmp_path) -> subprocess.Popen:
-    """A 10 s run of the slow source (1 ms a step) in its own process, once it is stepping."""
+    """A 10 s run of the slow source (1 ms a step) in its own process, once it is stepping (its process
+    is started after the metadata says running: multiprocessing is imported only then)."""
     path = jacobi_own(scenario(fmu_folder, tmp_path, "SlowStep", stop_time=10.0, delay=0.001))
     process = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", str(path)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     meta_file = tmp_path / "out.meta.json"
     deadline = time.monotonic() + 60
-    while not (meta_file.exists() and '"running"' in meta_file.read_text()):
+    while not (meta_file.exists() and '"running"' in meta_file.read_text()
+               and any("spawn_main" in command for _, command in children(process.pid))):
         assert time.monotonic() < deadline and process.poll() is None, "the run did not start"
         time.sleep(0.05)
-    time.sleep(1.0)
+    time.sleep(1.0)  # (the FMU's process started: a second to instantiate it and step)
     return process
 
 

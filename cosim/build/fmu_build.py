@@ -21,11 +21,10 @@ import re
 import shutil
 import sys
 import tempfile
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from xml.etree import ElementTree
 
+from cosim.build.fmu_info import model_facts
 from cosim.errors import InputError, RunError
 
 FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
@@ -107,13 +106,13 @@ def pythonfmu_version() -> str:
 
 def built_digest(fmu: Path, marker: str = "+src.") -> str | None:
     """The source hash recorded in a built FMU's modelDescription (its version after
-    ``marker``), or None."""
+    ``marker``), or None. Read through ``fmu_info.model_facts``: the run that checks it reads
+    the same file's facts next, so a file read before is read from the cache folder."""
     try:
-        with zipfile.ZipFile(fmu) as archive:
-            root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    except (OSError, KeyError, zipfile.BadZipFile, ElementTree.ParseError):
+        version = model_facts(fmu).version
+    except Exception:  # not a file, not a zip, no or a malformed description: fmpy raises many kinds
         return None
-    _, _, digest = root.get("version", "").partition(marker)
+    _, _, digest = (version or "").partition(marker)
     return digest or None
 
 

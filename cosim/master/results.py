@@ -38,9 +38,8 @@ VERSIONS_KIND = "package-versions"  # the cache's folder of package_versions' an
 def package_versions() -> dict[str, str]:
     """The Python version and the installed version of each of VERSIONED ("not installed" if
     absent), for a run's metadata. Asking importlib.metadata takes a tenth of a short run, so the
-    answer is kept in the cache folder under the digest of the interpreter and of every folder on
-    its import path with its modification time (installing or removing a package changes its
-    folder's), and asked again only when one of those changed."""
+    answer is kept in the cache folder under the digest of what it is read from (``_environment_key``)
+    and asked again only when that changed."""
     key = _environment_key()
     kept = read_entry(VERSIONS_KIND, key)
     if kept is not None:
@@ -63,12 +62,19 @@ def package_versions() -> dict[str, str]:
 
 
 def _environment_key() -> str:
+    """The interpreter and, folder by folder of its import path in order, the distributions'
+    metadata folders there: a *.dist-info folder's name carries its version (installing, removing
+    or upgrading a package changes the names), an *.egg-info's modification time stands for its."""
     parts = [sys.executable, sys.version, *VERSIONED]
     for folder in sys.path:
+        parts.append(f"\0{folder}")
         try:
-            parts.append(f"{folder}\0{os.stat(folder or '.').st_mtime_ns}")
-        except OSError:
-            parts.append(f"{folder}\0-")
+            with os.scandir(folder or ".") as entries:
+                parts += sorted(entry.name if entry.name.endswith(".dist-info") else
+                                f"{entry.name}\0{entry.stat().st_mtime_ns}"
+                                for entry in entries if entry.name.endswith((".dist-info", ".egg-info")))
+        except OSError:  # gone, or a zip archive
+            pass
     return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
 
 

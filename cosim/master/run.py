@@ -29,7 +29,6 @@ from cosim.master.results import CsvRecorder, ProgressBar, check_output_target, 
 from cosim.scenario.model import NS, Overrides, Scenario
 from cosim.scenario.load import load_scenario
 from cosim.master.fmi2 import extract
-from cosim.master.remote import RemoteSimulator
 from cosim.master.simulator import Simulator, close_all
 
 
@@ -167,7 +166,10 @@ def _instantiate(scenario: Scenario, workdir: Path) -> dict[str, Simulator]:
             fmu = scenario.fmus[name]
             if fmu.path not in unzipped:
                 unzipped[fmu.path] = extract(str(fmu.path), str(workdir / f"{len(unzipped)}-{fmu.path.stem}"))
-            kind = RemoteSimulator if fmu.own_process else Simulator
+            if fmu.own_process:  # (multiprocessing imported only for an FMU in a process of its own)
+                from cosim.master.remote import RemoteSimulator as kind
+            else:
+                kind = Simulator
             simulators[name] = kind(name, fmu.model_description, unzipped[fmu.path])
     except BaseException:
         close_all(simulators)

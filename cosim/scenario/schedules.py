@@ -16,11 +16,16 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from traction_physics.parameters import ParameterError
-from traction_physics.polach import table1
 
 #: Times closer than this to a breakpoint count as the breakpoint [s] (1 ns, as libcosim's clock).
 TIME_TOLERANCE = 1e-9
+
+
+def _refuse(message: str):
+    """Raise the physics' ParameterError (imported here: a run on native FMUs needs no physics)."""
+    from traction_physics.parameters import ParameterError
+
+    raise ParameterError(message)
 
 
 @dataclass(frozen=True)
@@ -32,17 +37,17 @@ class PiecewiseConstant:
 
     def __post_init__(self):
         if len(self.times) != len(self.values) or not self.times:
-            raise ParameterError(
+            _refuse(
                 f"PiecewiseConstant needs as many times as values (at least one), "
                 f"got {len(self.times)} times and {len(self.values)} values"
             )
         for t0, t1 in zip(self.times, self.times[1:]):
             if not t1 > t0:
-                raise ParameterError(
+                _refuse(
                     f"PiecewiseConstant times must be strictly increasing, got {t0!r} then {t1!r}"
                 )
         if not all(math.isfinite(t) for t in self.times):
-            raise ParameterError(f"PiecewiseConstant times must be finite, got {self.times!r}")
+            _refuse(f"PiecewiseConstant times must be finite, got {self.times!r}")
 
     @classmethod
     def constant(cls, value: Any) -> "PiecewiseConstant":
@@ -79,5 +84,7 @@ def paper_speed_command() -> PiecewiseConstant:
 
 def paper_friction(reading: str = "polach") -> PiecewiseConstant:
     """Friction of eq. 3-11 with the Table 1 parameters switching with it: dry, wet, low."""
+    from traction_physics.polach import table1
+
     return PiecewiseConstant((0.0, 1.2, 2.2),
                              tuple(table1(name, reading) for name in ("dry", "wet", "low")))
