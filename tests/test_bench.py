@@ -56,3 +56,33 @@ def test_the_controller_replay_compares_two_controllers_in_one_process(tmp_path)
     assert lines[1].startswith("subject  (500 steps, best of 1): doStep median")
     assert all("largest |T_e_ref - recorded| 0 N.m" in line for line in lines[:2])  # the same work replayed
     assert float(lines[2].split(":")[1]) > 0
+
+
+def test_the_single_run_bench_times_every_engine_and_reports_every_target(tmp_path):
+    """bench/single_run.py, one short round: each engine ran (ours, libcosim, Ecos, the C floor) and
+    each of issue 30's Targets is reported as a ratio of the same round."""
+    import pytest
+
+    pytest.importorskip("libcosimpy")
+    from ssp_hosts import load_ecospy
+
+    try:
+        load_ecospy()
+    except (ImportError, OSError) as exc:
+        pytest.skip(f"ecospy: {exc}")
+    if not Path("/usr/bin/time").exists():
+        pytest.skip("GNU time (the peak memory) is not installed")
+    done = subprocess.run([sys.executable, str(PROJECT / "bench" / "single_run.py"), "--rounds", "1", "--stop-time",
+                           "0.05", "--long-stop-time", "0.1", "--out", str(tmp_path)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert done.returncode == 0, done.stderr
+    data = json.loads((tmp_path / "single_run.json").read_text())
+    records = data["records"]
+    assert set(records) == {"ours", "ours-0.1", "ours-empty", "python", "libcosim", "ecos", "floor", "ours-long"}
+    for name in ("ours", "ours-0.1", "libcosim", "ecos", "floor"):
+        assert 0 < records[name][0]["loop"] < records[name][0]["process"]
+    assert records["ours"][0]["loop_kind"] == "compiled"
+    for key in ("process_over_ecos", "empty_process_s", "full_loop_over_sparse_loop", "memory_long_over_short",
+                "loop_over_floor"):
+        assert data["ratios"][key] > 0
+    assert "| floor |" in (tmp_path / "single_run.md").read_text()
