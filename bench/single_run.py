@@ -198,7 +198,8 @@ def timed(argv: list[str], changes: dict, meta: Path | None) -> dict:
     if meta is not None:
         data = json.loads(meta.read_text())
         assert data["status"] == "completed", data.get("message")
-        record.update(loop=data["run_wall_time"], loop_cpu=data["run_cpu_time"], loop_kind=data.get("loop"))
+        record.update(loop=data["run_wall_time"], loop_cpu=data["run_cpu_time"], loop_kind=data.get("loop"),
+                      writer=data["csv_writer"]["kind"], writer_wait=data["csv_writer"]["wait_seconds"])
     elif out.strip():
         last = out.strip().splitlines()[-1]
         record["loop"] = json.loads(last)["loop"] if last.startswith("{") else float(last)
@@ -223,7 +224,8 @@ def median(records: list[dict], key: str) -> float | None:
 
 
 def tables(records: dict) -> tuple[str, dict]:
-    m = {name: {key: median(rs, key) for key in ("process", "process_cpu", "loop", "loop_cpu", "peak_rss_mib")}
+    m = {name: {key: median(rs, key) for key in ("process", "process_cpu", "loop", "loop_cpu", "writer_wait",
+                                                 "peak_rss_mib")}
          for name, rs in records.items()}
     steps = round(STOP / STEP)
     lines = ["| engine | whole process [s] | its CPU [s] | loop [s] | loop CPU [s] | loop per step [us] "
@@ -246,6 +248,7 @@ def tables(records: dict) -> tuple[str, dict]:
               "empty_over_python_start": m["ours-empty"]["process"] / m["python"]["process"],
               "full_loop_over_sparse_loop": m["ours"]["loop"] / m["ours-0.1"]["loop"],
               "full_loop_cpu_over_sparse_loop_cpu": m["ours"]["loop_cpu"] / m["ours-0.1"]["loop_cpu"],
+              "full_loop_waiting_for_the_writer_s": m["ours"]["writer_wait"],
               "real_time_factor": STOP / m["ours"]["process"],
               "loop_over_floor": m["ours"]["loop"] / m["floor"]["loop"],
               "loop_over_libcosim_loop": m["ours"]["loop"] / m["libcosim"]["loop"],

@@ -81,7 +81,7 @@ def test_the_single_run_bench_times_every_engine_and_reports_every_target(tmp_pa
     assert set(records) == {"ours", "ours-0.1", "ours-empty", "python", "libcosim", "ecos", "floor", "ours-long"}
     for name in ("ours", "ours-0.1", "libcosim", "ecos", "floor"):
         assert 0 < records[name][0]["loop"] < records[name][0]["process"]
-    assert records["ours"][0]["loop_kind"] == "compiled"
+    assert records["ours"][0]["loop_kind"] == "compiled" and records["ours"][0]["writer"] == "thread"
     for key in ("process_over_ecos", "empty_process_s", "full_loop_over_sparse_loop", "memory_long_over_short",
                 "loop_over_floor"):
         assert data["ratios"][key] > 0

@@ -123,6 +123,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
                 "message": status.message, "time_reached": status.time_reached, "rows": recorder.rows,
                 "wall_time": wallclock.perf_counter() - started, "run_wall_time": status.wall_time,
                 "run_cpu_time": status.cpu_time, "fmu_seconds": status.fmu_seconds, "loop": status.loop,
+                "csv_writer": {"kind": recorder.writer_kind, "wait_seconds": recorder.wait_seconds},
                 "peak_memory_mib": _peak_memory_mib(),
                 "close_problems": close_problems,
                 "fmu_log": {n: [{"status": s, "message": m} for s, m in msgs] for n, msgs in fmu_logs.items()},
