@@ -30,3 +30,10 @@ def is_parameter_error(exc: Exception) -> bool:
     raise one, so it is looked up, not imported (a run on native FMUs imports no physics)."""
     physics = sys.modules.get("traction_physics.parameters")
     return physics is not None and isinstance(exc, physics.ParameterError)
+
+
+def install_hint(extra: str, requirement: str) -> str:
+    """How to install an optional extra: the command for the source checkout the README installs
+    from, and the package itself for any other install."""
+    return (f"python -m pip install \".[{extra}]\" in the source checkout "
+            f"(or python -m pip install \"{requirement}\")")

@@ -10,6 +10,7 @@ import sys
 import pytest
 import yaml
 
+from cosim.analysis.csvio import metadata_path, partial_path
 from scenario_util import PROJECT, plant_step_document, write_scenario
 
 
@@ -18,7 +19,9 @@ def _run(path, loop, *options):
     out = path.with_name(f"{path.stem}-{loop}.csv")
     result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet", str(path), "--out", str(out),
                              *options], capture_output=True, text=True, env=env)
-    meta = json.loads(out.with_suffix(".meta.json").read_text())
+    if partial_path(out).exists():  # the run did not complete
+        out = partial_path(out)
+    meta = json.loads(metadata_path(out).read_text())
     return result, out, meta
 
 

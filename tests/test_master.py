@@ -132,7 +132,8 @@ def test_fmu_error_at_a_known_time_keeps_every_row_and_marks_the_run_incomplete(
     meta = json.loads(metadata_path(summary.csv).read_text())
     assert meta["status"] == "failed" and meta["completed"] is False
     assert meta["time_reached"] == pytest.approx(0.0105) and meta["rows"] == 106
-    assert not summary.csv.with_name(summary.csv.name + ".part").exists()
+    assert summary.csv == tmp_path / "failed.partial.csv" and not (tmp_path / "failed.csv").exists()
+    assert not (tmp_path / "failed.csv.part").exists()
     assert sorted(closed) == ["controller", "motor", "rig"]  # every FMU freed on the error path
 
 

@@ -16,7 +16,8 @@ import pytest
 import yaml
 
 from scenario_util import PROJECT, write_scenario
-from test_faults import assert_incomplete_result, cosim_run, fmu_folder, scenario, the_error_line  # noqa: F401
+from test_faults import (assert_incomplete_result, cosim_run, fmu_folder, scenario, start_when_stepping,  # noqa: F401
+                         the_error_line)
 
 
 def paper_document(built_fmus, stop_time: float, own: tuple = (), algorithm: str = "jacobi") -> dict:
@@ -130,7 +131,7 @@ def start_slow_run(fmu_folder, tmp_path) -> subprocess.Popen:
     path = jacobi_own(scenario(fmu_folder, tmp_path, "SlowStep", stop_time=10.0, delay=0.001))
     process = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", str(path)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    meta_file = tmp_path / "out.meta.json"
+    meta_file = tmp_path / "out.partial.meta.json"  # (a running run's metadata)
     deadline = time.monotonic() + 60
     while not (meta_file.exists() and '"running"' in meta_file.read_text()
                and any("spawn_main" in command for _, command in children(process.pid))):
@@ -153,7 +154,7 @@ def test_a_killed_fmu_process_fails_the_run_naming_the_instance(fmu_folder, tmp_
     assert process.returncode == 1
     line = the_error_line(stderr)
     assert "source: its process ended (exit code -9) during the step from t=" in line
-    meta = json.loads((tmp_path / "out.meta.json").read_text())
+    meta = json.loads((tmp_path / "out.partial.meta.json").read_text())
     assert_incomplete_result(tmp_path, "failed", meta["time_reached"])
 
 
@@ -167,6 +168,6 @@ def test_a_signal_stops_a_run_with_an_fmu_in_its_own_process_and_ends_that_proce
         process.kill()
     assert process.returncode == 1
     assert "run interrupted: interrupted (SIGINT) at t=" in the_error_line(stderr)
-    meta = json.loads((tmp_path / "out.meta.json").read_text())
+    meta = json.loads((tmp_path / "out.partial.meta.json").read_text())
     assert_incomplete_result(tmp_path, "interrupted", meta["time_reached"])
     assert workers and not any(Path(f"/proc/{pid}").exists() for pid in workers)

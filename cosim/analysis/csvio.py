@@ -17,6 +17,12 @@ def metadata_path(csv: Path) -> Path:
     return Path(csv).with_suffix(".meta.json")
 
 
+def partial_path(csv: Path) -> Path:
+    """Where a run that did not complete keeps its rows (``<name>.partial.csv``, its metadata
+    ``<name>.partial.meta.json``), so that the last complete ``<name>.csv`` stays as it was."""
+    return Path(csv).with_suffix(".partial.csv")
+
+
 def write_atomically(path: Path, write: Callable[[TextIO], None]) -> Path:
     """Call ``write`` on a temporary file in ``path``'s folder, then rename it to ``path``.
 

@@ -4,13 +4,16 @@ The CSV's first column is ``time``, the others ``instance.variable``; floats are
 written with ``repr`` (shortest exact round trip), so a rerun gives a
 byte-identical file and pandas or ``fmpy.util.read_csv`` read it back exactly.
 
-While a run is going, rows are streamed in chunks to ``<name>.csv.part``; the
-metadata ``<name>.meta.json`` says ``"status": "running"``. When the run ends
-in any controlled way (completed, failed, interrupted, timed out) the rows so
-far are flushed, the part file is renamed to ``<name>.csv`` and the metadata
-records the status, the time reached and why. A hard kill leaves only the
-``.part`` file and a "running" status, which no reader mistakes for a
-finished result.
+While a run is going, rows are streamed in chunks to ``<name>.csv.part`` in the
+CSV's folder, and ``<name>.partial.meta.json`` says ``"status": "running"``; the
+last complete result, ``<name>.csv`` with its ``<name>.meta.json`` and figures,
+is not touched. When the run ends in any controlled way the rows so far are
+flushed and the part file is renamed (atomically): to ``<name>.csv`` if the run
+completed, its metadata then replacing ``<name>.meta.json``; to
+``<name>.partial.csv`` if it failed, was interrupted or timed out, its metadata
+(status, time reached, why) in ``<name>.partial.meta.json``. A hard kill leaves
+the ``.part`` file and a "running" status beside the earlier result, which no
+reader mistakes for a finished one.
 """
 from __future__ import annotations
 
@@ -141,8 +144,8 @@ class CsvRecorder:
             self._writer.write(self._values)
             self._values = array.array("d")
 
-    def finish(self) -> None:
-        """Write every row so far, close, and move the part file into place.
+    def finish(self, target: Optional[Path] = None) -> None:
+        """Write every row so far, close, and move the part file to ``target`` (default: the CSV).
 
         Raises RunError, leaving the part file, if the writer could not write them all."""
         if self._writer is None:
@@ -153,7 +156,7 @@ class CsvRecorder:
             writer.close()
         finally:
             self.wait_seconds = writer.wait_seconds
-        os.replace(self.part, self.csv)
+        os.replace(self.part, target or self.csv)
 
 
 class ProgressBar:

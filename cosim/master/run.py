@@ -1,9 +1,10 @@
 """Running a scenario end to end: load, check, instantiate, run, record, clean up.
 
 ``run_scenario`` never leaves an FMU instantiated, a temporary folder behind
-or a result that looks complete when it is not: the CSV and its metadata are
-finalised on every path (see ``results``), and the metadata says how the run
-ended.
+or a result that looks complete when it is not, and never replaces the last
+complete result with an incomplete one: the CSV and its metadata are finalised
+on every path (see ``results``), the metadata says how the run ended, and a run
+that did not complete writes ``<name>.partial.csv`` beside the earlier result.
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from cosim.master.execution import Execution, RunStatus, StopRequested
 from cosim.build.fmu_build import built_digest
 from cosim.build.fmu_info import file_sha256
 from cosim.master.interrupts import StopSignals
-from cosim.analysis.csvio import metadata_path, write_json_atomically
+from cosim.analysis.csvio import metadata_path, partial_path, write_json_atomically
 from cosim.analysis.phase_peaks import PHASE_COLUMNS, PhasePeaks
 from cosim.analysis.roles import as_read
 from cosim.master.results import CsvRecorder, ProgressBar, check_output_target, package_versions
@@ -79,11 +80,15 @@ def _facts(scenario: Scenario) -> dict:
 def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool = False,
                  progress: Optional[bool] = None, timeout: Optional[float] = None,
                  scenario: Optional[Scenario] = None) -> RunSummary:
-    """Run one scenario file. Bad input raises InputError before anything is written."""
+    """Run one scenario file. Bad input raises InputError before anything is written.
+
+    The last complete result (CSV, metadata, figures) is replaced only by a run that completes;
+    one that does not keeps its rows in ``<name>.partial.csv`` (``results``). The summary's
+    ``csv`` and ``metadata`` are the files this run wrote."""
     scenario = scenario or load_scenario(Path(path), overrides)
     csv = scenario.output.csv
     check_output_target(csv, force)
-    meta_file = metadata_path(csv)
+    partial = partial_path(csv)
     columns = [".".join(c) for c in scenario.output.columns]
     recorder = CsvRecorder(csv, columns)
     peaks = _phase_peaks(scenario, columns)
@@ -94,10 +99,12 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
     started = wallclock.perf_counter()
     facts = _facts(scenario)
     status = RunStatus(False, "failed", "", scenario.start_time, 0, 0.0, {})
-    # signals only flag a stop (interrupts.py) until the metadata below is written
+    written, figures = partial, []
+    # signals only flag a stop (interrupts.py) until the result files below are all written
     with StopSignals() as signals:
         try:
-            write_json_atomically(_metadata(facts, "running"), meta_file)
+            partial.unlink(missing_ok=True)  # an earlier attempt's rows: this run's replace them
+            write_json_atomically(_metadata(facts, "running"), metadata_path(partial))
             recorder.open()
             simulators = _instantiate(scenario, workdir)
             execution = Execution(scenario, simulators)
@@ -112,10 +119,11 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
         finally:
             bar.close()
             try:
-                recorder.finish()
+                recorder.finish(csv if status.completed else partial)
             except RunError as exc:  # the rows could not all be written: the result is incomplete
                 status = dataclasses.replace(status, completed=False, status="failed",
                                              message="; ".join(m for m in (status.message, str(exc)) if m))
+            written = csv if status.completed else partial
             close_problems = close_all(simulators)
             shutil.rmtree(workdir, ignore_errors=True)
             fmu_logs = {name: [m for m in sim.messages if m[0] >= 1] for name, sim in simulators.items()}
@@ -127,17 +135,25 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
                 "peak_memory_mib": _peak_memory_mib(),
                 "close_problems": close_problems,
                 "fmu_log": {n: [{"status": s, "message": m} for s, m in msgs] for n, msgs in fmu_logs.items()},
-            }), meta_file)
-    summary = RunSummary(scenario, csv, meta_file, status, phase_lines=peaks.lines() if peaks else None)
-    if status.completed and scenario.output.figures:
-        import pandas as pd
+            }), metadata_path(written))
+        if status.completed:
+            metadata_path(partial).unlink(missing_ok=True)  # the complete result stands for this run
+            figures = _draw_figures(scenario, csv)
+    return RunSummary(scenario, written, metadata_path(written), status, figures,
+                      phase_lines=peaks.lines() if peaks else None)
 
-        from cosim.analysis.plotting import draw
 
-        frame = pd.read_csv(csv)
-        for spec in scenario.output.figures:
-            summary.figures.append(draw({scenario.name: frame}, spec, csv.parent / spec["file"], scenario.roles))
-    return summary
+def _draw_figures(scenario: Scenario, csv: Path) -> list[Path]:
+    """The scenario's own figures of its complete result."""
+    if not scenario.output.figures:
+        return []
+    import pandas as pd
+
+    from cosim.analysis.plotting import draw
+
+    frame = pd.read_csv(csv)
+    return [draw({scenario.name: frame}, spec, csv.parent / spec["file"], scenario.roles)
+            for spec in scenario.output.figures]
 
 
 def _phase_peaks(scenario: Scenario, columns: list[str]) -> Optional[PhasePeaks]:

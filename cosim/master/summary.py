@@ -23,6 +23,8 @@ def print_run_summary(summary, echo: Callable[[str], None], profile: bool = Fals
                            for name, share in do_step.items())
         echo(f"  wall time in doStep: {shares}; in get/set {exchange:.0%}; in the master {master:.0%}")
     if not s.completed:
+        if summary.csv != summary.scenario.output.csv and summary.scenario.output.csv.is_file():
+            echo(f"  the last complete result, {summary.scenario.output.csv}, is as it was")
         click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
         return
     lines = summary.phase_lines

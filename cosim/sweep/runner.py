@@ -12,7 +12,8 @@ started again after a crash, which fails only the case it ran. Local and Dask re
 byte-identical.
 
 A case whose metadata says completed, for the inputs it has now (the recorded
-input hash), is skipped. On Ctrl-C or SIGTERM no further case starts; the
+input hash), is skipped. A case run that does not complete leaves the case's
+earlier complete result as it was and its own rows in ``case.partial.csv``. On Ctrl-C or SIGTERM no further case starts; the
 running ones are sent SIGTERM, which ends their run cleanly at a step boundary
 (rows kept, status ``interrupted``); and the outcome of every case is returned.
 """
@@ -31,9 +32,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
-from cosim.errors import InputError
+from cosim.errors import InputError, install_hint
 from cosim.master.interrupts import StopSignals
-from cosim.analysis.csvio import metadata_path
+from cosim.analysis.csvio import metadata_path, partial_path
 from cosim.sweep.cases import CASE_CSV, Case, prepare_cases
 from cosim.sweep.sweep_file import Sweep
 
@@ -50,10 +51,11 @@ class Outcome:
     figures: dict = field(default_factory=dict)
 
 
-def recorded_outcome(folder: Path, input_hash: str) -> Optional[Outcome]:
-    """What a case's metadata records of a run with these inputs; None without such a record."""
+def recorded_outcome(folder: Path, input_hash: str, csv: str = CASE_CSV) -> Optional[Outcome]:
+    """What a case's metadata (of ``csv``: the complete result's by default) records of a run with
+    these inputs; None without such a record."""
     try:
-        metadata = json.loads(metadata_path(Path(folder) / CASE_CSV).read_text())
+        metadata = json.loads(metadata_path(Path(folder) / csv).read_text())
     except (OSError, ValueError):
         return None
     record = metadata.get("sweep") or {}
@@ -73,7 +75,7 @@ def _done(case: Case) -> Optional[Outcome]:
 def run_case(folder: str, input_hash: str, timeout: Optional[float], stop: Callable[[], bool]) -> Outcome:
     """Run the case in ``folder`` in a fresh process; ``stop()`` turning true ends it cleanly."""
     folder = Path(folder)
-    metadata_path(folder / CASE_CSV).unlink(missing_ok=True)  # no earlier record stands for this run
+    earlier = _before_run(folder)
     command = [sys.executable, "-m", "cosim.sweep.case", str(folder)]
     if timeout is not None:
         command += ["--timeout", repr(timeout)]
@@ -82,12 +84,29 @@ def run_case(folder: str, input_hash: str, timeout: Optional[float], stop: Calla
         process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
         # a Ctrl-C at the terminal reaches the case process too, and may end it before stop() is seen
         stopped = _wait(process, stop) or stop()
-    return _outcome(folder, input_hash, process.returncode, stopped, started)
+    return _outcome(folder, input_hash, process.returncode, stopped, started, earlier)
 
 
-def _outcome(folder: Path, input_hash: str, exit_code, stopped: bool, started: float) -> Outcome:
-    """What became of a case run in ``folder``: its recorded outcome, else why there is none."""
-    recorded = recorded_outcome(folder, input_hash)
+#: the metadata of a case run that did not complete (cosim.master.results)
+PARTIAL = partial_path(CASE_CSV)
+
+
+def _before_run(folder: Path) -> Optional[str]:
+    """Ready ``folder`` for a run: the earlier complete result stays until this run completes
+    (cosim.master.results), an earlier partial one goes; the complete metadata's text as it was."""
+    metadata_path(folder / PARTIAL).unlink(missing_ok=True)
+    return _text(metadata_path(folder / CASE_CSV))
+
+
+def _outcome(folder: Path, input_hash: str, exit_code, stopped: bool, started: float,
+             earlier: Optional[str]) -> Outcome:
+    """What became of a case run in ``folder``: its recorded outcome (its partial record, or a
+    complete one that is not ``earlier``'s), else why there is none."""
+    if metadata_path(folder / PARTIAL).exists():  # this run did not complete
+        recorded = recorded_outcome(folder, input_hash, PARTIAL)
+    else:  # this run's complete record, if it wrote one
+        unchanged = _text(metadata_path(folder / CASE_CSV)) == earlier
+        recorded = None if unchanged else recorded_outcome(folder, input_hash)
     if recorded is not None:
         return recorded
     last = _last_line(folder / CASE_LOG)
@@ -108,7 +127,7 @@ class CaseProcess:
     def run(self, folder: str, input_hash: str, timeout: Optional[float], stop: Callable[[], bool]) -> Outcome:
         """As ``run_case``, in this reused process."""
         folder = Path(folder)
-        metadata_path(folder / CASE_CSV).unlink(missing_ok=True)
+        earlier = _before_run(folder)
         started = time.perf_counter()
         process = self._started()
         process.stdin.write(json.dumps({"folder": str(folder), "timeout": timeout}) + "\n")
@@ -117,7 +136,7 @@ class CaseProcess:
         if reply is None or reply.get("retire"):
             self.close()
         code = reply["exit"] if reply is not None else process.returncode
-        return _outcome(folder, input_hash, code, stopped or stop(), started)
+        return _outcome(folder, input_hash, code, stopped or stop(), started, earlier)
 
     def _started(self) -> subprocess.Popen:
         if self._process is None or self._process.poll() is not None:
@@ -154,6 +173,13 @@ def _reply(process: subprocess.Popen, stop: Callable[[], bool]) -> tuple[Optiona
         if not stopped and stop():
             process.terminate()
             stopped = True
+
+
+def _text(path: Path) -> Optional[str]:
+    try:
+        return path.read_text()
+    except OSError:
+        return None
 
 
 def _wait(process: subprocess.Popen, stop: Callable[[], bool]) -> bool:
@@ -225,7 +251,7 @@ class DaskWorkers:
             import distributed
         except ImportError:
             raise InputError("--dask and --scheduler need the distributed package: "
-                             "pip install 'readhesion-cosim[dask]'") from None
+                             + install_hint("dask", "distributed>=2024.1")) from None
         self._cluster = None
         if scheduler is None:
             self._cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from cosim.errors import InputError
+from cosim.master.interrupts import StopSignals
 from cosim.problems import ScenarioError, schema_problem
 
 _FIGURE = {"$ref": "scenario.schema.json#/$defs/figure"}
@@ -105,12 +106,8 @@ def validate_study(path: Path) -> list[list[str]]:
 def run_study(path: Path, overrides, force: bool, progress: Optional[bool], timeout: Optional[float],
               echo: Callable[[str], None], warn: Callable[[list], None], profile: bool = False) -> bool:
     """Run every scenario of the study, then draw its figures; True if all completed."""
-    import pandas as pd
-
     from cosim.analysis.plotting import draw
-    from cosim.master.run import run_scenario
     from cosim.scenario.load import load_scenario
-    from cosim.master.summary import print_run_summary
 
     path = Path(path)
     document = _load(path)
@@ -121,26 +118,91 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
         scenarios[label] = load_scenario(*_run_spec(path, label, run, overrides))
         warn(scenarios[label].warnings)
     _check_runs(path, document, scenarios)
-    frames, ok = {}, True
+    before = {label: _digest(scenario.output.csv) for label, scenario in scenarios.items()}
+    # a signal between the runs, or while the figures and report are written, only flags a stop
+    with StopSignals() as signals:
+        frames = _run_each(scenarios, signals, force, progress, timeout, echo, profile)
+        if len(frames) < len(scenarios):
+            changed = [label for label in frames if _digest(scenarios[label].output.csv) != before[label]]
+            if changed:  # the study's figures and report describe these runs' earlier results
+                _withdraw_outputs(path, document, changed, [label for label in scenarios if label not in frames],
+                                  echo)
+            return False
+        for spec in document.get("figures", []):
+            roles = next(iter(scenarios.values())).roles
+            echo(f"  figure {draw(frames, spec, (path.parent / spec['file']).resolve(), roles)}")
+        report = document.get("report")
+        if report:
+            _write_report(path, report, frames, scenarios, echo)
+    return True
+
+
+def _run_each(scenarios: dict, signals: StopSignals, force, progress, timeout, echo, profile) -> dict:
+    """Run the study's scenarios in turn until one is interrupted: label -> table of each that completed."""
+    import click
+    import pandas as pd
+
+    from cosim.master.run import run_scenario
+    from cosim.master.summary import print_run_summary
+
+    frames = {}
     for label, scenario in scenarios.items():
+        if signals.received:
+            click.echo(f"cosim: error: study interrupted ({signals.received}) before run {label!r}", err=True)
+            break
         echo(f"run {label!r}:")
         summary = run_scenario(scenario.path, force=force, progress=progress, timeout=timeout,
                                scenario=scenario)
         print_run_summary(summary, echo, profile=profile)
-        ok = ok and summary.status.completed
         if summary.status.completed:
             frames[label] = pd.read_csv(summary.csv)
         elif summary.status.status == "interrupted":
             break  # the user asked to stop: start no further run
-    if not ok:
-        return False
-    for spec in document.get("figures", []):
-        roles = next(iter(scenarios.values())).roles
-        echo(f"  figure {draw(frames, spec, (path.parent / spec['file']).resolve(), roles)}")
+    return frames
+
+
+def _digest(csv: Path) -> Optional[str]:
+    from cosim.build.fmu_info import file_sha256
+
+    return file_sha256(csv) if Path(csv).is_file() else None
+
+
+def _withdraw_outputs(path: Path, document: dict, changed: list[str], missing: list[str], echo) -> None:
+    """A study that did not complete, where runs that completed now ``changed`` their CSVs,
+    removes its figures and report, which describe their earlier results, and leaves in
+    report.md why."""
+    from cosim.analysis.csvio import write_atomically
+
+    figures = [(path.parent / spec["file"]).resolve() for spec in document.get("figures", [])]
     report = document.get("report")
-    if report:
-        _write_report(path, report, frames, scenarios, echo)
-    return True
+    note = (path.parent / report["folder"]).resolve() / "report.md" if report else None
+    stale_report = note is not None and note.is_file()
+    if stale_report:
+        figures += [note.parent / name for name in _report_figures(note.read_text())]
+    removed = [f for f in figures if f.is_file()]
+    for figure in removed:
+        figure.unlink()
+    if stale_report:
+        text = (f"# No report: the study did not complete\n\n`cosim run {path.name}`: the runs "
+                f"{_labels(changed)} completed with new results, the runs {_labels(missing)} did "
+                f"not (their last complete results, if any, are as they were; the rows of a run that stopped "
+                f"are in its `.partial.csv`). The report and figures of the earlier results no longer matched "
+                f"and were removed: run the study again for them.\n")
+        write_atomically(note, lambda stream: stream.write(text))
+    echo(f"  study incomplete: removed {len(removed)} figure(s){' and the report' if stale_report else ''} "
+         f"of earlier results, which no longer match the runs that completed ({_labels(changed)})")
+
+
+def _labels(labels: list[str]) -> str:
+    return ", ".join(repr(label) for label in labels)
+
+
+def _report_figures(markdown: str) -> list[str]:
+    """The figure files a report shows (its ``![name](file)`` lines)."""
+    import re
+
+    names = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", markdown)
+    return [name for name in names if Path(name).name == name and name.endswith(".png")]  # its own folder's
 
 
 def _write_report(path: Path, report: dict, frames: dict, scenarios: dict, echo) -> None:
