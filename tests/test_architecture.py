@@ -16,7 +16,7 @@ LAYERS = {
     "interop": 3, "master": 3, "reference": 3,
     "scenario": 2,
     "analysis": 1, "build": 1,
-    "errors": 0, "problems": 0, "cache": 0, "__init__": 0,
+    "errors": 0, "problems": 0, "cache": 0, "files": 0, "__init__": 0,
 }
 
 

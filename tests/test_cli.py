@@ -50,6 +50,15 @@ def test_build_writes_every_fmu_then_reports_them_up_to_date(tmp_path):
     assert first.stdout.count(" built ") == 4
     second = cosim("build", "--out", str(tmp_path))
     assert second.stdout.count("up to date") == 4
+    assert {oct(p.stat().st_mode & 0o777) for p in tmp_path.glob("*.fmu")} == {oct(0o666 & ~current_umask())}
+
+
+def current_umask() -> int:
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def test_build_of_an_unknown_fmu_is_bad_input():
@@ -108,6 +117,17 @@ def test_bad_run_options_are_bad_input(built_fmus, tmp_path, args, fragment):
     assert result.returncode == 2, result.stdout + result.stderr
     assert fragment in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "out.csv").exists()
+
+
+@pytest.mark.parametrize("assignment", ["controller.readhesion_enabled=no", "controller.omega_ref=fast"],
+                         ids=["parameter", "input"])
+def test_a_set_value_that_is_neither_a_number_nor_true_or_false_is_one_line(built_fmus, tmp_path, assignment):
+    """Issue 27: a second line followed, about the value 0.0 the first had been replaced with."""
+    result = cosim("run", "--quiet", str(_scenario(built_fmus, tmp_path)), "--set", assignment)
+    name, _, text = assignment.partition("=")
+    assert result.returncode == 2
+    assert result.stderr.splitlines() == [f"cosim: error: --set {name}: expected a number or true/false, "
+                                          f"got {text!r}"]
 
 
 def test_failed_run_exits_1_naming_instance_and_time(built_fmus, tmp_path):

@@ -1,4 +1,7 @@
 """cosim compare: tube comparison with value and time tolerances."""
+import subprocess
+import sys
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -92,6 +95,17 @@ def test_bad_input_is_exit_code_2(reference, tmp_path):
         (tmp_path / "badtime.csv").write_text(f"time,a\n{bad_time.replace(chr(10), ',1' + chr(10))},1\n")
         code, out = compare(reference, tmp_path / "badtime.csv")
         assert code == 2 and "the time column must be finite numbers that do not decrease" in out, bad_time
+
+
+def test_a_file_that_is_not_a_table_is_one_whole_line(reference, tmp_path):
+    """Issue 27: `cosim compare X.csv X.meta.json` split pandas' message, its last line ')'."""
+    (tmp_path / "x.meta.json").write_text('{\n  "status": "completed",\n  "rows": [1, 2, 3, 4, 5]\n}\n')
+    result = subprocess.run([sys.executable, "-m", "cosim.cli", "compare", str(reference),
+                             str(tmp_path / "x.meta.json")], capture_output=True, text=True)
+    assert result.returncode == 2
+    [line] = result.stderr.splitlines()
+    assert line.startswith(f"cosim: error: {tmp_path / 'x.meta.json'}: not a readable CSV table (")
+    assert line.endswith(")") and "Expected" in line
 
 
 def test_a_file_compared_with_itself_passes_at_the_tightest_tolerance(paper_study):

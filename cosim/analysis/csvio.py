@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, TextIO
+
+from cosim.files import temporary_beside
 
 if TYPE_CHECKING:  # pandas is imported where a table is read: a run records without it
     import pandas as pd
@@ -31,7 +32,7 @@ def write_atomically(path: Path, write: Callable[[TextIO], None]) -> Path:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    fd, tmp = temporary_beside(path)
     try:
         with os.fdopen(fd, "w", newline="") as stream:
             write(stream)
@@ -72,7 +73,8 @@ def read_table(path: Path) -> pd.DataFrame:
     except IsADirectoryError:
         raise TableError(f"{path}: is a folder, not a CSV file") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise TableError(f"{path}: not a readable CSV table ({exc})") from None
+        reason = " ".join(str(exc).split())  # pandas ends some of its messages with a newline
+        raise TableError(f"{path}: not a readable CSV table ({reason})") from None
 
 
 def read_result_table(path: Path) -> pd.DataFrame:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosim.build.fmu_info import model_facts
+from cosim.files import temporary_beside
 from cosim.errors import InputError, RunError
 
 FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
@@ -166,7 +167,7 @@ def build(name: str, out_dir: Path, source_dir: Path | None = None,
             except Exception as exc:  # the builder runs the FMU's own code: anything can fail
                 raise RunError(f"building {name} from {source.script} failed: "
                                f"{type(exc).__name__}: {exc}") from exc
-            fd, partial = tempfile.mkstemp(prefix=f".{name}.", suffix=".fmu.part", dir=target.parent)
+            fd, partial = temporary_beside(target)
             os.close(fd)
             shutil.copyfile(built, partial)
             os.replace(partial, target)

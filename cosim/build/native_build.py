@@ -26,6 +26,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
+from cosim.files import temporary_beside
 from cosim.errors import InputError, RunError
 from cosim.build.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
 
@@ -196,7 +197,7 @@ def build_native(name: str, out_dir: Path, source_dir: Path | None = None, nativ
         binaries.mkdir(parents=True)
         compile_library(compiler, sources, [r for r in rels if r.endswith(".c")], binaries / f"{name}.so",
                         tuple(extra_flags))
-        fd, partial = tempfile.mkstemp(prefix=f".{name}.", suffix=".fmu.part", dir=target.parent)
+        fd, partial = temporary_beside(target)
         os.close(fd)
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
             for path in sorted(stage.rglob("*")):

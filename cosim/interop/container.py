@@ -27,7 +27,7 @@ from typing import Optional, Sequence
 import yaml
 
 from cosim.analysis.csvio import write_atomically
-from cosim.errors import InputError
+from cosim.errors import InputError, install_hint
 from cosim.scenario.model import NS, Connection, Scenario
 
 #: The container's instance name in the exported scenario
@@ -74,7 +74,7 @@ def build_container(scenario: Scenario, chosen: list[str], fmu_path: Path) -> Pa
         from fmu_manipulation_toolbox.assembly import AssemblyNode
     except ImportError:
         raise InputError("cosim export --format container needs fmu-manipulation-toolbox: "
-                         "python -m pip install 'readhesion-cosim[container]'") from None
+                         + install_hint("container", "fmu-manipulation-toolbox>=2.0")) from None
     embedded = {name: f"embedded_{name}.fmu" for name in chosen}  # its links' locals: embedded_<name>.<var>
     node = AssemblyNode(fmu_path.name, step_size=scenario.fmus[chosen[0]].step_ns / NS,
                         sequential=scenario.algorithm == "gauss-seidel", mt=False, auto_link=False,

@@ -3,5 +3,5 @@ the FMU simulators (in process, or in a process of their own), the step loop (ex
 the result files (CSV, metadata, progress), the run summary and ``run_scenario``.
 
 May import: ``cosim.scenario``, ``cosim.analysis``, ``cosim.build``, ``cosim.errors``,
-``cosim.problems``, ``cosim.cache``. Imported by: ``cosim.sweep``, ``cosim.cli``.
+``cosim.problems``, ``cosim.cache``, ``cosim.files``. Imported by: ``cosim.sweep``, ``cosim.cli``.
 """

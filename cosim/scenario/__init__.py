@@ -3,5 +3,5 @@ against the FMUs' model descriptions into the data the master runs (``model.Scen
 time signals and schedules that drive inputs.
 
 May import: ``cosim.analysis`` (CSV tables for csv signals), ``cosim.build``, ``cosim.errors``,
-``cosim.problems``, ``cosim.cache``. Imported by: ``cosim.master``, ``cosim.interop``, ``cosim.sweep``, ``cosim.cli``.
+``cosim.problems``, ``cosim.cache``, ``cosim.files``. Imported by: ``cosim.master``, ``cosim.interop``, ``cosim.sweep``, ``cosim.cli``.
 """

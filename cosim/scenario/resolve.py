@@ -176,7 +176,8 @@ class Resolver:
                 continue
             causality = self.variable(port, loaded).causality
             if causality == "input":
-                specs[text] = parse_override(value, f"--set {text}", self.problems)
+                if (parsed := parse_override(value, f"--set {text}", self.problems)) is not None:
+                    specs[text] = parsed
             elif causality != "parameter":
                 self.problem(f"--set {text}", f"{text} is {article(causality)}; only parameters "
                              f"and inputs can be set")
@@ -225,7 +226,8 @@ class Resolver:
             for text, value in self.overrides.set.items():
                 instance, _, variable = text.partition(".")
                 if instance == name and variable in variables and variables[variable].causality == "parameter":
-                    values[variable] = parse_override(value, f"--set {text}", self.problems)
+                    if (parsed := parse_override(value, f"--set {text}", self.problems)) is not None:
+                        values[variable] = parsed
             checked = {}
             for variable, value in values.items():
                 where = f"fmus.{name}.parameters.{variable}"

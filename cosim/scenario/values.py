@@ -27,11 +27,12 @@ def type_problem(var: Variable, value) -> str:
 
 
 def parse_override(text, where: str, problems: list[str]):
-    """A --set value (text) as a number or true/false; a problem appended to ``problems`` if neither."""
+    """A --set value (text) as a number or true/false; if neither, None and a problem appended to
+    ``problems`` (the one line about it: the caller skips the value)."""
     if not isinstance(text, str):
         return text
     try:
         return parse_value(text)
     except ValueError:
         problems.append(f"{where}: expected a number or true/false, got {text!r}")
-        return 0.0
+        return None
