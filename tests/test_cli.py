@@ -68,6 +68,7 @@ def test_build_of_an_unknown_fmu_is_bad_input():
 
 # ---- run, validate, info, plot -------------------------------------------------------
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -168,6 +169,32 @@ def test_shipped_scenarios_validate(project_copy):
         assert "warning" not in result.stderr, f"{path.name}: {result.stderr}"
     assert sorted(p.name for p in (project_copy / "fmus").glob("*.fmu")) == [
         "ReadhesionController.fmu", "RollerRig.fmu", "TractionMotor.fmu"]
+
+
+def test_the_summary_says_which_builds_and_loop_ran_and_where_the_fmus_were_built(project_copy):
+    """Issue 27: a scenario copied out of the repository built three FMUs beside the copy, unsaid."""
+    scenario = project_copy / "scenarios" / "plant-step.yaml"
+    first = cosim("run", "--quiet", str(scenario))
+    assert first.returncode == 0, first.stderr
+    fmus = project_copy / "fmus"
+    assert (f"  ran: controller Python, motor Python, rig Python; loop compiled (C); FMUs in {fmus} "
+            f"(built now: ReadhesionController.fmu, TractionMotor.fmu, RollerRig.fmu)") in first.stdout.splitlines()
+    again = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet", str(scenario)], capture_output=True,
+                           text=True, env={**os.environ, "COSIM_LOOP": "python"})
+    assert again.returncode == 0, again.stderr
+    assert (f"  ran: controller Python, motor Python, rig Python; loop Python; FMUs in {fmus}"
+            in again.stdout.splitlines())
+
+
+def test_a_run_whose_stderr_is_not_a_terminal_prints_progress_lines_unless_quiet(built_fmus, tmp_path):
+    path = _scenario(built_fmus, tmp_path, stop_time=0.4)  # 4000 steps: progress at every 1000
+    result = cosim("run", str(path))
+    assert result.returncode == 0, result.stderr
+    shares = [line.split(": ")[1].split(" ")[0] for line in result.stderr.splitlines()]
+    assert shares == ["25%", "50%", "75%", "100%"], result.stderr
+    assert "plant-step: 100% (t=0.4 of 0.4 s, " in result.stderr
+    quiet = cosim("run", "--quiet", "--force", str(path))
+    assert quiet.returncode == 0 and quiet.stderr == ""
 
 
 def test_paper_study_runs_both_scenarios_and_draws_the_comparison(project_copy):

@@ -30,6 +30,21 @@ class Variable:
     description: str
 
 
+#: The generationTool of the project's native (C) builds (``native_build``)
+NATIVE_GENERATION_TOOL = "readhesion-cosim native (C), cosim build --native"
+
+
+def build_kind(model_description) -> str:
+    """What an FMU is built as, for the run summary: Python (pythonfmu), native (C) (the project's
+    C twins) or, for any other FMU, the tool its modelDescription names."""
+    tool = model_description.generationTool or ""
+    if tool.startswith("PythonFMU"):
+        return "Python"
+    if tool == NATIVE_GENERATION_TOOL:
+        return "native (C)"
+    return tool or "unnamed tool"
+
+
 def variables_of(model_description) -> dict[str, Variable]:
     """name: Variable of a model description (fmpy's, or ModelFacts: made once, shared; read only)."""
     if isinstance(model_description, ModelFacts):

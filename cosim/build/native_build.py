@@ -28,6 +28,7 @@ from xml.etree import ElementTree
 
 from cosim.files import temporary_beside
 from cosim.errors import InputError, RunError
+from cosim.build.fmu_info import NATIVE_GENERATION_TOOL
 from cosim.build.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
 
 NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
@@ -133,7 +134,7 @@ def native_model_description(root: ElementTree.Element, digest: str, guid: str,
                              source_files: list[str]) -> bytes:
     """The Python FMU's modelDescription with the native build's identity and sources."""
     root.set("guid", guid)
-    root.set("generationTool", "readhesion-cosim native (C), cosim build --native")
+    root.set("generationTool", NATIVE_GENERATION_TOOL)
     version = root.get("version", "").partition("+src.")[0]
     root.set("version", f"{version}+native.{digest}")
     description = root.get("description", "").split(" (built from sources")[0]

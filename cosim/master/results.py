@@ -159,39 +159,3 @@ class CsvRecorder:
         os.replace(self.part, target or self.csv)
 
 
-class ProgressBar:
-    """A tqdm bar over simulated time (silent when stderr is not a terminal)."""
-
-    def __init__(self, start: float, stop: float, label: str, enabled: Optional[bool] = None):
-        self._start = start
-        self._bar = None  # (tqdm is imported only for a bar that shows)
-        if enabled is False or (enabled is None and not _is_terminal(sys.stderr)):
-            return
-        from tqdm import tqdm
-
-        self._bar = tqdm(total=stop - start, desc=label, unit="s", file=sys.stderr,
-                         bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s sim [{elapsed}<{remaining}]")
-
-    wants_rows = False  # (the master sends it no rows: Execution._emit)
-
-    def on_row(self, time, values) -> None:
-        pass
-
-    def on_rows(self, block, n_rows: int) -> None:
-        pass
-
-    def on_progress(self, time: float) -> None:
-        if self._bar is not None:
-            self._bar.update(time - self._start - self._bar.n)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
-
-
-def _is_terminal(stream) -> bool:
-    """As tqdm's ``disable=None`` decides: a bar only on a terminal."""
-    try:
-        return stream.isatty()
-    except (AttributeError, ValueError):
-        return False

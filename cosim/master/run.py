@@ -26,7 +26,8 @@ from cosim.master.interrupts import StopSignals
 from cosim.analysis.csvio import metadata_path, partial_path, write_json_atomically
 from cosim.analysis.phase_peaks import PHASE_COLUMNS, PhasePeaks
 from cosim.analysis.roles import as_read
-from cosim.master.results import CsvRecorder, ProgressBar, check_output_target, package_versions
+from cosim.master.progress import progress_for
+from cosim.master.results import CsvRecorder, check_output_target, package_versions
 from cosim.scenario.model import NS, Overrides, Scenario
 from cosim.scenario.load import load_scenario
 from cosim.master.fmi2 import extract
@@ -92,7 +93,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
     columns = [".".join(c) for c in scenario.output.columns]
     recorder = CsvRecorder(csv, columns)
     peaks = _phase_peaks(scenario, columns)
-    bar = ProgressBar(scenario.start_time, scenario.stop_time, scenario.name, progress)
+    bar = progress_for(scenario.start_time, scenario.stop_time, scenario.name, progress)
     workdir = Path(tempfile.mkdtemp(prefix="cosim-run-"))
     simulators: dict[str, Simulator] = {}
     execution: Optional[Execution] = None

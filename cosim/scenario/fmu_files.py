@@ -6,17 +6,17 @@ from __future__ import annotations
 
 import zipfile
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 from cosim.build.fmu_info import model_facts
 from cosim.build.native_build import NATIVE_FMU_NAMES, PLANT_FMU_NAMES
 from cosim.problems import did_you_mean
 from cosim.scenario.model import NATIVE_FOLDER, Overrides
 
-def load_fmus(document: dict, path: Path, overrides: Overrides, build: bool,
-               problem: Callable[[str, str], None]) -> dict[str, tuple[Path, Any]]:
+def load_fmus(document: dict, path: Path, overrides: Overrides, build: bool, problem: Callable[[str, str], None],
+              built: Optional[list] = None) -> dict[str, tuple[Path, Any]]:
     """{instance: (FMU file, model description)} of the FMUs that pass the checks; ``problem(where,
-    message)`` hears of every other."""
+    message)`` hears of every other; ``built`` gets the path of every FMU (re)built now."""
     loaded = {}
     for name, spec in document["fmus"].items():
         where = f"fmus.{name}.path"
@@ -25,8 +25,11 @@ def load_fmus(document: dict, path: Path, overrides: Overrides, build: bool,
         if not replaced and _native(overrides, spec.get("build")):
             fmu_path = fmu_path.parent / NATIVE_FOLDER / fmu_path.name
         if spec.get("build") and not replaced and build:
-            if not _build(name, spec["build"], fmu_path, problem):
+            made = _build(name, spec["build"], fmu_path, problem)
+            if made is None:
                 continue
+            if made and built is not None and fmu_path not in built:
+                built.append(fmu_path)
         md = _model_description(where, str(replaced or spec["path"]), fmu_path, problem)
         if md is not None:
             loaded[name] = (fmu_path, md)
@@ -41,28 +44,27 @@ def _native(overrides: Overrides, fmu_name) -> bool:
     return overrides.native or (overrides.native_plant and fmu_name in PLANT_FMU_NAMES)
 
 
-def _build(name: str, fmu_name: str, path: Path, problem) -> bool:
+def _build(name: str, fmu_name: str, path: Path, problem) -> Optional[bool]:
+    """Build the project FMU at ``path`` if out of date: whether it was built, None if it cannot be."""
     from cosim.build.fmu_build import FMU_NAMES, build
 
     if fmu_name not in FMU_NAMES:
         problem(f"fmus.{name}.build", f"unknown project FMU {fmu_name!r}"
                 f"{did_you_mean(fmu_name, FMU_NAMES)}; expected one of {', '.join(FMU_NAMES)}")
-        return False
+        return None
     if path.name != f"{fmu_name}.fmu":
         problem(f"fmus.{name}.path", f"a project FMU built from {fmu_name} must be named "
                 f"{fmu_name}.fmu, got {path.name}")
-        return False
+        return None
     if path.parent.name == NATIVE_FOLDER:  # the path chooses the build: fmus/native/ is the C one
         from cosim.build.native_build import build_native
 
         if fmu_name not in NATIVE_FMU_NAMES:
             problem(f"fmus.{name}.path", f"{fmu_name} has no native build (native builds: "
                     f"{', '.join(NATIVE_FMU_NAMES)}); use ../fmus/{fmu_name}.fmu")
-            return False
-        build_native(fmu_name, path.parent)
-        return True
-    build(fmu_name, path.parent)
-    return True
+            return None
+        return build_native(fmu_name, path.parent)[1]
+    return build(fmu_name, path.parent)[1]
 
 
 def _model_description(where: str, given: str, path: Path, problem):

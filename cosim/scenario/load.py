@@ -99,5 +99,5 @@ def load_scenario(path: Path, overrides: Optional[Overrides] = None, build: bool
                     base_ns=base_ns, order=order,
                     algorithm=overrides.algorithm or document.get("algorithm", "gauss-seidel"),
                     fmus=fmus, connections=connections, inputs=inputs, events=events, output=output,
-                    warnings=r.warnings, document=document, roles=roles)
+                    warnings=r.warnings, document=document, roles=roles, built=r.built)
 

@@ -76,6 +76,7 @@ class Scenario:
     warnings: list[str]
     document: dict = field(repr=False)
     roles: dict[str, str] = field(default_factory=dict)  # {role: instance}, cosim.analysis.roles
+    built: list[Path] = field(default_factory=list)  # project FMUs (re)built when it was loaded
 
     @property
     def start_time(self) -> float:

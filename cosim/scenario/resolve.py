@@ -38,12 +38,13 @@ class Resolver:
         self.build = build
         self.problems: list[str] = []
         self.warnings: list[str] = []
+        self.built: list[Path] = []  # the project FMUs (re)built for this scenario, fmu_files
 
     def problem(self, where: str, message: str) -> None:
         self.problems.append(f"{self.path}: {where}: {message}")
     # -- FMUs
     def load_fmus(self) -> dict[str, tuple[Path, Any]]:
-        return load_fmus(self.doc, self.path, self.overrides, self.build, self.problem)
+        return load_fmus(self.doc, self.path, self.overrides, self.build, self.problem, self.built)
 
     # -- roles
     def roles(self, loaded) -> dict[str, str]:
