@@ -167,3 +167,46 @@ def test_excluded_signals_and_a_skipped_first_row_are_left_out(reference, tmp_pa
     assert code == 0 and "1 of 1 signals pass" in out and "wave" not in out
     code, out = compare(reference, test, "--exclude", "*")
     assert code == 2 and "no column matches * but not *" in out
+
+
+def test_columns_under_another_prefix_fail_with_the_rename_that_maps_them_and_pass_with_it(reference, tmp_path):
+    """Issue 27: a run against its container run failed 23 columns as missing (they were plant.rig.*),
+    with no word of the prefix; the hint's own options make them compare."""
+    ref = pd.read_csv(reference)
+    ours = write(tmp_path / "ours.csv", ref["time"], **{"rig.step": ref["step"], "motor.wave": ref["wave"]})
+    container = write(tmp_path / "container.csv", ref["time"],
+                      **{"plant.rig.step": ref["step"], "plant.motor.wave": ref["wave"]})
+    code, out = compare(ours, container)
+    assert code == 1
+    assert "FAIL  rig.step  missing in the test file (the test file has plant.rig.step: --rename plant.rig.=rig.)" in out
+    assert "FAIL  motor.wave  missing in the test file (the test file has plant.motor.wave: " \
+           "--rename plant.motor.=motor.)" in out
+    code, out = compare(ours, container, "--rename", "plant.rig.=rig.", "--rename", "plant.motor.=motor.")
+    assert code == 0 and "2 of 2 signals pass" in out
+    code, out = compare(ours, container, "--rename", "plant.=")  # one prefix for both instances
+    assert code == 0 and "2 of 2 signals pass" in out
+    code, out = compare(container, ours, "--rename", "plant.=")  # either way round: both files renamed
+    assert code == 0 and "2 of 2 signals pass" in out
+
+
+def test_no_hint_where_two_columns_could_be_meant(reference, tmp_path):
+    ref = pd.read_csv(reference)
+    ours = write(tmp_path / "ours.csv", ref["time"], **{"rig.step": ref["step"]})
+    other = write(tmp_path / "other.csv", ref["time"], **{"a.step": ref["step"], "b.step": ref["step"]})
+    code, out = compare(ours, other)
+    assert code == 1 and "FAIL  rig.step  missing in the test file\n" in out
+
+
+@pytest.mark.parametrize("rename, message", [
+    ("plant.rig.", "--rename plant.rig.: expected OLD=NEW, a column-name prefix and its replacement"),
+    ("=rig.", "--rename =rig.: expected OLD=NEW"),
+    ("a.=b.", "ours.csv: --rename gives two columns the name b.step"),
+])
+def test_a_bad_rename_is_one_line_exit_2(reference, tmp_path, rename, message):
+    ref = pd.read_csv(reference)
+    ours = write(tmp_path / "ours.csv", ref["time"], **{"a.step": ref["step"], "b.step": ref["step"]})
+    result = subprocess.run([sys.executable, "-m", "cosim.cli", "compare", str(ours), str(ours), "--rename", rename],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    [line] = result.stderr.splitlines()
+    assert line.startswith("cosim: error: ") and message in line, line

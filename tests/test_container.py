@@ -51,6 +51,20 @@ def test_the_plant_container_gives_the_gauss_seidel_run_of_the_three_fmus(export
     assert np.ptp(three["rig.creepage"]) > 0.1  # the wheel slips: the case does something
 
 
+def test_cosim_compare_of_the_run_and_its_container_run_hints_the_rename_and_passes_with_it(exported):
+    """Issue 27: the container's plant.rig.* columns failed as missing, with no word of the prefix."""
+    folder, _ = exported
+    files = (folder / "three.csv", folder / "three-container.csv")
+    plain = cosim("compare", *files)
+    assert plain.returncode == 1
+    assert ("FAIL  rig.creepage  missing in the test file (the test file has plant.rig.creepage: "
+            "--rename plant.rig.=rig.)") in plain.stdout
+    internal = ("--exclude", "rig.T_e*")  # the container's internal links: not among its outputs
+    renamed = cosim("compare", *files, "--rename", "plant.rig.=rig.", "--rename", "plant.motor.=motor.", *internal)
+    assert renamed.returncode == 0, renamed.stdout
+    assert "FAIL" not in renamed.stdout and "missing" not in renamed.stdout
+
+
 def test_the_exported_scenario_reads_the_plant_through_its_roles(exported):
     folder, run = exported
     document = yaml.safe_load((folder / "export" / "scenario.yaml").read_text())

@@ -112,9 +112,11 @@ def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
     same_grid = bool(np.array_equal(x_ref, x_test))
     results, tubes = [], {}
     with tempfile.TemporaryDirectory(prefix="cosim-compare-") as tmp:
+        test_only = [c for c in test.columns if c not in reference.columns]
         for k, name in enumerate(columns):
             if name not in test.columns:
-                results.append(SignalResult(name, False, math.inf, math.nan, math.inf, "missing in the test file"))
+                results.append(SignalResult(name, False, math.inf, math.nan, math.inf,
+                                            "missing in the test file" + prefix_hint(name, test_only)))
                 continue
             if not span_ok:
                 results.append(SignalResult(name, False, math.inf, math.nan, math.inf,
@@ -148,13 +150,66 @@ def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
     return (results, tubes) if keep_tubes else results
 
 
+def parse_rename(text: str) -> tuple[str, str]:
+    """``OLD=NEW`` of --rename: a column-name prefix and what it becomes."""
+    old, equals, new = text.partition("=")
+    if not equals or not old or "=" in new:
+        raise InputError(f"--rename {text}: expected OLD=NEW, a column-name prefix and its replacement "
+                         f"(e.g. plant.rig.=rig.)")
+    return old, new
+
+
+def renamed(frame: pd.DataFrame, renames: Sequence[tuple[str, str]], path: Path) -> pd.DataFrame:
+    """The columns beginning with a rename's OLD begin with its NEW instead (the first rename that
+    applies); two columns ending up with one name is bad input."""
+    def rename(column: str) -> str:
+        for old, new in renames:
+            if column.startswith(old):
+                return new + column[len(old):]
+        return column
+    names = [rename(c) for c in frame.columns]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise InputError(f"{path}: --rename gives two columns the name {twice[0]}")
+    return frame.set_axis(names, axis=1)
+
+
+def prefix_hint(name: str, candidates: Sequence[str]) -> str:
+    """Where ``name`` is in ``candidates`` under another prefix (the longest shared dotted tail,
+    one candidate only), the rename that maps it: a container's run names its plant's columns
+    ``plant.rig.*`` where the run of the separate FMUs has ``rig.*``."""
+    parts = name.split(".")
+
+    def shared_tail(candidate: str) -> int:
+        other, k = candidate.split("."), 0
+        while k < min(len(parts), len(other)) and parts[-1 - k] == other[-1 - k]:
+            k += 1
+        return k
+
+    tails = {c: shared_tail(c) for c in candidates}
+    longest = max(tails.values(), default=0)
+    best = [c for c, k in tails.items() if k == longest]
+    if longest == 0 or len(best) != 1:
+        return ""
+    # the differing heads, with the tail's first part if it is not the last (so a rename reads
+    # plant.rig.=rig., an instance's new name)
+    keep = 1 if longest > 1 else 0
+
+    def head(names: list[str]) -> str:
+        n = len(names) - longest + keep
+        return ".".join(names[:n]) + "." if n else ""
+    return f" (the test file has {best[0]}: --rename {head(best[0].split('.'))}={head(parts)})"
+
+
 def compare_files(reference: Path, test: Path, tol: Tolerances = Tolerances(),
                   patterns: Sequence[str] = ("*",), plot_dir: Optional[Path] = None,
-                  exclude: Sequence[str] = (), skip_first: bool = False) -> list[SignalResult]:
+                  exclude: Sequence[str] = (), skip_first: bool = False,
+                  renames: Sequence[tuple[str, str]] = ()) -> list[SignalResult]:
     """Compare two result CSVs; with ``plot_dir``, draw every failing signal there. ``exclude``:
     patterns of signals left out; ``skip_first``: each file's first row left out (another tool's
-    log may hold inputs as 0 before their first exchange: libcosim's does)."""
-    ref, tst = _read(reference), _read(test)
+    log may hold inputs as 0 before their first exchange: libcosim's does); ``renames``: (OLD, NEW)
+    column-name prefixes renamed in both files before anything is matched."""
+    ref, tst = (renamed(_read(path), renames, path) for path in (reference, test))
     if skip_first:
         ref, tst = (_after_first_row(frame, path) for frame, path in ((ref, reference), (tst, test)))
     if not selected(ref.columns, patterns, exclude):
