@@ -149,10 +149,10 @@ def _echo_warnings(warnings) -> None:
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 @click.option("--native-plant", is_flag=True,
               help="Run the motor and the rig as their native (C) builds, fmus/native/; the result "
-                   "CSV's name gains -native-plant (docs/native.md).")
+                   "CSV's name (a study's CSVs, figures and report folder) gains -native-plant (docs/native.md).")
 @click.option("--native", is_flag=True,
               help="Run every FMU that has a native (C) build as that build (motor, rig, controller: no "
-                   "Python in any FMU); the result CSV's name gains -native (docs/native.md).")
+                   "Python in any FMU); the result CSV's name (a study's: every file) gains -native (docs/native.md).")
 @click.option("--profile", is_flag=True,
               help="Also say where the wall time went: each FMU's doStep, get/set, the master.")
 @click.option("--algorithm", type=click.Choice(["gauss-seidel", "jacobi"]), default=None,
@@ -173,10 +173,6 @@ def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, nati
     if kind == "study":
         from cosim.sweep.study import run_study
 
-        if native_plant or native:
-            option = "--native" if native else "--native-plant"
-            raise InputError(f"{scenario}: {option} runs one scenario, not a study; for example "
-                             f"cosim run scenarios/paper-with-controller.yaml {option}")
         _echo_warnings(notices())
         result = run_study(scenario, overrides, force=force, progress=progress, timeout=timeout,
                            echo=click.echo, warn=_echo_warnings, profile=profile)

@@ -47,6 +47,20 @@ def paper_study(tmp_path_factory):
     return root / "results"
 
 
+@pytest.fixture(scope="session")
+def paper_study_native(paper_study, native_fmus):
+    """scenarios/paper.yaml run with --native in paper_study's copy, beside its Python results:
+    (results folder, its run's stdout, the Python results' bytes before it)."""
+    import subprocess
+    import sys
+
+    before = {path: path.read_bytes() for path in paper_study.rglob("*") if path.is_file()}
+    result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--native",
+                             str(paper_study.parent / "scenarios" / "paper.yaml")], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    return paper_study, result.stdout, before
+
+
 class PlantBuild(dict):
     """name -> FMU path of one build of the plant (``kind``: python or native); the
     controller is the Python one in both (its native build is issue 16's)."""

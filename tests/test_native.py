@@ -282,17 +282,39 @@ def test_a_name_without_a_native_build_is_refused(tmp_path):
     ("--native", {"native": True}, {"motor", "rig", "controller"}, "native"),
     ("--native-plant", {"native_plant": True}, {"motor", "rig"}, "native-plant"),
 ])
-def test_a_native_option_takes_its_native_builds_names_its_results_and_refuses_a_study(tmp_path, option, overrides,
-                                                                                       native, suffix):
+def test_a_native_option_takes_its_native_builds_and_names_its_results_and_a_studys(tmp_path, option, overrides,
+                                                                                    native, suffix):
     from cosim.scenario.model import Overrides
+    from cosim.sweep.study import _for_builds, _load
 
-    result = _cosim("run", PROJECT / "scenarios" / "paper.yaml", option)
-    assert result.returncode != 0 and f"{option} runs one scenario" in result.stderr
     shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
     loaded = load_scenario(tmp_path / "scenarios" / "plant-step.yaml", Overrides(**overrides))
     assert {name for name, fmu in loaded.fmus.items() if fmu.path.parent.name == "native"} == native
     assert {fmu.path.parent.name for fmu in loaded.fmus.values()} <= {"native", "fmus"}
     assert loaded.output.csv.name == f"plant-step-{suffix}.csv"
+    # a study's every file (issue 27: --native was refused for a study): a run's own csv, figures, report
+    study = _for_builds(_load(tmp_path / "scenarios" / "line-speed-study.yaml"), Overrides(**overrides).build_suffix)
+    assert study["runs"]["without control"]["csv"] == f"../results/line-speed-without-control-{suffix}.csv"
+    assert [f["file"] for f in study["figures"]] == [f"../results/line-speed/train-speed-{suffix}.png",
+                                                    f"../results/line-speed/creepage-{suffix}.png"]
+    assert study["report"]["folder"] == f"../results/line-speed-{suffix}"
+
+
+@needs_compiler
+def test_a_study_runs_on_the_native_builds_beside_its_python_results(paper_study_native):
+    """Issue 27: `cosim run STUDY --native` was refused, so a study's report took the Python runs' time."""
+    results, stdout, before = paper_study_native
+    assert all(path.read_bytes() == data for path, data in before.items())  # the Python study's, as they were
+    ran = [line for line in stdout.splitlines() if line.startswith("  ran: ")]
+    assert len(ran) == 3 and all("controller native (C), motor native (C), rig native (C);" in r for r in ran), ran
+    for name in ("paper-without-controller", "paper-method", "paper-with-controller"):
+        assert pd.read_csv(results / f"{name}-native.csv")["time"].iloc[-1] == pytest.approx(3.5)
+    # the robust controller and the plant are bit for bit (docs/native.md): the same CSV to the byte
+    assert (results / "paper-with-controller-native.csv").read_bytes() == \
+        (results / "paper-with-controller.csv").read_bytes()
+    assert (results / "paper" / "fig12-creepage-native.png").exists()
+    report = (results / "paper-native" / "report.md").read_text()
+    assert "Computed from `../paper-without-controller-native.csv` and `../paper-with-controller-native.csv`" in report
 
 
 # ---- an FMI citizen on its own ----------------------------------------------------------
@@ -390,3 +412,18 @@ def test_any_input_gives_a_step_or_a_named_failure_never_a_crash(native_fmus, na
         steps()
     finally:
         fmu.close()
+
+
+@needs_compiler
+def test_the_line_speed_study_runs_on_the_native_builds_alone_with_its_report(tmp_path):
+    """Only fmus/native/ built (no Python rig to read the report's parameters from): the report
+    takes the rig's parameters from the FMU the run loaded."""
+    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
+    result = _cosim("run", "--quiet", "--native", tmp_path / "scenarios" / "line-speed-study.yaml")
+    assert result.returncode == 0, result.stderr
+    assert not list((tmp_path / "fmus").glob("*.fmu"))  # (nothing of Python built)
+    results = tmp_path / "results"
+    assert {p.name for p in results.glob("*.csv")} == {"line-speed-native.csv",
+                                                       "line-speed-without-control-native.csv"}
+    assert "adhesion" in (results / "line-speed-native" / "report.md").read_text()
+    assert (results / "line-speed" / "creepage-native.png").exists()

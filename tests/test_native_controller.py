@@ -33,19 +33,14 @@ def test_the_native_controller_gives_the_python_controllers_outputs_for_the_same
 
 
 @pytest.mark.parametrize("name", ["paper-with-controller", "paper-method"])
-def test_the_paper_scenario_all_native_matches_all_python_within_1e_6_of_range(name, paper_study, native_fmus):
-    """Closed loop: motor, rig and controller all native against all Python (paper_study's run)."""
-    import subprocess
-    import sys
-
+def test_the_paper_scenario_all_native_matches_all_python_within_1e_6_of_range(name, paper_study_native):
+    """Closed loop: motor, rig and controller all native against all Python (the paper study's run
+    with --native against paper_study's)."""
     import pandas as pd
 
     from test_native import _worst_relative_difference
 
-    root = paper_study.parent
-    result = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(root / "scenarios" / f"{name}.yaml"),
-                             "--native", "--quiet"], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
+    paper_study, _, _ = paper_study_native
     python = pd.read_csv(paper_study / f"{name}.csv")
     native = pd.read_csv(paper_study / f"{name}-native.csv")
     worst, column = _worst_relative_difference(python, native)

@@ -5,7 +5,7 @@ import re
 
 import pytest
 
-from cosim.master.progress import NoProgress, ProgressBar, ProgressLines, progress_for
+from cosim.master.progress import NoProgress, ProgressLines, progress_for
 
 
 @pytest.mark.parametrize("reports", [1000, 7, 3], ids=["dense", "sparse", "coarse"])

@@ -166,10 +166,14 @@ def controller_figure(frame: pd.DataFrame, path: Path, zoom: tuple[float, float]
     return _save(fig, path)
 
 
+SOURCES = ("results/paper-without-controller.csv", "results/paper-with-controller.csv")
+
+
 def write(without: pd.DataFrame, with_control: pd.DataFrame, out_dir: Path,
-          published: pd.DataFrame | None = None) -> Path:
+          published: pd.DataFrame | None = None, sources: tuple[str, str] = SOURCES) -> Path:
     """All figures and report.md in ``out_dir``; returns the report's path. ``published``:
-    the run with the paper's own algorithm (method 0), if there is one."""
+    the run with the paper's own algorithm (method 0), if there is one; ``sources``: the two
+    runs' CSVs, as the report names them."""
     out_dir = Path(out_dir)
     low_steps = [s for s in metrics.command_steps(without)
                  if (metrics.phase_of(without, s) or (0, 0, 1))[2] == 0.06]
@@ -190,14 +194,14 @@ def write(without: pd.DataFrame, with_control: pd.DataFrame, out_dir: Path,
         figures.append(controller_figure(with_control, out_dir / "fig15-robust-controller.png",
                                          (zoom[0], zoom[0] + 0.006)))
     report = out_dir / "report.md"
-    report.write_text(_markdown(without, with_control, figures, out_dir, published))
+    report.write_text(_markdown(without, with_control, figures, out_dir, published, sources))
     return report
 
 
-def _markdown(without, with_control, figures, out_dir, published=None) -> str:
+def _markdown(without, with_control, figures, out_dir, published=None, sources=SOURCES) -> str:
     e = metrics.estimation_errors(without)
     lines = ["# Zhao & Liang reproduced: headline numbers", "",
-             "Computed from `results/paper-without-controller.csv` and `results/paper-with-controller.csv` "
+             f"Computed from `{sources[0]}` and `{sources[1]}` "
              "by `cosim.analysis.metrics` (see docs/paper-results.md for what each number means and why).", "",
              "## Estimation (section 3; run without re-adhesion control)", "",
              "| quantity | RMS error outside the 20 ms after each speed step | scale |", "|---|---|---|",

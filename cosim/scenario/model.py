@@ -105,6 +105,11 @@ class Overrides:
     native: bool = False  # --native: every FMU with a native build (motor, rig, controller) from fmus/native/
     algorithm: Optional[str] = None  # --algorithm: the master algorithm instead of the scenario's
 
+    @property
+    def build_suffix(self) -> str:
+        """What a result's name gains for the builds it ran on: -native, -native-plant or nothing."""
+        return "-native" if self.native else "-native-plant" if self.native_plant else ""
+
     @classmethod
     def from_options(cls, set_values=(), stop_time=None, steps=(), out=None, native_plant=False,
                      algorithm=None, native=False) -> "Overrides":

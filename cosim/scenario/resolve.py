@@ -317,8 +317,7 @@ class Resolver:
             csv = Path(self.overrides.out).resolve()
         else:
             csv = (self.base_dir / spec.get("csv", f"../results/{self.path.stem}.csv")).resolve()
-            if self.overrides.native or self.overrides.native_plant:
-                csv = csv.with_name(f"{csv.stem}-{'native' if self.overrides.native else 'native-plant'}.csv")
+            csv = csv.with_name(f"{csv.stem}{self.overrides.build_suffix}.csv")
         interval = spec.get("interval")
         interval_ns = to_ns(interval) if interval is not None else base_ns
         if interval is not None and (interval_ns is None or (base_ns and interval_ns % base_ns)):

@@ -4,12 +4,15 @@ A study file has ``runs`` (label: scenario file, or {scenario: file, set: {NAME:
 csv: file}: the scenario with values changed as ``--set`` does and its CSV elsewhere) and
 ``figures`` (each drawn with one line per run). Every run's own CSV, metadata and figures are written as a
 scenario's; the study's figures go where its ``figures[].file`` say (relative to
-the study file).
+the study file). With --native or --native-plant every file the study writes gains -native or
+-native-plant (``_for_builds``).
 """
 from __future__ import annotations
 
+import copy
 import json
-from pathlib import Path
+import os
+from pathlib import Path, PurePosixPath
 from typing import Callable, Optional
 
 from cosim.errors import InputError
@@ -75,6 +78,29 @@ def _run_spec(path: Path, label: str, run, overrides):
     return run_path, replace(overrides, set={**overrides.set, **given}, out=csv)
 
 
+def _for_builds(document: dict, suffix: str) -> dict:
+    """The study with the name of every file it writes gaining ``suffix`` (--native, --native-plant:
+    ``-native``, ``-native-plant``), so its runs on those builds keep the Python runs' results, figures
+    and report as they are. (A run without its own csv gains it from the scenario's output, as ``cosim
+    run`` of one scenario does.)"""
+    if not suffix:
+        return document
+    document = copy.deepcopy(document)
+    for run in document["runs"].values():
+        if isinstance(run, dict) and "csv" in run:
+            run["csv"] = _suffixed(run["csv"], suffix)
+    for figure in document.get("figures", []):
+        figure["file"] = _suffixed(figure["file"], suffix)
+    if document.get("report"):
+        document["report"]["folder"] = document["report"]["folder"].rstrip("/") + suffix
+    return document
+
+
+def _suffixed(name: str, suffix: str) -> str:
+    path = PurePosixPath(name)
+    return str(path.with_name(f"{path.stem}{suffix}{path.suffix}"))
+
+
 def _check_runs(path: Path, document: dict, scenarios: dict) -> None:
     """Before anything runs: every run writes a CSV of its own, and the report names runs."""
     writers = {}
@@ -110,7 +136,7 @@ def run_study(path: Path, overrides, force: bool, progress: Optional[bool], time
     from cosim.scenario.load import load_scenario
 
     path = Path(path)
-    document = _load(path)
+    document = _for_builds(_load(path), overrides.build_suffix)
     if overrides.out is not None:
         raise InputError("--out names one CSV; a study writes one per run (set output.csv in its scenarios)")
     scenarios = {}
@@ -216,11 +242,16 @@ def _write_report(path: Path, report: dict, frames: dict, scenarios: dict, echo)
         from cosim.sweep.rig_parameters import rig_parameters
 
         scenario = scenarios[report["with"]]
-        rig = rig_parameters(scenario.document, scenario.roles.get("rig", "rig"), Path(scenario.path).parent)
+        name = scenario.roles.get("rig", "rig")
+        document = copy.deepcopy(scenario.document)
+        if name in scenario.fmus:  # the FMU the run loaded (its native build with --native)
+            document["fmus"][name]["path"] = str(scenario.fmus[name].path)
+        rig = rig_parameters(document, name, Path(scenario.path).parent)
         if isinstance(rig, str):
             raise InputError(f"{path}: report: {rig}")
         written = line_speed_report.write(in_roles[report["without"]], in_roles[report["with"]], folder, rig)
     else:
+        sources = tuple(os.path.relpath(scenarios[report[key]].output.csv, folder) for key in ("without", "with"))
         written = paper_report.write(in_roles[report["without"]], in_roles[report["with"]], folder,
-                                     in_roles.get(report.get("published")))
+                                     in_roles.get(report.get("published")), sources)
     echo(f"  report {written}")
