@@ -349,18 +349,22 @@ def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patte
               help="Folder for the export.")
 @click.option("--instances", default=None, metavar="A,B",
               help="With --format container: the instances to put in it (default: the plant's rig and motor).")
-def export(scenario, kind, out, instances):
+@click.option("--native-plant", is_flag=True, help="Export the motor and the rig as their native (C) builds.")
+@click.option("--native", is_flag=True, help="Export every FMU that has a native (C) build as that build.")
+def export(scenario, kind, out, instances, native_plant, native):
     """Export SCENARIO for libcosim (OspSystemStructure.xml and a libcosim scenario), as an SSP
     archive, or some of its FMUs as one FMU with the scenario around it (docs/third-party.md)."""
     from cosim.interop.export import export_scenario
     from cosim.scenario.load import load_scenario
     from cosim.scenario.document import document_kind
+    from cosim.scenario.model import Overrides
 
     kind_of_file = document_kind(scenario)
     if kind_of_file != "scenario":
         raise InputError(f"{scenario}: this is a {kind_of_file}, not a scenario: export one of the scenarios it runs")
     instances = instances.split(",") if instances else None
-    for path in export_scenario(load_scenario(scenario), kind, out, instances,
+    loaded = load_scenario(scenario, Overrides(native_plant=native_plant, native=native))
+    for path in export_scenario(loaded, kind, out, instances,
                                 lambda note: click.echo(f"cosim: note: {note}", err=True)):
         click.echo(f"wrote {path}")
 

@@ -105,3 +105,63 @@ def test_a_scenario_with_events_exports_with_its_events_on_the_container(built_f
     exported = yaml.safe_load((tmp_path / "x" / "scenario.yaml").read_text())
     assert exported["events"][0]["variable"] == "plant.rig.mu0"
     assert cosim("run", "--quiet", tmp_path / "x" / "scenario.yaml").returncode == 0
+
+
+def test_a_native_export_has_no_python_anywhere_and_runs_in_a_c_host(tmp_path):
+    """Issue 27: the container and the SSP archive packed the Python FMUs only, so a host needed Python."""
+    import os
+    import shutil
+    import zipfile
+
+    from fmpy import read_model_description
+
+    from fmu_util import LoadedFmu
+    from scenario_util import PROJECT
+    from test_native import BARE_ENV, _compile_host, _has_compiler
+
+    if not (_has_compiler() and shutil.which("gcc")):
+        pytest.skip("needs gcc")
+    shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
+    scenario = tmp_path / "scenarios" / "plant-step.yaml"
+    export = cosim("export", scenario, "--format", "container", "--native", "--out", tmp_path / "export")
+    assert export.returncode == 0, export.stderr
+    plant = tmp_path / "export" / "Plant.fmu"
+    with zipfile.ZipFile(plant) as archive:
+        names = archive.namelist()
+        embedded = [archive.read(n).decode() for n in names if n.startswith("resources/") and
+                    n.endswith("/modelDescription.xml")]
+        archive.extractall(tmp_path / "plant")
+    assert len(embedded) == 2 and all('generationTool="readhesion-cosim native (C)' in md for md in embedded)
+    assert not [n for n in names if n.endswith((".py", "slavemodule.txt"))], names
+    document = yaml.safe_load((tmp_path / "export" / "scenario.yaml").read_text())
+    assert document["fmus"]["controller"]["path"] == "../fmus/native/ReadhesionController.fmu"
+    # the container in the tests' C host, nothing of Python in its environment, as fmpy steps it
+    md = read_model_description(str(plant))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    host = _compile_host(tmp_path)
+    run = subprocess.run([str(host), str(tmp_path / "plant" / "binaries" / "linux64" / "Plant.so"),
+                          (tmp_path / "plant" / "resources").as_uri(), md.guid, "30", repr(1e-4),
+                          str(vr["rig.omega_wheel"]), f"{vr['motor.T_e_ref']}=100.0"],
+                         capture_output=True, text=True, env=BARE_ENV)
+    assert run.returncode == 0, run.stderr
+    from_c = [float(v) for v in run.stdout.split()]
+    loaded = LoadedFmu(plant, inputs={"motor.T_e_ref": 100.0})
+    from_fmpy = []
+    try:
+        for k in range(30):
+            loaded.set(**{"motor.T_e_ref": 100.0})
+            loaded.time = k * 1e-4
+            assert loaded.step(1e-4) == 0
+            from_fmpy.append(loaded.get("rig.omega_wheel")[0])
+    finally:
+        loaded.close()
+    assert from_c == from_fmpy and from_c[-1] > from_c[0]  # the wheel speeds up under 100 N.m
+    # the SSP archive: the three FMUs native; its signal source the one Python FMU, said
+    ssp = cosim("export", scenario, "--format", "ssp", "--native", "--out", tmp_path / "ssp")
+    assert ssp.returncode == 0, ssp.stderr
+    assert "the archive's signal source (the time-varying controller.omega_ref) is a Python FMU" in ssp.stderr
+    with zipfile.ZipFile(tmp_path / "ssp" / "plant-step.ssp") as archive:
+        for name in ("TractionMotor", "RollerRig", "ReadhesionController"):
+            with zipfile.ZipFile(archive.open(f"resources/{name}.fmu")) as fmu:
+                assert f"binaries/linux64/{name}.so" in fmu.namelist() and "resources/slavemodule.txt" not in fmu.namelist()
+    assert os.path.exists(tmp_path / "fmus" / "native" / "RollerRig.fmu")

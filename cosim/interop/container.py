@@ -124,8 +124,8 @@ def container_scenario(scenario: Scenario, chosen: list[str], fmu_path: Path, fo
         return Path(os.path.relpath((here / path).resolve(), folder.resolve())).as_posix()
 
     fmus = {name: spec for name, spec in doc["fmus"].items() if name not in chosen}
-    for spec in fmus.values():
-        spec["path"] = moved(spec["path"])
+    for name, spec in fmus.items():  # the FMU the scenario loaded (with --native, its native build)
+        spec["path"] = moved(str(scenario.fmus[name].path))
     fmus[CONTAINER_INSTANCE] = {"path": fmu_path.name, "step": scenario.fmus[chosen[0]].step_ns / NS}
     doc["fmus"] = fmus
     if "order" in doc:
@@ -148,8 +148,8 @@ def container_scenario(scenario: Scenario, chosen: list[str], fmu_path: Path, fo
     doc["roles"] = {role: (f"{CONTAINER_INSTANCE}.{name}" if name in chosen else name)
                     for role, name in scenario.roles.items()}
     output = doc.setdefault("output", {})
-    if "csv" in output:
-        output["csv"] = moved(output["csv"])[:-len(".csv")] + "-container.csv"
+    if "csv" in output:  # (as loaded: with --native, its -native name)
+        output["csv"] = moved(str(scenario.output.csv))[:-len(".csv")] + "-container.csv"
     output["variables"] = [_port(pattern, chosen) for pattern in output.get("variables", ["*"])]
     output.pop("figures", None)  # they name the instances' columns; draw them from the CSV (cosim plot)
     doc["name"] = f"{scenario.name}-container"

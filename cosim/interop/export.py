@@ -103,6 +103,17 @@ def export_osp(scenario: Scenario, folder: Path) -> tuple[Path, Path]:
     return structure, events
 
 
+def _python_left(scenario: Scenario, note: Callable[[str], None]) -> None:
+    """With every FMU native (--native), the one the archive still has of Python: its signal source."""
+    from cosim.build.fmu_info import build_kind
+    from cosim.interop.ssp import varying_inputs
+
+    varying = [".".join(s.target) for s in varying_inputs(scenario)]
+    if varying and all(build_kind(f.model_description) != "Python" for f in scenario.fmus.values()):
+        note(f"the archive's signal source (the time-varying {', '.join(varying)}) is a Python FMU, the one "
+             f"that needs Python in the host: it has no native build")
+
+
 def export_scenario(scenario: Scenario, kind: str, out: Path, instances: Optional[Sequence[str]] = None,
                     note: Callable[[str], None] = lambda text: None) -> list[Path]:
     """``cosim export``: ``kind`` "osp" (libcosim), "ssp" (an SSP 1.0 archive, cosim.interop.ssp) or
@@ -118,6 +129,7 @@ def export_scenario(scenario: Scenario, kind: str, out: Path, instances: Optiona
         from cosim.interop.ssp import export_ssp
 
         written = [export_ssp(scenario, out)]
+        _python_left(scenario, note)
         if scenario.algorithm != "jacobi":
             note("Ecos and libcosim couple Jacobi-style: compare with cosim run --algorithm jacobi")
         if len({f.step_ns for f in scenario.fmus.values()}) > 1 or scenario.start_ns:
