@@ -14,11 +14,12 @@ import pandas as pd
 from cosim.analysis import traction
 from cosim.analysis.csvio import write_atomically
 from cosim.analysis.plotting import mark_friction_changes, pyplot
+from cosim.analysis.style import run_style
 
 #: what the run with control must show (docs/line-speed.md)
 UTILISATION_LIMIT = 0.90  # adhesion utilisation in the patch, at least
 CREEPAGE_MARGIN = 0.01  # the patch's peak creepage at most the optimum plus this (1 percentage point)
-RUNS = (("without control", "tab:red"), ("with control", "tab:blue"))
+RUNS = tuple((name, run_style(name)["color"]) for name in ("without control", "with control"))  # (style: one palette)
 CREEPAGE_FLOOR = 1e-3  # [%] the log axis's floor: a coasting wheel's creepage is below it
 
 

@@ -21,6 +21,7 @@ from traction_physics.polach import TABLE1, optimum_creepage, polach_force
 
 from cosim.analysis import metrics
 from cosim.analysis.plotting import mark_friction_changes, pyplot
+from cosim.analysis.style import run_style
 
 F_N = 5000.0
 ESTIMATES = (  # figure number, estimate, truth, label, unit, scale
@@ -96,7 +97,7 @@ def comparison_zoom(frames: dict[str, pd.DataFrame], spec, path: Path, zoom: tup
     fig, ax = plt.subplots(figsize=(9, 4.5), constrained_layout=True)
     for name, frame in frames.items():
         near = (frame["time"] >= zoom[0]) & (frame["time"] <= zoom[1])
-        ax.plot(1000 * (frame["time"][near] - zoom[0]), scale * frame[column][near], label=name)
+        ax.plot(1000 * (frame["time"][near] - zoom[0]), scale * frame[column][near], label=name, **run_style(name))
     ax.set_xlabel(f"time after {zoom[0]:g} s [ms]")
     ax.set_ylabel(f"{label} [{unit}]")
     ax.set_title(f"Fig. {number} (zoom): {label} at the speed step at {zoom[0]:g} s, mu0 = 0.06")
@@ -110,7 +111,8 @@ def creepage_force_plane(frames: dict[str, pd.DataFrame], path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
     for name, frame in frames.items():
         low = frame["rig.mu0"] == 0.06
-        ax.plot(100 * frame["rig.creepage"][low], frame["rig.creep_force"][low], ".", ms=2, label=name)
+        ax.plot(100 * frame["rig.creepage"][low], frame["rig.creep_force"][low], ".", ms=2, label=name,
+                color=run_style(name)["color"])
     ax.set_xlabel("creepage [%]")
     ax.set_ylabel("creep force per wheel [N]")
     ax.set_title("Fig. 14: creepage - creep force in the low-adhesion phase (mu0 = 0.06)")

@@ -339,7 +339,11 @@ class Resolver:
             columns += [p for p in matches if p not in columns]
         figures = list(spec.get("figures", []))
         names = {".".join(p) for p in columns} | {"time"}
+        from cosim.analysis.plotting import zoom_problems
+
         for k, fig in enumerate(figures):
+            for problem in zoom_problems(fig):
+                self.problem(f"output.figures[{k}].{problem.partition(': ')[0]}", problem.partition(": ")[2])
             ys = fig["y"] if isinstance(fig["y"], list) else [fig["y"]]
             for col in [fig.get("x", "time"), *ys]:
                 if col not in names:

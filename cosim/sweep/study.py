@@ -15,6 +15,7 @@ import os
 from pathlib import Path, PurePosixPath
 from typing import Callable, Optional
 
+from cosim.analysis.plotting import zoom_problems
 from cosim.errors import InputError
 from cosim.master.interrupts import StopSignals
 from cosim.problems import ScenarioError, schema_problem
@@ -56,9 +57,11 @@ def _load(path: Path) -> dict:
     figure_schema = {"$schema": "https://json-schema.org/draft/2020-12/schema",
                      "$defs": schema()["$defs"], "$ref": "#/$defs/figure"}
     for k, fig in enumerate(document.get("figures", []) if isinstance(document.get("figures"), list) else []):
-        for e in jsonschema.Draft202012Validator(figure_schema).iter_errors(fig):
+        errors = list(jsonschema.Draft202012Validator(figure_schema).iter_errors(fig))
+        for e in errors:
             problems.append(f"{path}: figures[{k}]{'.' if e.absolute_path else ''}{schema_problem(e)}"
                             .replace("(top level)", "").replace("]: .", "]."))
+        problems += [] if errors else [f"{path}: figures[{k}].{problem}" for problem in zoom_problems(fig)]
     if problems:
         raise ScenarioError(problems)
     return document

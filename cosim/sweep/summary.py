@@ -19,6 +19,7 @@ from cosim.analysis.csvio import write_csv_atomically
 from cosim.sweep.cases import CASE_NAME
 from cosim.sweep.sweep_file import Sweep
 from cosim.analysis.key_figures import FIGURES, axis_label, drawing_scale, figure_order, is_figure, unit_of
+from cosim.analysis.style import run_style
 from cosim.sweep.runner import Outcome
 
 SUMMARY_CSV = "summary.csv"
@@ -100,9 +101,14 @@ def draw_figure(sweep: Sweep, frame: pd.DataFrame) -> Optional[Path]:
         if group else [(None, points[~by_oracle])]
     if by_oracle.any():
         series += [(f"oracle (lag {lag:g})", part) for lag, part in points[by_oracle].groupby(ORACLE_LAG)]
-    for label, part in series:
+    for k, (label, part) in enumerate(series):
         part = part if named else part.sort_values(x)  # named cases in file order
-        ax.plot(part[x], part[y] * drawing_scale(y), marker="o", linestyle=style, label=label)
+        # each kind of run its own colour, line and marker (cosim.analysis.style): two series of the
+        # same values (sweep-mu0 today, docs/sweeps.md) stay two, a ring around a point
+        look = run_style(label or "", k, markers=True)
+        if style == "none":
+            look["linestyle"] = "none"
+        ax.plot(part[x], part[y] * drawing_scale(y), label=label, **look)
     if named:
         ax.tick_params(axis="x", labelrotation=90)
     ax.set_xlabel(_x_label(sweep, x))
