@@ -320,19 +320,16 @@ def plot(csv, columns, out):
               help="Leave out columns matching these wildcards (repeatable), e.g. inputs another tool logs.")
 @click.option("--skip-first", is_flag=True,
               help="Leave out each file's first row (libcosim logs inputs as 0 before their first exchange).")
-@click.option("--rename", "renames", multiple=True, metavar="OLD=NEW",
-              help="Columns beginning with OLD begin with NEW instead, in both files (repeatable), e.g. "
-                   "plant.rig.=rig. to compare a container's run with the run of its FMUs.")
+@click.option("--rename", multiple=True, metavar="OLD=NEW",
+              help="Columns beginning with OLD begin with NEW, in both files (repeatable), e.g. plant.rig.=rig.")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Draw each failing signal with its tube into this folder.")
-def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patterns, exclude, skip_first, renames,
-            plot_dir):
+def compare(reference, test, time_tolerance, rel_tolerance, abs_tolerance, patterns, exclude, skip_first, rename, plot_dir):
     """Compare TEST against REFERENCE signal by signal; exit 0 if every signal passes, 1 if not."""
-    from cosim.analysis.compare import Tolerances, compare_files, parse_rename
+    from cosim.analysis.compare import Tolerances, compare_files
 
     tol = Tolerances(time=time_tolerance, relative=rel_tolerance, absolute=abs_tolerance)
-    results = compare_files(reference, test, tol, patterns or ("*",), plot_dir, exclude, skip_first,
-                            [parse_rename(r) for r in renames])
+    results = compare_files(reference, test, tol, patterns or ("*",), plot_dir, exclude, skip_first, rename)
     failed = [r for r in results if not r.passed]
     for r in results:
         click.echo(r.verdict())

@@ -204,12 +204,13 @@ def prefix_hint(name: str, candidates: Sequence[str]) -> str:
 def compare_files(reference: Path, test: Path, tol: Tolerances = Tolerances(),
                   patterns: Sequence[str] = ("*",), plot_dir: Optional[Path] = None,
                   exclude: Sequence[str] = (), skip_first: bool = False,
-                  renames: Sequence[tuple[str, str]] = ()) -> list[SignalResult]:
+                  renames: Sequence[str] = ()) -> list[SignalResult]:
     """Compare two result CSVs; with ``plot_dir``, draw every failing signal there. ``exclude``:
     patterns of signals left out; ``skip_first``: each file's first row left out (another tool's
-    log may hold inputs as 0 before their first exchange: libcosim's does); ``renames``: (OLD, NEW)
+    log may hold inputs as 0 before their first exchange: libcosim's does); ``renames``: "OLD=NEW"
     column-name prefixes renamed in both files before anything is matched."""
-    ref, tst = (renamed(_read(path), renames, path) for path in (reference, test))
+    pairs = [parse_rename(text) for text in renames]
+    ref, tst = (renamed(_read(path), pairs, path) for path in (reference, test))
     if skip_first:
         ref, tst = (_after_first_row(frame, path) for frame, path in ((ref, reference), (tst, test)))
     if not selected(ref.columns, patterns, exclude):
