@@ -1,8 +1,10 @@
-/* What every native FMU of this project shares (fmu_shell.py's twin: fmu_support.py):
- * the FMI 2.0 co-simulation interface and its state machine, variables by value
+/* What every native FMU of this project shares (fmu_shell.py's twin: fmu_support.py),
+ * whichever FMI version it speaks: the co-simulation state machine, variables by value
  * reference with type and causality checks, a guarded doStep that latches a failure,
  * finite checks on inputs, outputs and the internal state, and the whole state of an
- * instance in one block (get/set/serialize FMU state are copies of it).
+ * instance in one block (get/set/serialize FMU state are copies of it). fmu_shell.c holds
+ * it once; fmi2_functions.c and fmi3_functions.c map the FMI 2.0 and FMI 3.0 calls onto it
+ * (as the FMI Reference FMUs' fmi2Functions.c and fmi3Functions.c map theirs onto model.c).
  *
  * A model (TractionMotor.c, RollerRig.c) defines `const tp_model TP_MODEL` with its
  * start, advance and internal-state functions; its variables come from the generated
@@ -49,11 +51,17 @@ typedef struct {
     char failure[2 * TP_MESSAGE_SIZE];
 } tp_core;
 
+/* How an FMI version's functions hand a message to the host's logger (FMI 2.0's callback
+ * takes the instance name and a format, FMI 3.0's neither). */
+typedef void (*tp_emit)(const tp_instance* inst, int status, const char* category, const char* text);
+
 struct tp_instance {
     const tp_model* model;
     char* name;
     void* environment;
-    void (*logger)(void*, const char*, int, const char*, const char*, ...);
+    void (*logger)(void); /* the host's callback, of its FMI version's type: emit casts it back */
+    tp_emit emit;
+    const char* const* type_names; /* TP_REAL, TP_INTEGER, TP_BOOLEAN as this FMI version names them */
     int logging_on;
     size_t core_size;
     tp_core* core; /* one block: tp_core, then v[n_variables], then the model's data */
@@ -62,5 +70,45 @@ struct tp_instance {
 };
 
 extern const tp_model TP_MODEL;
+
+/* ---- the shell, for fmi2_functions.c and fmi3_functions.c ------------------------- */
+/* statuses: the same numbers in FMI 2.0 (fmi2Status) and FMI 3.0 (fmi3Status) */
+enum { TP_OK, TP_WARNING, TP_DISCARD, TP_ERROR, TP_FATAL };
+enum { TP_INSTANTIATED, TP_INITIALIZATION, TP_STEP, TP_TERMINATED };
+#define TP_MODE_BIT(m) (1 << (m))
+/* FMI 2.0, 4.2.4 and FMI 3.0, 4.2.3: get from initialisation on, set before and in step mode */
+#define TP_GETTERS (TP_MODE_BIT(TP_INITIALIZATION) | TP_MODE_BIT(TP_STEP) | TP_MODE_BIT(TP_TERMINATED))
+#define TP_SETTERS (TP_MODE_BIT(TP_INSTANTIATED) | TP_MODE_BIT(TP_INITIALIZATION) | TP_MODE_BIT(TP_STEP))
+#define TP_NO_TYPE (-1) /* a type of the FMI version that no variable of these models has */
+
+void tp_log(const tp_instance* inst, int status, const char* format, ...) __attribute__((format(printf, 3, 4)));
+/* TP_ERROR and a message "<instance>: <text>" (inst may be NULL: then only the status) */
+int tp_refuse(const tp_instance* inst, const char* text);
+int tp_refuse_mode(tp_instance* inst, const char* call, int allowed);
+/* what an instance is made from: the host's name (NULL: ""), logger, emitter and environment; logging on */
+tp_instance tp_probe(const char* name, void (*logger)(void), tp_emit emit, void* environment,
+                     const char* const* type_names);
+/* an instance of TP_MODEL from a probe holding the host's name, logger and emitter; NULL (logged)
+ * unless the token is the model's */
+tp_instance* tp_instantiate(const tp_instance* probe, const char* call, const char* token_name, const char* token);
+void tp_free_instance(tp_instance* inst);
+int tp_setup(tp_instance* inst, const char* call, double start_time);
+int tp_enter_initialization(tp_instance* inst, const char* call);
+int tp_exit_initialization(tp_instance* inst, const char* call);
+int tp_terminate(tp_instance* inst, const char* call);
+int tp_reset(tp_instance* inst);
+/* 0 when every value reference names a variable of `type` that the call may read (or write) now;
+ * else logged, and nothing is read or written */
+int tp_check_get(tp_instance* inst, const char* call, const unsigned int* vr, size_t n, const void* values, int type,
+                 const char* type_name);
+int tp_check_set(tp_instance* inst, const char* call, const unsigned int* vr, size_t n, const void* values, int type,
+                 const char* type_name);
+int tp_get_state(tp_instance* inst, void** state);
+int tp_set_state(tp_instance* inst, const char* call, const void* state);
+int tp_free_state(tp_instance* inst, void** state);
+int tp_serialized_size(tp_instance* inst, const void* state, size_t* size);
+int tp_serialize(tp_instance* inst, const void* state, char* bytes, size_t size);
+int tp_deserialize(tp_instance* inst, const char* call, const char* bytes, size_t size, void** state);
+int tp_do_step(tp_instance* inst, const char* call, double t, double h);
 
 #endif

@@ -33,7 +33,7 @@ from cosim.build.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, d
 
 NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
 PLANT_FMU_NAMES = ("TractionMotor", "RollerRig")  # --native-plant: these native, the controller Python
-SHARED_SOURCES = ("fmu_shell.c", "fmu_shell.h")
+SHARED_SOURCES = ("fmu_shell.c", "fmu_shell.h", "fmi2_functions.c")
 #: The physics modules each model compiles (native/traction_physics/<module>.c)
 MODEL_PHYSICS = {
     "TractionMotor": ("errors", "parameters", "clarke", "machine", "foc"),
