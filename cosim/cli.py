@@ -112,19 +112,23 @@ def reference(out, stop_time, output_interval, reading, method, rtol, plot):
 @click.option("--force", is_flag=True, help="Rebuild even when up to date.")
 @click.option("--native", is_flag=True,
               help="Build the native (C) FMUs (motor, rig, controller) into OUT/native/ instead (docs/native.md).")
-def build(names, out, source, force, native):
+@click.option("--fmi3", is_flag=True, help="With --native (implied): as FMI 3.0 FMUs, into OUT/native-fmi3/.")
+def build(names, out, source, force, native, fmi3):
     """Build the FMUs (all three, or the NAMES given), rebuilding only what changed."""
-    if native:
-        from cosim.build.native_build import NATIVE_FMU_NAMES as known, build_all_native as build_all
+    extra = {}
+    if native or fmi3:
+        from cosim.build.native_build import NATIVE_FMU_NAMES as known, NATIVE_FOLDERS, build_all_native as build_all
         from cosim.build.native_build import built_native_digest as digest
-        out, kind, refusal = out / "native", "native, ", "{!r} has no native build"
+
+        extra = {"fmi_version": 3 if fmi3 else 2}
+        out, kind, refusal = out / NATIVE_FOLDERS[extra["fmi_version"]], "native, ", "{!r} has no native build"
     else:
         from cosim.build.fmu_build import FMU_NAMES as known, build_all, built_digest as digest
         kind, refusal = "", "unknown FMU {!r}"
     unknown = [n for n in names if n not in known]
     if unknown:
         raise InputError(f"{refusal.format(unknown[0])}: expected one of {', '.join(known)}")
-    for path, rebuilt in build_all(out, names or known, source, force):
+    for path, rebuilt in build_all(out, names or known, source, force, **extra):
         state = "built" if rebuilt else "up to date"
         click.echo(f"{path}  {state}  ({kind}sources sha256:{digest(path)})")
 

@@ -40,7 +40,7 @@ def build_kind(model_description) -> str:
     tool = model_description.generationTool or ""
     if tool.startswith("PythonFMU"):
         return "Python"
-    if tool == NATIVE_GENERATION_TOOL:
+    if tool.startswith(NATIVE_GENERATION_TOOL):  # (" --fmi3" after it: the FMI 3.0 build)
         return "native (C)"
     return tool or "unnamed tool"
 

@@ -29,11 +29,16 @@ from xml.etree import ElementTree
 from cosim.files import temporary_beside
 from cosim.errors import InputError, RunError
 from cosim.build.fmu_info import NATIVE_GENERATION_TOOL
+from cosim.build import fmi3_description
 from cosim.build.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
 
 NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
 PLANT_FMU_NAMES = ("TractionMotor", "RollerRig")  # --native-plant: these native, the controller Python
-SHARED_SOURCES = ("fmu_shell.c", "fmu_shell.h", "fmi2_functions.c")
+#: the shell every model compiles, and its FMI 2.0 or FMI 3.0 functions (fmu_shell.h)
+SHARED_SOURCES = {2: ("fmu_shell.c", "fmu_shell.h", "fmi2_functions.c"),
+                  3: ("fmu_shell.c", "fmu_shell.h", "fmi3_functions.c", "fmi3_refusals.c")}
+#: where each FMI version's build goes under ``cosim build``'s folder, and its binaries' folder
+NATIVE_FOLDERS = {2: "native", 3: "native-fmi3"}
 #: The physics modules each model compiles (native/traction_physics/<module>.c)
 MODEL_PHYSICS = {
     "TractionMotor": ("errors", "parameters", "clarke", "machine", "foc"),
@@ -60,7 +65,7 @@ def native_source_dir() -> Path:
 
 
 def fmi_headers() -> Path:
-    """The FMI 2.0 headers fmpy ships."""
+    """The FMI 2.0 and FMI 3.0 headers fmpy ships."""
     import fmpy
 
     return Path(fmpy.__file__).parent / "c-code"
@@ -77,24 +82,26 @@ def find_compiler() -> str:
                      f"apt install gcc) or set CC; the Python FMUs (cosim build) need none")
 
 
-def model_sources(name: str, native_dir: Path) -> list[tuple[str, Path]]:
+def model_sources(name: str, native_dir: Path, fmi_version: int = 2) -> list[tuple[str, Path]]:
     """(path inside the FMU's sources/, file) of every C source of one model, in a fixed order."""
     model = native_dir / f"{name}.c"
     if name not in MODEL_PHYSICS or not model.is_file():
         raise InputError(f"{name} has no native build (native builds: {', '.join(NATIVE_FMU_NAMES)})")
-    files = [(f"{name}.c", model)] + [(s, native_dir / s) for s in SHARED_SOURCES]
+    files = [(f"{name}.c", model)] + [(s, native_dir / s) for s in SHARED_SOURCES[fmi_version]]
     physics = native_dir / "traction_physics"
     files += [(f"traction_physics/{p.name}", p) for p in sorted(physics.glob("*.h"))]
     files += [(f"traction_physics/{m}.c", physics / f"{m}.c") for m in MODEL_PHYSICS[name]]
     return files
 
 
-def native_digest(name: str, native_dir: Path, source_dir: Path) -> str:
+def native_digest(name: str, native_dir: Path, source_dir: Path, fmi_version: int = 2) -> str:
     h = hashlib.sha256()
-    for rel, path in model_sources(name, native_dir):
+    for rel, path in model_sources(name, native_dir, fmi_version):
         h.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
     h.update(FmuSource(name, source_dir).digest().encode())  # the declaration
     h.update(Path(__file__).read_bytes())
+    if fmi_version == 3:
+        h.update(Path(fmi3_description.__file__).read_bytes())
     return h.hexdigest()[:HASH_LENGTH]
 
 
@@ -131,10 +138,12 @@ def variables_header(root: ElementTree.Element, guid: str) -> str:
 
 
 def native_model_description(root: ElementTree.Element, digest: str, guid: str,
-                             source_files: list[str]) -> bytes:
-    """The Python FMU's modelDescription with the native build's identity and sources."""
+                             source_files: list[str], fmi_version: int = 2) -> bytes:
+    """The Python FMU's modelDescription with the native build's identity and sources (FMI 3.0:
+    translated, the sources listed in sources/buildDescription.xml instead)."""
     root.set("guid", guid)
-    root.set("generationTool", NATIVE_GENERATION_TOOL)
+    option = " --fmi3" if fmi_version == 3 else ""
+    root.set("generationTool", NATIVE_GENERATION_TOOL + option)
     version = root.get("version", "").partition("+src.")[0]
     root.set("version", f"{version}+native.{digest}")
     description = root.get("description", "").split(" (built from sources")[0]
@@ -142,6 +151,8 @@ def native_model_description(root: ElementTree.Element, digest: str, guid: str,
     cosim = root.find("CoSimulation")
     for old in cosim.findall("SourceFiles"):
         cosim.remove(old)
+    if fmi_version == 3:
+        return fmi3_description.fmi3_model_description(root)
     files = ElementTree.SubElement(cosim, "SourceFiles")
     for rel in source_files:
         if rel.endswith(".c"):
@@ -165,15 +176,16 @@ def compile_library(compiler: str, sources: Path, c_files: list[str], library: P
 
 
 def build_native(name: str, out_dir: Path, source_dir: Path | None = None, native_dir: Path | None = None,
-                 force: bool = False, extra_flags: tuple = ()) -> tuple[Path, bool]:
+                 force: bool = False, extra_flags: tuple = (), fmi_version: int = 2) -> tuple[Path, bool]:
     """Build ``out_dir/<name>.fmu`` from the C sources unless it is up to date: (path, rebuilt).
 
     Written to a temporary file and moved into place: ``out_dir`` never holds a
     half-written FMU. ``extra_flags``: more compiler flags (tests: the sanitizers).
+    ``fmi_version`` 3: the FMI 3.0 co-simulation FMU of the same model (fmi3_description.py).
     """
     source_dir = Path(source_dir) if source_dir else default_source_dir()
     native_dir = Path(native_dir) if native_dir else native_source_dir()
-    digest = native_digest(name, native_dir, source_dir)
+    digest = native_digest(name, native_dir, source_dir, fmi_version)
     target = Path(out_dir) / f"{name}.fmu"
     if not force and not extra_flags and target.exists() and built_native_digest(target) == digest:
         return target, False
@@ -187,17 +199,19 @@ def build_native(name: str, out_dir: Path, source_dir: Path | None = None, nativ
         stage = Path(tmp) / "fmu"
         sources = stage / "sources"
         (sources / "traction_physics").mkdir(parents=True)
-        files = model_sources(name, native_dir)
+        files = model_sources(name, native_dir, fmi_version)
         for rel, path in files:
             shutil.copyfile(path, sources / rel)
         header = f"{name}_variables.h"
         (sources / header).write_text(variables_header(root, guid))
         rels = [rel for rel, _ in files] + [header]
-        (stage / "modelDescription.xml").write_bytes(native_model_description(root, digest, guid, rels))
-        binaries = stage / "binaries" / "linux64"
+        c_files = [r for r in rels if r.endswith(".c")]
+        (stage / "modelDescription.xml").write_bytes(native_model_description(root, digest, guid, rels, fmi_version))
+        if fmi_version == 3:
+            (sources / "buildDescription.xml").write_bytes(fmi3_description.build_description(name, c_files))
+        binaries = stage / "binaries" / ("linux64" if fmi_version == 2 else fmi3_description.PLATFORM)
         binaries.mkdir(parents=True)
-        compile_library(compiler, sources, [r for r in rels if r.endswith(".c")], binaries / f"{name}.so",
-                        tuple(extra_flags))
+        compile_library(compiler, sources, c_files, binaries / f"{name}.so", tuple(extra_flags))
         fd, partial = temporary_beside(target)
         os.close(fd)
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
@@ -209,5 +223,5 @@ def build_native(name: str, out_dir: Path, source_dir: Path | None = None, nativ
 
 
 def build_all_native(out_dir: Path, names=NATIVE_FMU_NAMES, source_dir: Path | None = None,
-                     force: bool = False) -> list[tuple[Path, bool]]:
-    return [build_native(name, out_dir, source_dir, force=force) for name in names]
+                     force: bool = False, fmi_version: int = 2) -> list[tuple[Path, bool]]:
+    return [build_native(name, out_dir, source_dir, force=force, fmi_version=fmi_version) for name in names]
