@@ -8,6 +8,7 @@ misuse (a wrong token, a bad value reference or type, a call in the wrong state)
 with a message naming it, as in the FMI 2.0 build.
 """
 import re
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -101,6 +102,25 @@ def test_the_binary_exports_every_fmi3_function_and_nothing_else(fmi3_fmus, name
     with zipfile.ZipFile(fmi3_fmus[name]) as archive:
         archive.extract(f"binaries/x86_64-linux/{name}.so", tmp_path)
     assert _exports(tmp_path / "binaries" / "x86_64-linux" / f"{name}.so") == declared
+
+
+def test_fmpy_rebuilds_the_binary_from_the_build_description(fmi3_fmus, tmp_path):
+    if shutil.which("cmake") is None:
+        pytest.skip("needs cmake")
+    from fmpy.build import build_platform_binary
+
+    folder = tmp_path / "unzipped"
+    with zipfile.ZipFile(fmi3_fmus["RollerRig"]) as archive:
+        archive.extractall(folder)
+    shutil.rmtree(folder / "binaries")  # a source FMU: what a user on another platform starts from
+    (tmp_path / "build").mkdir()
+    build_platform_binary(folder, build_dir=tmp_path / "build")
+    assert (folder / "binaries" / "x86_64-linux" / "RollerRig.so").is_file()
+    drive = {"T_e": 300.0, "T_e_mean": 300.0, "T_e_start": 300.0}
+    runs = [simulate_fmu(str(fmu), stop_time=2e-3, step_size=1e-4, start_values=drive)
+            for fmu in (fmi3_fmus["RollerRig"], folder)]  # the shipped binary, the rebuilt one
+    assert all(np.array_equal(runs[0][n], runs[1][n]) for n in runs[0].dtype.names)
+    assert len(np.unique(runs[0]["omega_motor"])) > 1
 
 
 # ---- the paper scenario: the same outputs to the bit ------------------------------------
