@@ -119,8 +119,8 @@ def build(names, out, source, force, native, fmi3):
     if native or fmi3:
         from cosim.build.native_build import NATIVE_FMU_NAMES as known, NATIVE_FOLDERS, build_all_native as build_all
         from cosim.build.native_build import built_native_digest as digest
-
-        extra = {"fmi_version": 3 if fmi3 else 2}
+        from cosim.build.cross_build import cross_note
+        extra = {"fmi_version": 3 if fmi3 else 2, "cross": True}
         out, kind, refusal = out / NATIVE_FOLDERS[extra["fmi_version"]], "native, ", "{!r} has no native build"
     else:
         from cosim.build.fmu_build import FMU_NAMES as known, build_all, built_digest as digest
@@ -129,8 +129,9 @@ def build(names, out, source, force, native, fmi3):
     if unknown:
         raise InputError(f"{refusal.format(unknown[0])}: expected one of {', '.join(known)}")
     for path, rebuilt in build_all(out, names or known, source, force, **extra):
-        state = "built" if rebuilt else "up to date"
-        click.echo(f"{path}  {state}  ({kind}sources sha256:{digest(path)})")
+        click.echo(f"{path}  {'built' if rebuilt else 'up to date'}  ({kind}sources sha256:{digest(path)})")
+    if extra and cross_note():
+        click.echo(cross_note(), err=True)
 
 
 def _echo_warnings(warnings) -> None:

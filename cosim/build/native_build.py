@@ -29,7 +29,7 @@ from xml.etree import ElementTree
 from cosim.files import temporary_beside
 from cosim.errors import InputError, RunError
 from cosim.build.fmu_info import NATIVE_GENERATION_TOOL
-from cosim.build import fmi3_description
+from cosim.build import cross_build, fmi3_description
 from cosim.build.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
 
 NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
@@ -176,18 +176,22 @@ def compile_library(compiler: str, sources: Path, c_files: list[str], library: P
 
 
 def build_native(name: str, out_dir: Path, source_dir: Path | None = None, native_dir: Path | None = None,
-                 force: bool = False, extra_flags: tuple = (), fmi_version: int = 2) -> tuple[Path, bool]:
+                 force: bool = False, extra_flags: tuple = (), fmi_version: int = 2,
+                 cross: bool = False) -> tuple[Path, bool]:
     """Build ``out_dir/<name>.fmu`` from the C sources unless it is up to date: (path, rebuilt).
 
     Written to a temporary file and moved into place: ``out_dir`` never holds a
     half-written FMU. ``extra_flags``: more compiler flags (tests: the sanitizers).
     ``fmi_version`` 3: the FMI 3.0 co-simulation FMU of the same model (fmi3_description.py).
+    ``cross``: also the other platforms' binaries when the cross toolchain is installed (cross_build.py).
     """
     source_dir = Path(source_dir) if source_dir else default_source_dir()
     native_dir = Path(native_dir) if native_dir else native_source_dir()
     digest = native_digest(name, native_dir, source_dir, fmi_version)
     target = Path(out_dir) / f"{name}.fmu"
-    if not force and not extra_flags and target.exists() and built_native_digest(target) == digest:
+    cross = cross and not extra_flags and cross_build.zig() is not None
+    wanted = cross_build.cross_binaries(name, fmi_version) if cross else []
+    if not force and not extra_flags and _up_to_date(target, digest, wanted):
         return target, False
     compiler = find_compiler()
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -212,6 +216,8 @@ def build_native(name: str, out_dir: Path, source_dir: Path | None = None, nativ
         binaries = stage / "binaries" / ("linux64" if fmi_version == 2 else fmi3_description.PLATFORM)
         binaries.mkdir(parents=True)
         compile_library(compiler, sources, c_files, binaries / f"{name}.so", tuple(extra_flags))
+        if cross:
+            cross_build.cross_compile(CFLAGS, sources, c_files, fmi_headers(), binaries.parent, name, fmi_version)
         fd, partial = temporary_beside(target)
         os.close(fd)
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
@@ -222,6 +228,17 @@ def build_native(name: str, out_dir: Path, source_dir: Path | None = None, nativ
     return target, True
 
 
+def _up_to_date(fmu: Path, digest: str, binaries: list[str]) -> bool:
+    """Built from these sources, and holding the cross-built ``binaries`` asked for."""
+    if not fmu.exists() or built_native_digest(fmu) != digest:
+        return False
+    with zipfile.ZipFile(fmu) as archive:
+        return set(binaries) <= set(archive.namelist())
+
+
 def build_all_native(out_dir: Path, names=NATIVE_FMU_NAMES, source_dir: Path | None = None,
-                     force: bool = False, fmi_version: int = 2) -> list[tuple[Path, bool]]:
-    return [build_native(name, out_dir, source_dir, force=force, fmi_version=fmi_version) for name in names]
+                     force: bool = False, fmi_version: int = 2, cross: bool = False) -> list[tuple[Path, bool]]:
+    """``cross``: with the other platforms' binaries, when the toolchain is installed (else
+    ``cross_build.cross_note`` says what is left out)."""
+    return [build_native(name, out_dir, source_dir, force=force, fmi_version=fmi_version, cross=cross)
+            for name in names]

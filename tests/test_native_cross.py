@@ -1,0 +1,131 @@
+"""The native FMUs' binaries for other platforms (``cosim build --native`` with the ``[cross]``
+extra, cosim/build/cross_build.py; docs/third-party.md, "Platforms"), checked by reading them:
+each exports the FMI functions the host's binary exports and nothing else, imports only the
+platform's C runtime and math library, the Linux one no glibc symbol newer than 2.17; and
+without the toolchain the build says in one line what it left out.
+"""
+import re
+import shutil
+import struct
+import subprocess
+import zipfile
+
+import pytest
+from click.testing import CliRunner
+
+from cosim.build import cross_build
+from cosim.build.native_build import build_native
+from cosim.cli import main
+
+needs_zig = pytest.mark.skipif(cross_build.zig() is None, reason="needs the cross toolchain: pip install '.[cross]'")
+MODEL = "TractionMotor"
+
+
+def _read(*command) -> str:
+    result = subprocess.run([str(c) for c in command], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    return result.stdout
+
+
+def test_without_the_toolchain_the_build_says_in_one_line_what_it_left_out(native_fmus, tmp_path, monkeypatch):
+    monkeypatch.setattr(cross_build, "zig", lambda: None)
+    result = CliRunner().invoke(main, ["build", "--native", MODEL, "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert result.stderr.strip() == cross_build.NOTE and "\n" not in cross_build.NOTE
+    with zipfile.ZipFile(tmp_path / "native" / f"{MODEL}.fmu") as archive:
+        assert [n for n in archive.namelist() if n.startswith("binaries/")] == [f"binaries/linux64/{MODEL}.so"]
+
+
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def unpacked(request, native_fmus, tmp_path_factory):
+    """One model built with every platform's binary, unpacked: (folder, FMI version)."""
+    if cross_build.zig() is None:
+        pytest.skip("needs the cross toolchain: pip install '.[cross]'")
+    out = tmp_path_factory.mktemp(f"cross-fmi{request.param}")
+    fmu, _ = build_native(MODEL, out, fmi_version=request.param, cross=True)
+    folder = out / "unpacked"
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(folder)
+    return folder, request.param
+
+
+def _host_exports(folder, version) -> set[str]:
+    host = folder / "binaries" / ("linux64" if version == 2 else "x86_64-linux") / f"{MODEL}.so"
+    return {line.split()[-1] for line in _read("nm", "-D", "--defined-only", host).splitlines() if line.strip()}
+
+
+def _binary(folder, version, kind) -> str:
+    (path,) = [p for p in cross_build.cross_binaries(MODEL, version) if kind in p]
+    return folder / path
+
+
+@needs_zig
+def test_every_platform_has_its_binary(unpacked):
+    folder, version = unpacked
+    for path in cross_build.cross_binaries(MODEL, version):
+        assert (folder / path).stat().st_size > 10_000, path
+
+
+@needs_zig
+def test_the_windows_dll_exports_the_fmi_functions_and_imports_only_the_universal_c_runtime(unpacked):
+    folder, version = unpacked
+    listing = _read("objdump", "-p", _binary(folder, version, ".dll"))
+    assert "file format pei-x86-64" in _read("objdump", "-f", _binary(folder, version, ".dll"))
+    table = listing.split("[Ordinal/Name Pointer] Table")[1].split("\n\n")[0]
+    exports = set(re.findall(r"\]\s+(\w+)$", table, re.MULTILINE))
+    assert exports == _host_exports(folder, version)
+    imports = set(re.findall(r"DLL Name: (\S+)", listing))
+    assert imports and all(re.fullmatch(r"api-ms-win-crt-\w+-l1-1-0\.dll|KERNEL32\.dll", i) for i in imports), imports
+
+
+@needs_zig
+def test_the_arm64_linux_library_needs_libc_and_libm_of_glibc_2_17_at_most(unpacked):
+    folder, version = unpacked
+    library = _binary(folder, version, "aarch64-linux")
+    header = library.read_bytes()[:20]
+    assert header[:5] == b"\x7fELF\x02" and struct.unpack("<H", header[18:20])[0] == 183  # ELF64, EM_AARCH64
+    assert set(re.findall(r"NEEDED\s+(\S+)", _read("objdump", "-p", library))) <= {"libc.so.6", "libm.so.6"}
+    symbols = _read("objdump", "-T", library)
+    versions = {tuple(map(int, v.split("."))) for v in re.findall(r"GLIBC_([0-9.]+)", symbols)}
+    assert versions and max(versions) <= (2, 17), versions
+    defined = {line.split()[-1] for line in symbols.splitlines() if re.match(r"[0-9a-f]{16} ", line)
+               and "*UND*" not in line}
+    assert defined == _host_exports(folder, version)
+
+
+def _macho_slices(data: bytes) -> list[str]:
+    """The architectures of a Mach-O file, thin or universal (<mach-o/fat.h>, <mach-o/loader.h>)."""
+    names = {0x01000007: "x86_64", 0x0100000C: "arm64"}
+    if struct.unpack(">I", data[:4])[0] == 0xCAFEBABE:
+        count = struct.unpack(">I", data[4:8])[0]
+        return [names[struct.unpack(">i", data[8 + 20 * k:12 + 20 * k])[0]] for k in range(count)]
+    assert data[:4] == b"\xcf\xfa\xed\xfe"
+    return [names[struct.unpack("<i", data[4:8])[0]]]
+
+
+@needs_zig
+def test_the_macos_libraries_export_the_fmi_functions_and_link_only_libsystem(unpacked):
+    if shutil.which("llvm-objdump") is None:
+        pytest.skip("needs llvm-objdump (Debian: apt install llvm) to read Mach-O files")
+    folder, version = unpacked
+    dylibs = [folder / p for p in cross_build.cross_binaries(MODEL, version) if p.endswith(".dylib")]
+    architectures = sorted(a for d in dylibs for a in _macho_slices(d.read_bytes()))
+    assert architectures == ["arm64", "x86_64"]  # FMI 2.0: one universal file; FMI 3.0: one file each
+    for dylib in dylibs:
+        for arch in _macho_slices(dylib.read_bytes()):
+            used = _read("llvm-objdump", "--macho", "--dylibs-used", f"--arch={arch}", dylib).splitlines()[1:]
+            assert [u.split()[0] for u in used] == [f"@rpath/{MODEL}.dylib", "/usr/lib/libSystem.B.dylib"]
+            trie = _read("llvm-objdump", "--macho", "--exports-trie", f"--arch={arch}", dylib)
+            exports = {name[1:] for name in re.findall(r"^0x[0-9A-F]+\s+(_\w+)", trie, re.MULTILINE)}
+            # and the two symbols Apple's linker adds to every dylib for dyld (its header, the DSO handle)
+            assert exports == _host_exports(folder, version) | {"_mh_dylib_header", "__dso_handle"}
+
+
+def test_a_universal_binary_holds_each_slice_page_aligned():
+    thin = [b"\xcf\xfa\xed\xfe" + struct.pack("<ii", cpu, 3) + bytes(100 + k) for k, cpu in
+            enumerate((0x01000007, 0x0100000C))]
+    fat = cross_build.universal(thin)
+    assert _macho_slices(fat) == ["x86_64", "arm64"]
+    for k, data in enumerate(thin):
+        _, _, offset, size, align = struct.unpack(">iiIII", fat[8 + 20 * k:28 + 20 * k])
+        assert offset % (1 << align) == 0 and fat[offset:offset + size] == data
