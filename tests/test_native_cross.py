@@ -9,13 +9,16 @@ import shutil
 import struct
 import subprocess
 import zipfile
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from fmpy import read_model_description
 
 from cosim.build import cross_build
-from cosim.build.native_build import build_native
+from cosim.build.native_build import build_native, fmi_headers
 from cosim.cli import main
+from scenario_util import PROJECT
 
 needs_zig = pytest.mark.skipif(cross_build.zig() is None, reason="needs the cross toolchain: pip install '.[cross]'")
 MODEL = "TractionMotor"
@@ -129,3 +132,39 @@ def test_a_universal_binary_holds_each_slice_page_aligned():
     for k, data in enumerate(thin):
         _, _, offset, size, align = struct.unpack(">iiIII", fat[8 + 20 * k:28 + 20 * k])
         assert offset % (1 << align) == 0 and fat[offset:offset + size] == data
+
+
+# ---- the ARM64 Linux binary runs: the plain C host under qemu-user -------------------------
+
+ARM64_ROOT = Path("/usr/aarch64-linux-gnu")  # Debian's libc6-arm64-cross
+
+
+@pytest.fixture(scope="module")
+def hosts(tmp_path_factory):
+    """tests/c_host/host.c built for this machine (gcc) and for ARM64 Linux (the cross toolchain)."""
+    if cross_build.zig() is None or shutil.which("qemu-aarch64") is None or not ARM64_ROOT.is_dir():
+        pytest.skip("needs the cross toolchain, qemu-user and libc6-arm64-cross (README: cross builds)")
+    folder = tmp_path_factory.mktemp("hosts")
+    source, headers = PROJECT / "tests" / "c_host" / "host.c", fmi_headers()
+    common = ["-std=c11", "-Wall", "-Werror", f"-I{headers}", str(source), "-ldl"]
+    _read("gcc", *common, "-o", folder / "host")
+    _read(*cross_build.zig(), "cc", "-target", "aarch64-linux-gnu.2.17", *common, "-o", folder / "host-arm64")
+    return folder / "host", ["qemu-aarch64", "-L", str(ARM64_ROOT), str(folder / "host-arm64")]
+
+
+@pytest.mark.parametrize("name", ["ReadhesionController", "TractionMotor", "RollerRig"])
+def test_the_arm64_binary_under_qemu_prints_what_the_host_binary_prints_to_the_last_digit(hosts, name,
+                                                                                          tmp_path):
+    from test_native import DRIVE, H, OUTPUT
+
+    fmu, _ = build_native(name, tmp_path, cross=True)
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(tmp_path / "fmu")
+    md = read_model_description(fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    args = [(tmp_path / "fmu" / "resources").as_uri(), md.guid, "2000", repr(H), str(vr[OUTPUT[name]]),
+            *(f"{vr[n]}={v!r}" for n, v in DRIVE[name].items())]
+    host, arm64 = hosts
+    here = _read(host, tmp_path / "fmu" / "binaries" / "linux64" / f"{name}.so", *args)
+    there = _read(*arm64, tmp_path / "fmu" / "binaries" / "aarch64-linux" / f"{name}.so", *args)
+    assert there == here and len(set(here.split())) > 1  # 2,000 values printed with 17 digits, not flat
