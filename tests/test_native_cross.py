@@ -118,6 +118,10 @@ def test_the_macos_libraries_export_the_fmi_functions_and_link_only_libsystem(un
         for arch in _macho_slices(dylib.read_bytes()):
             used = _read("llvm-objdump", "--macho", "--dylibs-used", f"--arch={arch}", dylib).splitlines()[1:]
             assert [u.split()[0] for u in used] == [f"@rpath/{MODEL}.dylib", "/usr/lib/libSystem.B.dylib"]
+            headers = _read("llvm-objdump", "--macho", "--private-headers", f"--arch={arch}", dylib)
+            minos = {"x86_64": "10.15", "arm64": "11.0"}[arch]  # not this toolchain's own macOS
+            assert re.search(rf"minos {re.escape(minos)}$", headers, re.MULTILINE), arch
+            assert arch != "arm64" or "LC_CODE_SIGNATURE" in headers  # arm64 macOS runs only signed code
             trie = _read("llvm-objdump", "--macho", "--exports-trie", f"--arch={arch}", dylib)
             exports = {name[1:] for name in re.findall(r"^0x[0-9A-F]+\s+(_\w+)", trie, re.MULTILINE)}
             # and the two symbols Apple's linker adds to every dylib for dyld (its header, the DSO handle)

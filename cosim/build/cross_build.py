@@ -20,12 +20,15 @@ from pathlib import Path
 
 from cosim.errors import RunError
 
+#: Zig's targets: macOS 10.15 / 11.0 (arm64's first) and glibc 2.17 as the oldest that load them
+WINDOWS, MACOS_X86, MACOS_ARM, LINUX_ARM = ("x86_64-windows-gnu", "x86_64-macos.10.15", "aarch64-macos.11.0",
+                                           "aarch64-linux-gnu.2.17")
 #: FMI version -> {binaries folder: (Zig targets, library suffix)}; more than one target: a universal binary
 TARGETS = {
-    2: {"win64": (("x86_64-windows-gnu",), "dll"), "darwin64": (("x86_64-macos", "aarch64-macos"), "dylib"),
-        "aarch64-linux": (("aarch64-linux-gnu.2.17",), "so")},
-    3: {"x86_64-windows": (("x86_64-windows-gnu",), "dll"), "x86_64-darwin": (("x86_64-macos",), "dylib"),
-        "aarch64-darwin": (("aarch64-macos",), "dylib"), "aarch64-linux": (("aarch64-linux-gnu.2.17",), "so")},
+    2: {"win64": ((WINDOWS,), "dll"), "darwin64": ((MACOS_X86, MACOS_ARM), "dylib"),
+        "aarch64-linux": ((LINUX_ARM,), "so")},
+    3: {"x86_64-windows": ((WINDOWS,), "dll"), "x86_64-darwin": ((MACOS_X86,), "dylib"),
+        "aarch64-darwin": ((MACOS_ARM,), "dylib"), "aarch64-linux": ((LINUX_ARM,), "so")},
 }
 NOTE = ("cosim build: the cross toolchain is not installed, so the native FMUs hold this platform's binary only "
         "(for Windows, macOS and ARM64 Linux too: pip install \".[cross]\")")
