@@ -1,7 +1,9 @@
 """The native FMUs' binaries for other platforms (``cosim build --native`` with the ``[cross]``
-extra, cosim/build/cross_build.py; docs/third-party.md, "Platforms"), checked by reading them:
-each exports the FMI functions the host's binary exports and nothing else, imports only the
-platform's C runtime and math library, the Linux one no glibc symbol newer than 2.17; and
+extra, cosim/build/cross_build.py; docs/third-party.md, "Platforms and FMI versions"), checked by
+reading them: each exports the FMI functions the host compiler's binary exports and nothing else,
+imports only the platform's C runtime and math library, the Linux ones no glibc symbol newer than
+2.17; the cross-built Linux x86-64 binaries give our master the paper scenario's CSV to the byte
+as gcc's do; the ARM64 ones, under qemu-user, the plain C host's outputs to the last digit; and
 without the toolchain the build says in one line what it left out.
 """
 import re
@@ -12,13 +14,15 @@ import zipfile
 from pathlib import Path
 
 import pytest
+import yaml
 from click.testing import CliRunner
 from fmpy import read_model_description
 
 from cosim.build import cross_build
 from cosim.build.native_build import build_native, fmi_headers
 from cosim.cli import main
-from scenario_util import PROJECT
+from cosim.master.run import run_scenario
+from scenario_util import PROJECT, write_scenario
 
 needs_zig = pytest.mark.skipif(cross_build.zig() is None, reason="needs the cross toolchain: pip install '.[cross]'")
 MODEL = "TractionMotor"
@@ -41,59 +45,63 @@ def test_without_the_toolchain_the_build_says_in_one_line_what_it_left_out(nativ
 
 @pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
 def unpacked(request, native_fmus, tmp_path_factory):
-    """One model built with every platform's binary, unpacked: (folder, FMI version)."""
+    """One model built with every platform's binary, unpacked: (folder, FMI version, the FMI
+    functions the host compiler's binary of it exports)."""
     if cross_build.zig() is None:
         pytest.skip("needs the cross toolchain: pip install '.[cross]'")
     out = tmp_path_factory.mktemp(f"cross-fmi{request.param}")
     fmu, _ = build_native(MODEL, out, fmi_version=request.param, cross=True)
+    gcc, _ = build_native(MODEL, out / "gcc", fmi_version=request.param)
     folder = out / "unpacked"
     with zipfile.ZipFile(fmu) as archive:
         archive.extractall(folder)
-    return folder, request.param
+    with zipfile.ZipFile(gcc) as archive:
+        host = archive.extract(f"binaries/{HOST_FOLDER[request.param]}/{MODEL}.so", out / "gcc")
+    exports = {line.split()[-1] for line in _read("nm", "-D", "--defined-only", host).splitlines() if line.strip()}
+    return folder, request.param, exports
 
 
-def _host_exports(folder, version) -> set[str]:
-    host = folder / "binaries" / ("linux64" if version == 2 else "x86_64-linux") / f"{MODEL}.so"
-    return {line.split()[-1] for line in _read("nm", "-D", "--defined-only", host).splitlines() if line.strip()}
+HOST_FOLDER = {2: "linux64", 3: "x86_64-linux"}
 
 
-def _binary(folder, version, kind) -> str:
-    (path,) = [p for p in cross_build.cross_binaries(MODEL, version) if kind in p]
+def _binary(folder, version, kind) -> Path:
+    (path,) = [p for p in cross_build.cross_binaries(MODEL, version) if f"/{kind}" in p or p.endswith(kind)]
     return folder / path
 
 
 @needs_zig
 def test_every_platform_has_its_binary(unpacked):
-    folder, version = unpacked
+    folder, version, exports = unpacked
     for path in cross_build.cross_binaries(MODEL, version):
         assert (folder / path).stat().st_size > 10_000, path
 
 
 @needs_zig
 def test_the_windows_dll_exports_the_fmi_functions_and_imports_only_the_universal_c_runtime(unpacked):
-    folder, version = unpacked
+    folder, version, exports = unpacked
     listing = _read("objdump", "-p", _binary(folder, version, ".dll"))
     assert "file format pei-x86-64" in _read("objdump", "-f", _binary(folder, version, ".dll"))
     table = listing.split("[Ordinal/Name Pointer] Table")[1].split("\n\n")[0]
     exports = set(re.findall(r"\]\s+(\w+)$", table, re.MULTILINE))
-    assert exports == _host_exports(folder, version)
+    assert exports == exports
     imports = set(re.findall(r"DLL Name: (\S+)", listing))
     assert imports and all(re.fullmatch(r"api-ms-win-crt-\w+-l1-1-0\.dll|KERNEL32\.dll", i) for i in imports), imports
 
 
 @needs_zig
-def test_the_arm64_linux_library_needs_libc_and_libm_of_glibc_2_17_at_most(unpacked):
-    folder, version = unpacked
-    library = _binary(folder, version, "aarch64-linux")
+@pytest.mark.parametrize("machine", [183, 62], ids=["aarch64", "x86_64"])  # ELF's EM_AARCH64, EM_X86_64
+def test_the_linux_libraries_need_libc_and_libm_of_glibc_2_17_at_most(unpacked, machine):
+    folder, version, exports = unpacked
+    library = _binary(folder, version, "aarch64-linux" if machine == 183 else HOST_FOLDER[version])
     header = library.read_bytes()[:20]
-    assert header[:5] == b"\x7fELF\x02" and struct.unpack("<H", header[18:20])[0] == 183  # ELF64, EM_AARCH64
+    assert header[:5] == b"\x7fELF\x02" and struct.unpack("<H", header[18:20])[0] == machine  # ELF64
     assert set(re.findall(r"NEEDED\s+(\S+)", _read("objdump", "-p", library))) <= {"libc.so.6", "libm.so.6"}
     symbols = _read("objdump", "-T", library)
     versions = {tuple(map(int, v.split("."))) for v in re.findall(r"GLIBC_([0-9.]+)", symbols)}
     assert versions and max(versions) <= (2, 17), versions
     defined = {line.split()[-1] for line in symbols.splitlines() if re.match(r"[0-9a-f]{16} ", line)
                and "*UND*" not in line}
-    assert defined == _host_exports(folder, version)
+    assert defined == exports
 
 
 def _macho_slices(data: bytes) -> list[str]:
@@ -110,7 +118,7 @@ def _macho_slices(data: bytes) -> list[str]:
 def test_the_macos_libraries_export_the_fmi_functions_and_link_only_libsystem(unpacked):
     if shutil.which("llvm-objdump") is None:
         pytest.skip("needs llvm-objdump (Debian: apt install llvm) to read Mach-O files")
-    folder, version = unpacked
+    folder, version, exports = unpacked
     dylibs = [folder / p for p in cross_build.cross_binaries(MODEL, version) if p.endswith(".dylib")]
     architectures = sorted(a for d in dylibs for a in _macho_slices(d.read_bytes()))
     assert architectures == ["arm64", "x86_64"]  # FMI 2.0: one universal file; FMI 3.0: one file each
@@ -125,7 +133,7 @@ def test_the_macos_libraries_export_the_fmi_functions_and_link_only_libsystem(un
             trie = _read("llvm-objdump", "--macho", "--exports-trie", f"--arch={arch}", dylib)
             exports = {name[1:] for name in re.findall(r"^0x[0-9A-F]+\s+(_\w+)", trie, re.MULTILINE)}
             # and the two symbols Apple's linker adds to every dylib for dyld (its header, the DSO handle)
-            assert exports == _host_exports(folder, version) | {"_mh_dylib_header", "__dso_handle"}
+            assert exports == exports | {"_mh_dylib_header", "__dso_handle"}
 
 
 def test_a_universal_binary_holds_each_slice_page_aligned():
@@ -138,13 +146,41 @@ def test_a_universal_binary_holds_each_slice_page_aligned():
         assert offset % (1 << align) == 0 and fat[offset:offset + size] == data
 
 
+# ---- the binaries run: Linux x86-64 in our master, ARM64 under qemu-user ------------------
+
+PAPER_FMUS = ("ReadhesionController", "TractionMotor", "RollerRig")
+
+
+@pytest.fixture(scope="module")
+def cross_fmus(native_fmus, tmp_path_factory):
+    """The paper scenario's three FMUs built with every platform's binary."""
+    if cross_build.zig() is None:
+        pytest.skip("needs the cross toolchain: pip install '.[cross]'")
+    out = tmp_path_factory.mktemp("cross")
+    return {name: build_native(name, out, cross=True)[0] for name in PAPER_FMUS}
+
+
+def test_the_glibc_2_17_binaries_give_our_master_the_gcc_builds_csv_to_the_byte(native_fmus, cross_fmus,
+                                                                                  tmp_path):
+    csv = {}
+    for kind, fmus in (("gcc", native_fmus), ("cross", cross_fmus)):
+        doc = yaml.safe_load((PROJECT / "scenarios" / "paper-with-controller.yaml").read_text())
+        for spec in doc["fmus"].values():
+            spec["path"] = str(fmus[spec.pop("build")])
+        csv[kind] = tmp_path / f"{kind}.csv"
+        doc["output"]["csv"] = str(csv[kind])
+        assert run_scenario(write_scenario(tmp_path, doc, f"{kind}.yaml")).status.completed
+    assert csv["cross"].read_bytes() == csv["gcc"].read_bytes()
+    assert len(csv["gcc"].read_bytes()) > 1_000_000  # 3.5 s at 1e-4 s, every variable named
+
+
 # ---- the ARM64 Linux binary runs: the plain C host under qemu-user -------------------------
 
 ARM64_ROOT = Path("/usr/aarch64-linux-gnu")  # Debian's libc6-arm64-cross
 
 
 @pytest.fixture(scope="module")
-def hosts(tmp_path_factory):
+def hosts(cross_fmus, tmp_path_factory):
     """tests/c_host/host.c built for this machine (gcc) and for ARM64 Linux (the cross toolchain)."""
     if cross_build.zig() is None or shutil.which("qemu-aarch64") is None or not ARM64_ROOT.is_dir():
         pytest.skip("needs the cross toolchain, qemu-user and libc6-arm64-cross (README: cross builds)")
@@ -156,19 +192,20 @@ def hosts(tmp_path_factory):
     return folder / "host", ["qemu-aarch64", "-L", str(ARM64_ROOT), str(folder / "host-arm64")]
 
 
-@pytest.mark.parametrize("name", ["ReadhesionController", "TractionMotor", "RollerRig"])
-def test_the_arm64_binary_under_qemu_prints_what_the_host_binary_prints_to_the_last_digit(hosts, name,
-                                                                                          tmp_path):
+@pytest.mark.parametrize("name", PAPER_FMUS)
+def test_the_arm64_binary_under_qemu_prints_what_gccs_binary_prints_to_the_last_digit(native_fmus, cross_fmus,
+                                                                                      hosts, name, tmp_path):
     from test_native import DRIVE, H, OUTPUT
 
-    fmu, _ = build_native(name, tmp_path, cross=True)
-    with zipfile.ZipFile(fmu) as archive:
-        archive.extractall(tmp_path / "fmu")
-    md = read_model_description(fmu)
+    for kind, fmu in (("gcc", native_fmus[name]), ("cross", cross_fmus[name])):
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(tmp_path / kind)
+    md = read_model_description(cross_fmus[name])
+    assert md.guid == read_model_description(native_fmus[name]).guid  # the same sources
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    args = [(tmp_path / "fmu" / "resources").as_uri(), md.guid, "2000", repr(H), str(vr[OUTPUT[name]]),
+    args = [(tmp_path / "cross" / "resources").as_uri(), md.guid, "2000", repr(H), str(vr[OUTPUT[name]]),
             *(f"{vr[n]}={v!r}" for n, v in DRIVE[name].items())]
     host, arm64 = hosts
-    here = _read(host, tmp_path / "fmu" / "binaries" / "linux64" / f"{name}.so", *args)
-    there = _read(*arm64, tmp_path / "fmu" / "binaries" / "aarch64-linux" / f"{name}.so", *args)
+    here = _read(host, tmp_path / "gcc" / "binaries" / "linux64" / f"{name}.so", *args)
+    there = _read(*arm64, tmp_path / "cross" / "binaries" / "aarch64-linux" / f"{name}.so", *args)
     assert there == here and len(set(here.split())) > 1  # 2,000 values printed with 17 digits, not flat

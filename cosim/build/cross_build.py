@@ -1,13 +1,14 @@
 """The native FMUs' binaries for other platforms, from this one: the Zig toolchain (``ziglang`` on
 PyPI, the optional extra ``pip install ".[cross]"``) compiles the same C sources, with the same
-flags, for Windows x86-64, macOS x86-64 and arm64, and ARM64 Linux (docs/third-party.md,
-"Platforms"). Without it the build makes the host's binary only and says so in one line.
+flags, for Linux x86-64 against glibc 2.17, Windows x86-64, macOS x86-64 and arm64, and ARM64
+Linux (docs/third-party.md, "Platforms and FMI versions"). Without it the build makes the host's
+binary only, with the host's compiler and glibc, and says so in one line.
 
 Each platform's binary goes into the folder FMI names it: FMI 2.0 ``win64`` and ``darwin64`` (one
 universal Mach-O holding both macOS architectures, as FMI 2.0 has one folder for both); ARM64
 Linux, which FMI 2.0 does not name, in FMI 3.0's ``aarch64-linux``; FMI 3.0 ``x86_64-windows``,
-``x86_64-darwin``, ``aarch64-darwin`` and ``aarch64-linux``. The Linux one is built against
-glibc 2.17, so it loads on any Linux of the last ten years.
+``x86_64-darwin``, ``aarch64-darwin`` and ``aarch64-linux``. The Linux ones are built against
+glibc 2.17, so they load on any Linux of the last ten years.
 """
 from __future__ import annotations
 
@@ -21,17 +22,19 @@ from pathlib import Path
 from cosim.errors import RunError
 
 #: Zig's targets: macOS 10.15 / 11.0 (arm64's first) and glibc 2.17 as the oldest that load them
-WINDOWS, MACOS_X86, MACOS_ARM, LINUX_ARM = ("x86_64-windows-gnu", "x86_64-macos.10.15", "aarch64-macos.11.0",
-                                           "aarch64-linux-gnu.2.17")
-#: FMI version -> {binaries folder: (Zig targets, library suffix)}; more than one target: a universal binary
+LINUX_X86, WINDOWS, MACOS_X86, MACOS_ARM, LINUX_ARM = (
+    "x86_64-linux-gnu.2.17", "x86_64-windows-gnu", "x86_64-macos.10.15", "aarch64-macos.11.0", "aarch64-linux-gnu.2.17")
+#: FMI version -> {binaries folder: (Zig targets, library suffix)}; more than one target: a universal binary.
+#: The x86-64 Linux one replaces the host compiler's (built first: the warnings check) by one for glibc 2.17.
 TARGETS = {
-    2: {"win64": ((WINDOWS,), "dll"), "darwin64": ((MACOS_X86, MACOS_ARM), "dylib"),
+    2: {"linux64": ((LINUX_X86,), "so"), "win64": ((WINDOWS,), "dll"), "darwin64": ((MACOS_X86, MACOS_ARM), "dylib"),
         "aarch64-linux": ((LINUX_ARM,), "so")},
-    3: {"x86_64-windows": ((WINDOWS,), "dll"), "x86_64-darwin": ((MACOS_X86,), "dylib"),
-        "aarch64-darwin": ((MACOS_ARM,), "dylib"), "aarch64-linux": ((LINUX_ARM,), "so")},
+    3: {"x86_64-linux": ((LINUX_X86,), "so"), "x86_64-windows": ((WINDOWS,), "dll"),
+        "x86_64-darwin": ((MACOS_X86,), "dylib"), "aarch64-darwin": ((MACOS_ARM,), "dylib"),
+        "aarch64-linux": ((LINUX_ARM,), "so")},
 }
-NOTE = ("cosim build: the cross toolchain is not installed, so the native FMUs hold this platform's binary only "
-        "(for Windows, macOS and ARM64 Linux too: pip install \".[cross]\")")
+NOTE = ("cosim build: the cross toolchain is not installed, so the native FMUs hold this platform's binary only, "
+        "for this glibc (for Windows, macOS, ARM64 Linux and glibc 2.17 too: pip install \".[cross]\")")
 
 
 def zig() -> list[str] | None:
