@@ -86,3 +86,15 @@ def host_argument(variable, value, slope=None) -> str:
 def assert_sanitizer_clean(result) -> None:
     assert result.returncode == 0, result.stderr
     assert "Sanitizer" not in result.stderr and "runtime error" not in result.stderr, result.stderr
+
+
+def misuse_references(md, real: str, integer: tuple[str, ...]) -> list[int]:
+    """The value references the misuse hosts (tests/c_host/misuse.c, misuse3.c) take: the first
+    input, output and fixed parameter of the type named ``real`` (FMI 2.0 Real, FMI 3.0 Float64)
+    and the first variable of a type in ``integer``."""
+    def first(causality, variability=None):
+        return next(v.valueReference for v in md.modelVariables if v.causality == causality and v.type == real
+                    and (variability is None or v.variability == variability))
+
+    return [first("input"), first("output"), first("parameter", "fixed"),
+            next(v.valueReference for v in md.modelVariables if v.type in integer)]

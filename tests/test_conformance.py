@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from native_lib import SANITIZERS
+from native_lib import SANITIZERS, misuse_references
 
 PROBE = Path(__file__).resolve().parent / "conformance_probe.py"
 DEFERRED = {"set Real NaN on an input", "set Real infinity on an input"}  # answered by the next doStep
@@ -131,14 +131,9 @@ def _misuse_in_c(host: Path, fmu: Path, folder: Path, env: dict) -> dict[str, tu
     with zipfile.ZipFile(fmu) as archive:
         archive.extractall(folder)
 
-    def first(causality, type_, variability=None):
-        return next(v.valueReference for v in md.modelVariables if v.causality == causality and v.type == type_
-                    and (variability is None or v.variability == variability))
-
-    integer = next(v.valueReference for v in md.modelVariables if v.type in ("Integer", "Boolean"))
     args = [str(host), str(folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"),
-            (folder / "resources").as_uri(), md.guid, str(first("input", "Real")), str(first("output", "Real")),
-            str(first("parameter", "Real", "fixed")), str(integer)]
+            (folder / "resources").as_uri(), md.guid,
+            *map(str, misuse_references(md, "Real", ("Integer", "Boolean")))]
     results = {}
     while True:
         run = subprocess.run([*args, str(len(results))], capture_output=True, text=True, env=env, timeout=120)

@@ -5,7 +5,8 @@ the model and build descriptions; the variables are the FMI 2.0 build's, typed a
 names them; the binary exports FMI 3.0's functions and nothing else; on the paper scenario's
 recorded inputs fmpy's simulate_fmu gets the same outputs to the bit from both builds; and
 misuse (a wrong token, a bad value reference or type, a call in the wrong state) is refused
-with a message naming it, as in the FMI 2.0 build.
+with a message naming it, as in the FMI 2.0 build, also from a plain C host (33 cases, plain and
+under ASan/UBSan).
 """
 import re
 import shutil
@@ -24,7 +25,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
 
-from cosim.build.native_build import NATIVE_FMU_NAMES, build_all_native, fmi_headers
+from cosim.build.native_build import NATIVE_FMU_NAMES, build_all_native, build_native, fmi_headers
 from cosim.master.run import run_scenario
 from scenario_util import PROJECT, write_scenario
 
@@ -263,3 +264,43 @@ def test_a_failed_step_is_discarded_names_the_input_and_asks_to_terminate(fmi3_f
         assert "input T_e_ref is nan at t=0 s" in dut.errors()[-1] and dut.errors()[-1].startswith("dut: ")
     finally:
         dut.close()
+
+
+# ---- the same misuse from a plain C host (tests/c_host/misuse3.c, misuse.c's FMI 3.0 twin) --------
+
+def _misuse3(host, fmu, folder, env) -> dict[str, tuple[int, int, int]]:
+    md = read_model_description(fmu)
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(folder)
+
+    from native_lib import misuse_references
+
+    name = md.coSimulation.modelIdentifier
+    (time,) = [v.valueReference for v in md.modelVariables if v.causality == "independent"]
+    references = [*misuse_references(md, "Float64", ("Int32", "Boolean")), time]
+    run = subprocess.run([str(host), str(folder / "binaries" / "x86_64-linux" / f"{name}.so"),
+                          f"{folder / 'resources'}/", md.instantiationToken, *map(str, references)],
+                         capture_output=True, text=True, env=env, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "Sanitizer" not in run.stderr and "runtime error" not in run.stderr, run.stderr
+    return {case: (int(status), int(logged), int(unchanged))
+            for case, status, logged, unchanged in (line.split("\t") for line in run.stdout.splitlines())}
+
+
+@pytest.mark.parametrize("sanitized", [False, True], ids=["plain", "asan-ubsan"])
+def test_a_plain_c_host_gets_fmi3error_and_a_message_for_every_misuse(fmi3_fmus, tmp_path, sanitized):
+    from native_lib import SANITIZER_ENV, SANITIZERS
+
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    flags = SANITIZERS if sanitized else ()
+    host = tmp_path / "misuse3"
+    subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", *flags, "-o", str(host),
+                    str(PROJECT / "tests" / "c_host" / "misuse3.c"), f"-I{fmi_headers()}", "-ldl", "-lm"], check=True)
+    for name in PAPER_FMUS:
+        fmu = fmi3_fmus[name]
+        if sanitized:
+            fmu, _ = build_native(name, tmp_path / "sanitized", extra_flags=flags, fmi_version=3)
+        results = _misuse3(host, fmu, tmp_path / name, SANITIZER_ENV)
+        assert len(results) >= 30
+        assert {case: r for case, r in results.items() if r != (3, 1, 1)} == {}, name  # fmi3Error, one message
