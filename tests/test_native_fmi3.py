@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 from xml.etree import ElementTree
 
 import numpy as np
@@ -65,6 +66,17 @@ def test_fmpy_validates_the_model_and_build_descriptions(fmi3_fmus, name):
     sources = [f for s in configuration.sourceFileSets for f in s.sourceFiles]
     assert f"{name}.c" in sources and "fmi3_functions.c" in sources and "fmi2_functions.c" not in sources
     assert all(f"sources/{f}" in files for f in sources)
+
+
+@pytest.mark.parametrize("name", PAPER_FMUS)
+def test_the_fmu_manipulation_toolboxs_checker_finds_them_fmi3_compliant(fmi3_fmus, name):
+    fmutool = shutil.which("fmutool") or shutil.which("fmutool", path=str(Path(sys.executable).parent))
+    if fmutool is None:
+        pytest.skip("needs fmu-manipulation-toolbox (the test extra)")
+    result = subprocess.run([fmutool, "-input", str(fmi3_fmus[name]), "-check"], capture_output=True, text=True)
+    text = result.stdout + result.stderr
+    assert result.returncode == 0, text
+    assert "compliant with FMI-3.0" in text and "No semantic error against the FMI-3 standard" in text
 
 
 def _variables(md, fmi3: bool):
