@@ -179,17 +179,27 @@ def test_the_glibc_2_17_binaries_give_our_master_the_gcc_builds_csv_to_the_byte(
 ARM64_ROOT = Path("/usr/aarch64-linux-gnu")  # Debian's libc6-arm64-cross
 
 
+HOST_FLAGS = ["-std=c11", "-Wall", "-Werror", f"-I{fmi_headers()}", str(PROJECT / "tests" / "c_host" / "host.c")]
+
+
 @pytest.fixture(scope="module")
-def hosts(cross_fmus, tmp_path_factory):
+def gcc_host(tmp_path_factory) -> Path:
+    """tests/c_host/host.c built for this machine."""
+    if shutil.which("gcc") is None:
+        pytest.skip("needs gcc")
+    host = tmp_path_factory.mktemp("gcc-host") / "host"
+    _read("gcc", *HOST_FLAGS, "-ldl", "-o", host)
+    return host
+
+
+@pytest.fixture(scope="module")
+def hosts(cross_fmus, gcc_host, tmp_path_factory):
     """tests/c_host/host.c built for this machine (gcc) and for ARM64 Linux (the cross toolchain)."""
-    if cross_build.zig() is None or shutil.which("qemu-aarch64") is None or not ARM64_ROOT.is_dir():
-        pytest.skip("needs the cross toolchain, qemu-user and libc6-arm64-cross (README: cross builds)")
-    folder = tmp_path_factory.mktemp("hosts")
-    source, headers = PROJECT / "tests" / "c_host" / "host.c", fmi_headers()
-    common = ["-std=c11", "-Wall", "-Werror", f"-I{headers}", str(source), "-ldl"]
-    _read("gcc", *common, "-o", folder / "host")
-    _read(*cross_build.zig(), "cc", "-target", "aarch64-linux-gnu.2.17", *common, "-o", folder / "host-arm64")
-    return folder / "host", ["qemu-aarch64", "-L", str(ARM64_ROOT), str(folder / "host-arm64")]
+    if shutil.which("qemu-aarch64") is None or not ARM64_ROOT.is_dir():
+        pytest.skip("needs qemu-user and libc6-arm64-cross (README: cross builds)")
+    host = tmp_path_factory.mktemp("arm64-host") / "host-arm64"
+    _read(*cross_build.zig(), "cc", "-target", cross_build.LINUX_ARM, *HOST_FLAGS, "-ldl", "-o", host)
+    return gcc_host, ["qemu-aarch64", "-L", str(ARM64_ROOT), str(host)]
 
 
 @pytest.mark.parametrize("name", PAPER_FMUS)
@@ -209,3 +219,49 @@ def test_the_arm64_binary_under_qemu_prints_what_gccs_binary_prints_to_the_last_
     here = _read(host, tmp_path / "gcc" / "binaries" / "linux64" / f"{name}.so", *args)
     there = _read(*arm64, tmp_path / "cross" / "binaries" / "aarch64-linux" / f"{name}.so", *args)
     assert there == here and len(set(here.split())) > 1  # 2,000 values printed with 17 digits, not flat
+
+
+# ---- the Windows binary runs: the plain C host built for Windows, under wine -------------------
+
+#: wine's C runtime rounds cos, sin, exp and pow otherwise than glibc in the last bit (of 200,000
+#: arguments tried, 3 % of cos and sin, 10 % of exp); the motor turns its rotor angle through cos and
+#: sin every step, so its torque departs from glibc's in the 17th digit (measured: from step 92,
+#: at most 5.1e-14 of its range over 2,000 steps); the rig and the controller print the same digits
+WINE_LIBM_TOLERANCE = {"TractionMotor": 1e-12}
+
+
+@pytest.fixture(scope="module")
+def windows_host(cross_fmus, tmp_path_factory):
+    wine = shutil.which("wine64") or shutil.which("wine64", path="/usr/lib/wine")
+    if wine is None:
+        pytest.skip("needs wine (Debian: apt install wine64) to run the Windows binaries")
+    folder = tmp_path_factory.mktemp("windows-host")
+    _read(*cross_build.zig(), "cc", "-target", cross_build.WINDOWS, *HOST_FLAGS, "-o", folder / "host.exe")
+    return [wine, str(folder / "host.exe")], {"WINEDEBUG": "-all", "WINEPREFIX": str(folder / "prefix"),
+                                              "PATH": "/usr/bin:/bin", "HOME": str(folder)}
+
+
+@pytest.mark.parametrize("name", PAPER_FMUS)
+def test_the_windows_binary_under_wine_prints_what_gccs_binary_prints(native_fmus, cross_fmus, windows_host,
+                                                                       gcc_host, name, tmp_path):
+    from test_native import DRIVE, H, OUTPUT
+
+    for kind, fmu in (("gcc", native_fmus[name]), ("cross", cross_fmus[name])):
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(tmp_path / kind)
+    md = read_model_description(cross_fmus[name])
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    args = [(tmp_path / "cross" / "resources").as_uri(), md.guid, "2000", repr(H), str(vr[OUTPUT[name]]),
+            *(f"{vr[n]}={v!r}" for n, v in DRIVE[name].items())]
+    here = _read(gcc_host, tmp_path / "gcc" / "binaries" / "linux64" / f"{name}.so", *args).split()
+    wine, env = windows_host
+    dll = "Z:" + str(tmp_path / "cross" / "binaries" / "win64" / f"{name}.dll").replace("/", "\\")
+    result = subprocess.run([*wine, dll, *args], capture_output=True, text=True, env=env, timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    there = result.stdout.split()
+    assert len(there) == len(here) == 2000 and len(set(here)) > 1
+    if name not in WINE_LIBM_TOLERANCE:
+        assert there == here
+    else:
+        a, b = [float(x) for x in here], [float(x) for x in there]
+        assert max(abs(x - y) for x, y in zip(a, b)) <= WINE_LIBM_TOLERANCE[name] * (max(a) - min(a))

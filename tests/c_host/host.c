@@ -8,7 +8,16 @@
  * host releases pythonfmu's global state through its exported finalizePythonInterpreter
  * (pythonfmu 0.7 otherwise frees it twice at exit).
  */
+#ifdef _WIN32 /* the same host for Windows (cross-built and run under wine: tests/test_native_cross.py) */
+#include <windows.h>
+#define RTLD_NOW 0
+#define RTLD_LOCAL 0
+static void* dlopen(const char* path, int flags) { return (void)flags, (void*)LoadLibraryA(path); }
+static void* dlsym(void* library, const char* name) { return (void*)GetProcAddress((HMODULE)library, name); }
+static const char* dlerror(void) { return "LoadLibraryA failed"; }
+#else
 #include <dlfcn.h>
+#endif
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
