@@ -115,23 +115,9 @@ def reference(out, stop_time, output_interval, reading, method, rtol, plot):
 @click.option("--fmi3", is_flag=True, help="With --native (implied): as FMI 3.0 FMUs, into OUT/native-fmi3/.")
 def build(names, out, source, force, native, fmi3):
     """Build the FMUs (all three, or the NAMES given), rebuilding only what changed."""
-    extra = {}
-    if native or fmi3:
-        from cosim.build.native_build import NATIVE_FMU_NAMES as known, NATIVE_FOLDERS, build_all_native as build_all
-        from cosim.build.native_build import built_native_digest as digest
-        from cosim.build.cross_build import cross_note
-        extra = {"fmi_version": 3 if fmi3 else 2, "cross": True}
-        out, kind, refusal = out / NATIVE_FOLDERS[extra["fmi_version"]], "native, ", "{!r} has no native build"
-    else:
-        from cosim.build.fmu_build import FMU_NAMES as known, build_all, built_digest as digest
-        kind, refusal = "", "unknown FMU {!r}"
-    unknown = [n for n in names if n not in known]
-    if unknown:
-        raise InputError(f"{refusal.format(unknown[0])}: expected one of {', '.join(known)}")
-    for path, rebuilt in build_all(out, names or known, source, force, **extra):
-        click.echo(f"{path}  {'built' if rebuilt else 'up to date'}  ({kind}sources sha256:{digest(path)})")
-    if extra and cross_note():
-        click.echo(cross_note(), err=True)
+    from cosim.build.command import build_command
+
+    build_command(names, out, source, force, native, fmi3, click.echo)
 
 
 def _echo_warnings(warnings) -> None:
