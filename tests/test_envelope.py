@@ -37,6 +37,7 @@ def test_every_drawn_value_is_inside_its_range():
         assert all(_inside(d.factors[k], ranges[k]) for k in envelope.MODEL_FACTORS), d
         assert _inside(d.controller_step, ranges["controller_step"])
         assert round(d.controller_step / envelope.STEP_QUANTUM, 9).is_integer()
+        assert round(3.5 / d.controller_step, 6).is_integer()  # the master refuses a step that does not divide the run
         assert d.plant_step in ranges["plant_steps"] and d.coupling in envelope.COUPLINGS
         assert _inside(d.mu0_low, ranges["mu0_low"]) and _inside(d.B_low, ranges["B_low"])
         assert d.drop_time == 0.0 or _inside(d.drop_time, ranges["drop_time"])
@@ -113,6 +114,8 @@ def test_a_10_case_envelope_runs_every_case_three_ways_and_reports_its_pass_rate
     path, out, result = envelope_run
     assert result.returncode in (0, 1) and "Traceback" not in result.stderr, result.stderr
     assert "30 cases" in result.stdout and "## Pass rates" in result.stdout
+    assert "0 invalid" in result.stdout  # every drawn case is one the scenario loader accepts
+    assert (pd.read_csv(out / "summary.csv")["status"] == "completed").all()
     card = pd.read_csv(out / "scorecard.csv", keep_default_na=False)
     assert list(card["case"]) == [f"env-{i:03d}" for i in range(1, 11)]
     assert (card["oracle"] != "").all()  # each case has its oracle's run

@@ -33,7 +33,7 @@ A, B_REL, B_BOUND, D_END, D_HALF, E = ("low_adhesion_peak_creepage", "t90_ratio_
                                       "ample_adhesion_torque_ratio")
 #: (case, criterion) -> why it fails, with the value the campaign measured at this commit
 KNOWN = {
-    ("noise-1", A): "10.1 % against 6 %: with 0.01 rad/s of speed noise the onset needs about 4 standard "
+    ("noise-1", A): "10.1 % against 6 % (the lag-1 oracle peaks at 5.35 % in this case): with 0.01 rad/s of speed noise the onset needs about 4 standard "
     "deviations, which a slipping wheel shows a sample later: about the oracle's peak for a cut two samples "
     "after the slip begins, 9.1 % (docs/estimator.md, 'Speed noise')",
     ("noise-2", D_END): "41 % against 25 %: the friction refitted from three noisy samples at a slip's end",
@@ -50,27 +50,23 @@ KNOWN = {
     "the adhesion memory",
     ("L_m-10", B_BOUND): "1.65 against 1.3: as t90 against no control",
     ("L_m-10", D_HALF): "39 ms against 20 ms: the phantom slip's friction, at the floor",
-    ("own-process", A): "10.5 % against 6 %: the remote exchange delays the controller's inputs a step: "
-    + _LOOP_DELAY.format(extra="a sample"),
     ("controller-500us", D_END): "817 % against 15 %: at a 2 kHz sample the estimate at a slip episode's end "
     "is already back at the prior 0.55 (true 0.06)",
     ("plant-50us", D_END): "39 % against 15 %: the friction refitted at a short episode's end, the controller "
     "sampling every second plant step",
-    ("low-mu0-0.03", A): "6.9 % against 6 %: python bench/oracle_bound.py --mu0 0.03 --B 0.1 --hold 45 "
-    "--torque 452 peaks at 6.89 % for a cut one sample after the slip begins (this controller's), 2.2 % "
-    "for a cut in the very sample (docs/estimator.md, 'Loop delay')",
-    ("late-drop", A): "6.8 % against 6 %: the drop meets the drive at full torque 2 ms into the step; the cut "
+    ("late-drop", A): "6.8 % against 6.24 % (1.1 x the lag-1 oracle's 5.67 %): the drop meets the drive at full torque 2 ms into the step; the cut "
     "comes a sample after the slip begins, as in the nominal case (5.1 % there)",
     ("recovery", B_REL): "1.30 against 1.25 (2.5 s step, the rail dry again): the wet rail's remembered limit "
     "(108 N.m) is probed up threefold a sample once the motor gives 90 % of it, which costs four samples",
-    ("combined", A): "21 % against 6 %: Jacobi's loop delay (at least 10.4 % for any controller) with noise",
+    ("combined", A): "23 % against 15.7 % (1.1 x the lag-1 oracle's 14.25 % under Jacobi): the noise's late cut "
+    "on top of Jacobi's loop delay",
+    ("combined", D_END): "29 % against 25 %: noise, Jacobi and inertia together",
     ("combined", B_REL): "1.69 against 1.25: noise, Jacobi and inertia together",
     ("combined", D_HALF): "53 ms against 20 ms: noise, Jacobi and inertia together",
     ("combined", E): "88 % against 95 %: the limit cut a dry step's torque (noise, Jacobi and inertia together; "
     "not analysed further)",
 }
 for _order in ("order-controller-rig-motor", "order-motor-controller-rig", "order-rig-motor-controller"):
-    KNOWN[(_order, A)] = "10.2 % against 6 %: " + _LOOP_DELAY.format(extra="a sample")
     KNOWN[(_order, D_END)] = "35 % against 15 %: the friction refitted at a slip's end with the motor's torque " \
         "a sample late"
 

@@ -121,6 +121,7 @@ class ModelFacts:
     coSimulation: Optional[CoSimulationFacts]
     modelVariables: tuple
     initialUnknowns: tuple
+    generationTool: Optional[str] = None  # (the run summary's build kind: build_kind)
 
     @functools.cached_property
     def variables(self) -> dict[str, Variable]:
@@ -135,7 +136,7 @@ class ModelFacts:
                                       tuple(_ref(d) for d in u.dependencies)) for u in md.initialUnknowns)
         co_simulation = CoSimulationFacts(md.coSimulation.modelIdentifier) if md.coSimulation else None
         return cls(md.fmiVersion, md.guid, md.version, md.modelName, md.description, co_simulation, variables,
-                   unknowns)
+                   unknowns, md.generationTool)
 
     def to_json(self) -> bytes:
         return json.dumps({"format": FACTS_FORMAT, **dataclasses.asdict(self)}).encode("utf-8")
@@ -159,7 +160,7 @@ def _ref(variable) -> VariableRef:
     return VariableRef(variable.name, variable.causality)
 
 
-FACTS_FORMAT = 1  # (a change of ModelFacts' fields changes it)
+FACTS_FORMAT = 2  # (a change of ModelFacts' fields changes it: 2 added generationTool)
 FACTS_KIND = "model-description"  # the cache's folder of ModelFacts
 
 

@@ -18,8 +18,9 @@ What is drawn, each within the range the matrix's rows span (``RANGES``; a sweep
   magnetising inductance with its leakage kept (L_s and L_r moved with L_m);
 - the coupling: Gauss-Seidel in any of the six orders, Jacobi, or the controller in a process of
   its own, with equal chances (``couplings``: the ones to draw from);
-- the controller's step and sample time: a multiple of 5e-5 s from 5e-5 to 1e-3 s, log-uniform;
-  the plant's step 5e-5 or 1e-4 s;
+- the controller's step and sample time: a multiple of 5e-5 s from 5e-5 to 1e-3 s, log-uniform,
+  moved to the nearest one that divides the run (3.5 s: 5e-5, 1e-4, 2e-4, 2.5e-4, 3.5e-4, 4e-4,
+  5e-4, 7e-4, 8e-4, 1e-3 s); the plant's step 5e-5 or 1e-4 s;
 - the low adhesion: mu0 and Polach's B uniform; when the friction drops: with probability
   ``p_drop_at_start`` at t = 0 (before the controller has seen any slip), else anywhere in the
   run; with probability ``p_recovery`` it comes back to the scenario's first (dry) values later;
@@ -91,7 +92,7 @@ def draw(seed: int, index: int, ranges: dict, stop_time: float) -> Draw:
     factors = {key: round(uniform(key), 4) for key in MODEL_FACTORS}
     coupling = ranges["couplings"][int(rng.integers(len(ranges["couplings"])))]
     low, high = (math.log(x) for x in ranges["controller_step"])
-    controller_step = max(1, round(math.exp(rng.uniform(low, high)) / STEP_QUANTUM)) * STEP_QUANTUM
+    controller_step = _dividing(max(1, round(math.exp(rng.uniform(low, high)) / STEP_QUANTUM)), ranges, stop_time)
     plant_step = float(ranges["plant_steps"][int(rng.integers(len(ranges["plant_steps"])))])
     mu0_low, B_low = round(uniform("mu0_low"), 4), round(uniform("B_low"), 4)
     at_start = rng.random() < ranges["p_drop_at_start"]
@@ -103,6 +104,16 @@ def draw(seed: int, index: int, ranges: dict, stop_time: float) -> Draw:
     speed_scale = round(uniform("speed_scale"), 4)
     return Draw(ENVELOPE_CASE.format(index), noise_seed if noisy else 0, factors, coupling,
                 round(controller_step, 10), plant_step, mu0_low, B_low, drop_time, recovery_time, speed_scale)
+
+
+def _dividing(quanta: int, ranges: dict, stop_time: float) -> float:
+    """The controller's step of ``quanta`` STEP_QUANTUM, or, where that does not divide the run
+    (the master refuses a step that does not), the nearest (in ratio) one in range that does."""
+    top = max(1, round(ranges["controller_step"][1] / STEP_QUANTUM))
+    run = round(stop_time / STEP_QUANTUM)
+    fitting = [k for k in range(1, top + 1) if run % k == 0] or [1]
+    best = min(fitting, key=lambda k: (abs(math.log(k / quanta)), k))
+    return best * STEP_QUANTUM
 
 
 # ---- a draw as a named case of the sweep -------------------------------------------
