@@ -3,20 +3,27 @@ import subprocess
 import sys
 
 import pytest
-from fmpy import simulate_fmu
 
-from cosim.build import pythonfmu_exit
 from scenario_util import plant_step_document, write_scenario
 
 
+_FOUND_AND_RELEASED = """
+import sys
+fmu = sys.argv[1]
+simulate_fmu(fmu, stop_time=1e-3, output_interval=1e-4)
+assert any(p.endswith("RollerRig.so") for p in pythonfmu_exit.loaded_fmu_libraries()), "not found"
+assert pythonfmu_exit.release_pythonfmu_states() >= 1, "none released"
+# the state is recreated on demand: the FMU still runs afterwards
+assert len(simulate_fmu(fmu, stop_time=1e-3, output_interval=1e-4)) == 11, "not run again"
+"""
+
+
 def test_loaded_pythonfmu_libraries_are_found_and_released(built_fmus):
-    simulate_fmu(built_fmus["RollerRig"], stop_time=1e-3, output_interval=1e-4)
-    paths = pythonfmu_exit.loaded_fmu_libraries()
-    assert any(p.endswith("RollerRig.so") for p in paths)
-    assert pythonfmu_exit.release_pythonfmu_states() >= 1
-    # the state is recreated on demand: the FMU still runs afterwards
-    result = simulate_fmu(built_fmus["RollerRig"], stop_time=1e-3, output_interval=1e-4)
-    assert len(result) == 11
+    # in a fresh interpreter: the suite's other in-process tests load pythonfmu libraries of their own
+    # (seen: found alone, not found after the suite's earlier in-process runs)
+    done = subprocess.run([sys.executable, "-c", _FOUND_AND_RELEASED, str(built_fmus["RollerRig"])],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
 
 
 @pytest.mark.slow

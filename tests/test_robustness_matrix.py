@@ -1,5 +1,6 @@
 """The robustness matrix of scenarios/robustness.yaml, run and scored as ``cosim sweep`` runs and
-scores it (the paper scenario, 3.5 s, each case with and without control): a representative
+scores it (the paper scenario, 3.5 s, each case without control, with it and by the oracle, all
+native): a representative
 subset in the normal suite (nominal, one noise seed, Jacobi, F_N +10 %, inertia -10 %, 1e-3 s,
 recovery) and the whole matrix under --runslow. One test per case and criterion. Where the
 robust controller does not meet a criterion the test is a strict xfail whose reason is the
@@ -102,14 +103,28 @@ def _scorecard(folder: Path, built_fmus, names) -> pd.DataFrame:
     return card
 
 
-@pytest.fixture(scope="module")
-def subset(tmp_path_factory, built_fmus):
-    return _scorecard(tmp_path_factory.mktemp("subset"), built_fmus, SUBSET)
+def _native(folder: Path, native_fmus) -> dict:
+    """The session's native FMUs in ``folder``/fmus/native/, where the campaign's oracle is built
+    native beside them (cosim.sweep.oracle.oracle_fmu): the campaign as scenarios/robustness.yaml
+    runs it (builds: native); the native builds' equality to the Python ones is
+    tests/test_native*.py's."""
+    import shutil
+
+    target = folder / "fmus" / "native"
+    target.mkdir(parents=True)
+    return {name: Path(shutil.copy(path, target / path.name)) for name, path in native_fmus.items()}
 
 
 @pytest.fixture(scope="module")
-def matrix(tmp_path_factory, built_fmus):
-    return _scorecard(tmp_path_factory.mktemp("matrix"), built_fmus, CASES)
+def subset(tmp_path_factory, native_fmus):
+    folder = tmp_path_factory.mktemp("subset")
+    return _scorecard(folder, _native(folder, native_fmus), SUBSET)
+
+
+@pytest.fixture(scope="module")
+def matrix(tmp_path_factory, native_fmus):
+    folder = tmp_path_factory.mktemp("matrix")
+    return _scorecard(folder, _native(folder, native_fmus), CASES)
 
 
 def _verdict(card, case, criterion):

@@ -339,10 +339,10 @@ class Resolver:
             columns += [p for p in matches if p not in columns]
         figures = list(spec.get("figures", []))
         names = {".".join(p) for p in columns} | {"time"}
-        from cosim.analysis.plotting import zoom_problems
-
+        if any("zooms" in fig for fig in figures):  # (plotting imports pandas: not for a plain run)
+            from cosim.analysis.plotting import zoom_problems
         for k, fig in enumerate(figures):
-            for problem in zoom_problems(fig):
+            for problem in (zoom_problems(fig) if "zooms" in fig else []):
                 self.problem(f"output.figures[{k}].{problem.partition(': ')[0]}", problem.partition(": ")[2])
             ys = fig["y"] if isinstance(fig["y"], list) else [fig["y"]]
             for col in [fig.get("x", "time"), *ys]:
