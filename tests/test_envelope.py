@@ -129,6 +129,16 @@ def test_a_10_case_envelope_runs_every_case_three_ways_and_reports_its_pass_rate
     assert overall[3] == "10" and all_passed <= int(overall[2]) <= none_failed
 
 
+def test_the_envelope_draws_a_few_traces_of_each_group_of_what_failed(envelope_run):
+    from cosim.sweep.scorecard import TRACES_PER_GROUP
+
+    _, out, _ = envelope_run
+    md = (out / "scorecard.md").read_text()
+    groups = [line for line in md.split("## Failing cases by what failed")[-1].splitlines() if line.startswith("- ")]
+    expected = {case for line in groups for case in line.split("): ", 1)[1].split(", ")[:TRACES_PER_GROUP]}
+    assert {p.stem for p in (out / "traces").glob("*.png")} == expected
+
+
 def test_case_reruns_one_drawn_case_alone_and_it_is_the_same_run(envelope_run):
     path, out, _ = envelope_run
     card = pd.read_csv(out / "scorecard.csv", keep_default_na=False).set_index("case")
@@ -151,3 +161,4 @@ def test_an_unknown_case_and_a_reversed_range_are_one_line_each(tmp_path, native
     result = _sweep(reversed_range)
     assert result.returncode == 2 and "envelope.ranges.mu0_low" in result.stderr, result.stderr
     assert len(result.stderr.splitlines()) == 1
+

@@ -31,6 +31,7 @@ SCORECARD_MD = "scorecard.md"
 SCORECARD_PNG = "scorecard.png"
 TRACES = "traces"  # the folder of the failing cases' figures
 ENVELOPE_CSV = "envelope-cases.csv"  # what each drawn case of an envelope drew
+TRACES_PER_GROUP = 3  # trace figures of an envelope's failing cases: this many of each group of what failed
 ORACLE_NOTE = ("Each case was also run by the oracle (a controller that sees the rig's true creepage and cuts "
                "a loop delay late; docs/robustness.md, \"The oracle\"), in the same coupling, order, rates and "
                "process placement: \"oracle\" is its value in the case, the physical bound, and the case's "
@@ -248,9 +249,18 @@ def markdown(card: Scorecard, command: str, figure: Optional[str], traces: Optio
         markdown_table(card), "",
         *([f"![scorecard]({figure})", ""] if figure else []),
         *(["Not evaluated:", "", *notes, ""] if notes else []),
-        *(["The traces of the failing cases (with control against without, the whole run and around "
-           "the peak creepage):", "", *links, ""] if links else []),
+        *(["The traces of the failing cases (with control against without and the oracle, the whole run "
+           f"and around where it fails{'; of drawn cases the first %d of each group of what failed' % TRACES_PER_GROUP if rates else ''}):",
+           "", *links, ""] if links else []),
     ])
+
+
+def _examples(card: Scorecard) -> set[str]:
+    """Of drawn cases, the first ``TRACES_PER_GROUP`` failing cases of each group of what failed: a
+    figure each (a trace figure costs about a second; 200 drawn cases may fail 180 times)."""
+    from cosim.sweep.pass_rates import failure_groups
+
+    return {label for labels in failure_groups(card).values() for label in labels[:TRACES_PER_GROUP]}
 
 
 def write_scorecard(card: Scorecard, folder: Path, command: str, envelope: Optional[dict] = None) -> list[Path]:
@@ -264,7 +274,7 @@ def write_scorecard(card: Scorecard, folder: Path, command: str, envelope: Optio
     folder = Path(folder)
     csv = write_exact_csv(scorecard_table(card), folder / SCORECARD_CSV)
     png = draw_scorecard(card, folder / SCORECARD_PNG)
-    traces = draw_failing_cases(card, folder / TRACES)
+    traces = draw_failing_cases(card, folder / TRACES, _examples(card) if envelope else None)
     md = folder / SCORECARD_MD
     relative = {label: path.relative_to(folder).as_posix() for label, path in traces.items()}
     drawn = []

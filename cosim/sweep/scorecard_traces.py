@@ -135,11 +135,12 @@ def draw_case(row, path: Path) -> Path | None:
     return path
 
 
-def draw_failing_cases(card, folder: Path) -> dict[str, Path]:
-    """A figure per case of ``card`` that fails a criterion, in ``folder``: label -> path."""
+def draw_failing_cases(card, folder: Path, only: set | None = None) -> dict[str, Path]:
+    """A figure per case of ``card`` that fails a criterion (of those in ``only``, if given), in
+    ``folder``: label -> path."""
     drawn = {}
     for row in card.rows:
-        if any(cell.passed is False for cell in row.cells.values()):
+        if (only is None or row.pair.label in only) and any(cell.passed is False for cell in row.cells.values()):
             path = draw_case(row, Path(folder) / file_name(row.pair.label))
             if path is not None:
                 drawn[row.pair.label] = path
