@@ -134,7 +134,8 @@ def test_the_envelope_draws_a_few_traces_of_each_group_of_what_failed(envelope_r
 
     _, out, _ = envelope_run
     md = (out / "scorecard.md").read_text()
-    groups = [line for line in md.split("## Failing cases by what failed")[-1].splitlines() if line.startswith("- ")]
+    section = md.split("## Failing cases by what failed\n\n", 1)[1].split("\n\n", 1)[0]  # its list, up to a blank line
+    groups = [line for line in section.splitlines() if line.startswith("- ")]
     expected = {case for line in groups for case in line.split("): ", 1)[1].split(", ")[:TRACES_PER_GROUP]}
     assert {p.stem for p in (out / "traces").glob("*.png")} == expected
 
