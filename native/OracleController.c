@@ -76,9 +76,8 @@ static int advance(tp_instance* inst, double t, double h, tp_error* err)
     OracleData* o = inst->data;
     const double t_end = t + h;
     (void)err;
-    for (;;) { /* SampleClock.next_due: an instant within 1e-6 T_s of the end belongs to the next step */
-        const double instant = o->clock_start + o->next_index * o->sample_time;
-        if (!(instant < t_end - 1e-6 * o->sample_time)) break;
+    double instant;
+    while (tp_sample_due(o->clock_start, o->next_index, o->sample_time, t_end, &instant)) {
         sample(inst);
         o->next_index += 1;
     }

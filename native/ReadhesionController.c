@@ -305,9 +305,8 @@ static int advance(tp_instance* inst, double t, double h, tp_error* err)
     ControllerData* c = inst->data;
     const double t_end = t + h;
     (void)t;
-    for (;;) { /* SampleClock.next_due: an instant within 1e-6 T_s of the end belongs to the next step */
-        const double instant = c->clock_start + c->next_index * c->sample_time;
-        if (!(instant < t_end - 1e-6 * c->sample_time)) break;
+    double instant;
+    while (tp_sample_due(c->clock_start, c->next_index, c->sample_time, t_end, &instant)) {
         if (sample(inst, err)) return -1;
         c->next_index += 1;
     }

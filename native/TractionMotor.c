@@ -124,9 +124,8 @@ static int advance(tp_instance* inst, double t, double h, tp_error* err)
     m->impulse = 0.0;
     m->volt_seconds[0] = m->volt_seconds[1] = 0.0;
     V(T_e_start) = V(T_e);
-    for (;;) { /* SampleClock.next_due: an instant within 1e-6 T_s of the end belongs to the next step */
-        const double instant = m->clock_start + m->next_index * m->clock_period;
-        if (!(instant < t_end - 1e-6 * m->clock_period)) break;
+    double instant;
+    while (tp_sample_due(m->clock_start, m->next_index, m->clock_period, t_end, &instant)) {
         if (instant > now) {
             integrate(inst, instant - now);
             now = instant;

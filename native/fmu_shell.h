@@ -111,4 +111,13 @@ int tp_serialize(tp_instance* inst, const void* state, char* bytes, size_t size)
 int tp_deserialize(tp_instance* inst, const char* call, const char* bytes, size_t size, void** state);
 int tp_do_step(tp_instance* inst, const char* call, double t, double h);
 
+/* SampleClock.next_due (pythonfmu_src/fmu_support.py), for the models that sample: the instant
+ * start + index * period (computed, never summed, so it does not drift) in *instant, and whether it
+ * falls in the step that ends at t_end (an instant within 1e-6 period of the end belongs to the next). */
+static inline int tp_sample_due(double start, long long index, double period, double t_end, double* instant)
+{
+    *instant = start + index * period;
+    return *instant < t_end - 1e-6 * period;
+}
+
 #endif
