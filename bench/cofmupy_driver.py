@@ -18,7 +18,7 @@ documented step below (docs/benchmark.md):
 - inside a strongly connected group of FMUs it steps in set order (arbitrary): the
   group is sorted by the scenario's order (``--order``); this matters to Gauss-Seidel only;
 - it never terminates or frees its FMUs: the driver does, then releases pythonfmu's
-  global state (``cosim/build/pythonfmu_exit.py``, loaded from its file) so the process
+  global state (``cosim/fmu/pythonfmu_exit.py``, loaded from its file) so the process
   exits cleanly.
 
 CoFmuPy records every output of every step in memory whatever is asked; ``--csv``
@@ -38,7 +38,7 @@ from pathlib import Path
 
 from engines import Stopwatch, package_versions, result
 
-PYTHONFMU_EXIT = Path(__file__).resolve().parents[1] / "cosim" / "build" / "pythonfmu_exit.py"
+PYTHONFMU_EXIT = Path(__file__).resolve().parents[1] / "cosim" / "fmu" / "pythonfmu_exit.py"
 
 
 def _pythonfmu_exit():

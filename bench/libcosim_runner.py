@@ -19,7 +19,7 @@ import shutil
 from pathlib import Path
 from typing import Optional
 
-from cosim.build import pythonfmu_exit
+from cosim.fmu import pythonfmu_exit
 from cosim.interop.libcosim_logs import read_libcosim_logs
 from cosim.analysis.csvio import write_csv_atomically
 from cosim.interop.export import export_osp

@@ -104,7 +104,7 @@ def scenario_copy(work: Path, name: str, fmu_dir=None, interval=None, keep_build
 
 def floor_plan(scenario_path: Path, work: Path, stop: float) -> tuple[Path, Path]:
     """floor_loop compiled into ``work`` and its plan for ``scenario_path`` (native FMUs extracted there)."""
-    from cosim.build.native_build import fmi_headers, find_compiler
+    from cosim.fmu.native_build import fmi_headers, find_compiler
     from cosim.master.fmi2 import extract, platform_folder
     from cosim.scenario.load import load_scenario
     from cosim.scenario.model import Overrides

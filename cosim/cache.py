@@ -3,7 +3,7 @@ what it was made from, so a stale entry is never found (docs/architecture.md, "W
 
 ``$COSIM_CACHE``, else ``$XDG_CACHE_HOME/readhesion-cosim``, else ``~/.cache/readhesion-cosim``.
 Kept there: the master's compiled C helpers (``cosim.master.native_library``), what each FMU
-file's model description declares (``cosim.build.fmu_info``), the scenario documents the
+file's model description declares (``cosim.fmu.fmu_info``), the scenario documents the
 schema has accepted (``cosim.scenario.document``) and the package versions of a run's metadata
 (``cosim.master.results``). Deleting the folder loses nothing but time.
 """

@@ -115,7 +115,7 @@ def reference(out, stop_time, output_interval, reading, method, rtol, plot):
 @click.option("--fmi3", is_flag=True, help="With --native (implied): as FMI 3.0 FMUs, into OUT/native-fmi3/.")
 def build(names, out, source, force, native, fmi3):
     """Build the FMUs (all three, or the NAMES given), rebuilding only what changed."""
-    from cosim.build.command import build_command
+    from cosim.fmu.command import build_command
 
     build_command(names, out, source, force, native, fmi3, click.echo)
 
@@ -277,7 +277,7 @@ def _validate_sweep(path: Path) -> None:
 @click.option("--markdown", is_flag=True, help="As a Markdown table (as in docs/fmus.md).")
 def info(fmu, markdown):
     """List the variables of an FMU: causality, type, unit, start, description."""
-    from cosim.build.fmu_info import describe, markdown_table
+    from cosim.fmu.fmu_info import describe, markdown_table
 
     click.echo(markdown_table(fmu) if markdown else describe(fmu))
 

@@ -125,7 +125,7 @@ SET(fmi3SetFloat64, fmi3Float64, TP_REAL, "Float64", AS_FLOAT64)
 SET(fmi3SetInt32, fmi3Int32, TP_INTEGER, "Int32", FROM_INT32)
 SET(fmi3SetBoolean, fmi3Boolean, TP_BOOLEAN, "Boolean", FROM_BOOLEAN)
 /* FMI 3.0's independent variable, time: the value reference after the model's variables
- * (cosim/build/fmi3_description.py), read as the instance's time */
+ * (cosim/fmu/fmi3_description.py), read as the instance's time */
 static int is_time(const tp_instance* inst, fmi3ValueReference vr)
 {
     return vr == (fmi3ValueReference)inst->model->n_variables;

@@ -1,11 +1,11 @@
 import pytest
 
-from cosim.build import pythonfmu_exit
-from cosim.build.fmu_build import FMU_NAMES, build_all
-from cosim.build.native_build import NATIVE_FMU_NAMES
+from cosim.fmu import pythonfmu_exit
+from cosim.fmu.fmu_build import FMU_NAMES, build_all
+from cosim.fmu.native_build import NATIVE_FMU_NAMES
 
 # FMUs are loaded into this process too (fmpy.simulate_fmu): release pythonfmu's
-# global state before the C exit handlers free it twice (cosim/build/pythonfmu_exit.py)
+# global state before the C exit handlers free it twice (cosim/fmu/pythonfmu_exit.py)
 pythonfmu_exit.register()
 
 
@@ -79,7 +79,7 @@ class PlantBuild(dict):
 def native_fmus(tmp_path_factory):
     """The native (C) motor and rig built from the working tree into a session folder."""
     from cosim.errors import InputError
-    from cosim.build.native_build import build_all_native, find_compiler
+    from cosim.fmu.native_build import build_all_native, find_compiler
 
     try:
         find_compiler()

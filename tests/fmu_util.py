@@ -5,7 +5,7 @@ import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 
-from cosim.build import pythonfmu_exit
+from cosim.fmu import pythonfmu_exit
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
@@ -72,5 +72,5 @@ class LoadedFmu:
             self.fmu.terminate()
         finally:
             self.fmu.fmi2FreeInstance(self.fmu.component)
-            pythonfmu_exit.release(self.fmu.dll)  # before the handle closes (cosim/build/pythonfmu_exit.py)
+            pythonfmu_exit.release(self.fmu.dll)  # before the handle closes (cosim/fmu/pythonfmu_exit.py)
             self.fmu.freeLibrary()

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.build.native_build import CFLAGS, native_source_dir
+from cosim.fmu.native_build import CFLAGS, native_source_dir
 
 
 #: C constructors of the parameter structs from arrays of doubles in the dataclasses' field order,
@@ -59,7 +59,7 @@ def sanitized_fmu_host(folder: Path, name: str):
     import fmpy
     from fmpy import read_model_description
 
-    from cosim.build.native_build import build_native
+    from cosim.fmu.native_build import build_native
 
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")

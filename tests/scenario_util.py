@@ -36,7 +36,7 @@ def copy_fmu_sources(dest: Path) -> Path:
     """A complete, editable FMU source tree (scripts, support module, physics) at ``dest``."""
     import shutil
 
-    from cosim.build.fmu_build import PHYSICS_PACKAGE, default_source_dir, physics_dir
+    from cosim.fmu.fmu_build import PHYSICS_PACKAGE, default_source_dir, physics_dir
 
     source = default_source_dir()
     shutil.copytree(source, dest, ignore=shutil.ignore_patterns("__pycache__", PHYSICS_PACKAGE))

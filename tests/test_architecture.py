@@ -3,6 +3,8 @@ its own layer and the ones below, no import runs in a loop, and no module takes 
 private name. Read from the source (every import, also those inside functions)."""
 import ast
 import re
+import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -15,7 +17,7 @@ LAYERS = {
     "sweep": 4,
     "interop": 3, "master": 3, "reference": 3,
     "scenario": 2,
-    "analysis": 1, "build": 1,
+    "analysis": 1, "fmu": 1,
     "errors": 0, "problems": 0, "cache": 0, "files": 0, "__init__": 0,
 }
 
@@ -112,3 +114,15 @@ def test_no_source_module_over_400_lines():
     long = {str(p.relative_to(PACKAGE.parent)): n for p in PACKAGE.rglob("*.py")
             if (n := len(p.read_text().splitlines())) > 400}
     assert long == {}
+
+
+def test_no_tracked_file_is_ignored():
+    """The ignore rules match only what is generated: a tracked file they match (as ``build/``
+    once matched ``cosim/build/``) would hide its new neighbours from git and from every tool
+    that follows the rules."""
+    root = PACKAGE.parent
+    if shutil.which("git") is None or not (root / ".git").exists():
+        pytest.skip("not a git checkout")
+    ignored = subprocess.run(["git", "ls-files", "--ignored", "--exclude-standard", "--cached"],
+                             cwd=root, capture_output=True, text=True, check=True).stdout.split()
+    assert ignored == []

@@ -212,7 +212,7 @@ def test_paper_study_runs_both_scenarios_and_draws_the_comparison(project_copy):
 @pytest.mark.parametrize("debug", [False, True], ids=["default", "COSIM_DEBUG"])
 def test_an_internal_error_is_one_line_exit_1_or_a_traceback_on_request(built_fmus, monkeypatch, capsys, debug):
     from cosim import cli
-    from cosim.build import fmu_info
+    from cosim.fmu import fmu_info
 
     def broken(fmu):
         raise ValueError("a bug of ours")

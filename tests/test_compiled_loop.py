@@ -158,7 +158,7 @@ def test_the_c_loop_runs_clean_under_address_and_undefined_behaviour_sanitizers(
     the rows are the ones worked out by hand."""
     import shutil
 
-    from cosim.build.native_build import native_source_dir
+    from cosim.fmu.native_build import native_source_dir
 
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")

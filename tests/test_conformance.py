@@ -159,7 +159,7 @@ def test_a_plain_c_host_gets_fmi2error_and_a_message_for_every_misuse_of_the_nat
     env = {"PATH": "/nonexistent", "LANG": "C", "ASAN_OPTIONS": "detect_leaks=1"}  # nothing of Python
     for name, fmu in native_fmus.items():
         if sanitized:
-            from cosim.build.native_build import build_native
+            from cosim.fmu.native_build import build_native
 
             fmu, _ = build_native(name, tmp_path / "sanitized", extra_flags=flags)
         results = _misuse_in_c(host, fmu, tmp_path / name, env)

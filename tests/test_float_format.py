@@ -64,7 +64,7 @@ def test_the_formatter_runs_clean_under_address_and_undefined_behaviour_sanitize
     import shutil
     import subprocess
 
-    from cosim.build.native_build import native_source_dir
+    from cosim.fmu.native_build import native_source_dir
     from cosim.master.native_library import tables_header
 
     if shutil.which("gcc") is None:

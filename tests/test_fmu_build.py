@@ -7,7 +7,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from cosim.build.fmu_build import FMU_NAMES, FmuSource, build, built_digest, default_source_dir
+from cosim.fmu.fmu_build import FMU_NAMES, FmuSource, build, built_digest, default_source_dir
 from traction_physics.parameters import (ContactParams, FocParams, MachineParams, RigParams, speed_loop,
                                          SpeedLoopParams)
 from scenario_util import copy_fmu_sources

@@ -106,6 +106,6 @@ def test_calls_in_the_wrong_state_are_logged_refused_and_fail_the_next_step(buil
         assert "fmi2DoStep is not allowed after fmi2Terminate" in rig.messages[-1][1]
     finally:
         rig.fmu.fmi2FreeInstance(rig.fmu.component)
-        from cosim.build import pythonfmu_exit
+        from cosim.fmu import pythonfmu_exit
         pythonfmu_exit.release(rig.fmu.dll)
         rig.fmu.freeLibrary()

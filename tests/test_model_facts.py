@@ -5,8 +5,8 @@ likewise, the same as importlib.metadata's."""
 import pytest
 from fmpy import read_model_description
 
-from cosim.build import fmu_info
-from cosim.build.fmu_info import FACTS_KIND, ModelFacts, file_sha256, model_facts, variables_of
+from cosim.fmu import fmu_info
+from cosim.fmu.fmu_info import FACTS_KIND, ModelFacts, file_sha256, model_facts, variables_of
 from cosim.master.execution import initial_dependencies
 
 NAMES = ["TractionMotor", "RollerRig", "ReadhesionController"]

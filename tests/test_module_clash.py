@@ -8,7 +8,7 @@ import subprocess
 import sys
 import textwrap
 
-from cosim.build.fmu_build import build, built_digest
+from cosim.fmu.fmu_build import build, built_digest
 from scenario_util import copy_fmu_sources
 
 VARIANT_PATCH = '''

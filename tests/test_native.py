@@ -19,7 +19,7 @@ from fmpy import read_model_description
 
 import fmpy
 from cosim.errors import InputError
-from cosim.build.native_build import NATIVE_FMU_NAMES, build_native, built_native_digest, native_source_dir
+from cosim.fmu.native_build import NATIVE_FMU_NAMES, build_native, built_native_digest, native_source_dir
 from cosim.master.run import run_scenario
 from cosim.scenario.load import load_scenario
 from fmu_util import LoadedFmu
@@ -40,7 +40,7 @@ OUTPUT = {"TractionMotor": "T_e", "RollerRig": "creepage", "ReadhesionController
 
 
 def _has_compiler() -> bool:
-    from cosim.build.native_build import find_compiler
+    from cosim.fmu.native_build import find_compiler
 
     try:
         return bool(find_compiler())

@@ -10,7 +10,7 @@ import subprocess
 
 import pytest
 
-from cosim.build.native_build import native_source_dir
+from cosim.fmu.native_build import native_source_dir
 
 WRAPPER = r"""
 #include "traction_physics/cplx.h"

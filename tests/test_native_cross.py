@@ -1,5 +1,5 @@
 """The native FMUs' binaries for other platforms (``cosim build --native`` with the ``[cross]``
-extra, cosim/build/cross_build.py; docs/third-party.md, "Platforms and FMI versions"), checked by
+extra, cosim/fmu/cross_build.py; docs/third-party.md, "Platforms and FMI versions"), checked by
 reading them: each exports the FMI functions the host compiler's binary exports and nothing else,
 imports only the platform's C runtime and math library, the Linux ones no glibc symbol newer than
 2.17; the cross-built Linux x86-64 binaries give our master the paper scenario's CSV to the byte
@@ -18,8 +18,8 @@ import yaml
 from click.testing import CliRunner
 from fmpy import read_model_description
 
-from cosim.build import cross_build
-from cosim.build.native_build import build_native, fmi_headers
+from cosim.fmu import cross_build
+from cosim.fmu.native_build import build_native, fmi_headers
 from cosim.cli import main
 from cosim.master.run import run_scenario
 from scenario_util import PROJECT, write_scenario

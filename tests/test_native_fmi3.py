@@ -26,7 +26,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
 
-from cosim.build.native_build import NATIVE_FMU_NAMES, build_all_native, build_native, fmi_headers
+from cosim.fmu.native_build import NATIVE_FMU_NAMES, build_all_native, build_native, fmi_headers
 from cosim.master.run import run_scenario
 from scenario_util import PROJECT, write_scenario
 

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from cosim.build.fmu_info import variables_of
+from cosim.fmu.fmu_info import variables_of
 from cosim.master.run import run_scenario
 from cosim.sweep.oracle import oracle_document
 from traction_physics.adhesion_limit import AdhesionLimit, AdhesionLimitParams

@@ -10,7 +10,7 @@ from scenario_util import plant_step_document, write_scenario
 _FOUND_AND_RELEASED = """
 import sys
 from fmpy import simulate_fmu
-from cosim.build import pythonfmu_exit
+from cosim.fmu import pythonfmu_exit
 fmu = sys.argv[1]
 simulate_fmu(fmu, stop_time=1e-3, output_interval=1e-4)
 assert any(p.endswith("RollerRig.so") for p in pythonfmu_exit.loaded_fmu_libraries()), "not found"

@@ -153,7 +153,7 @@ def declared_variables(csv: Path) -> dict:
     """{column: the Variable its FMU declares} of a result's columns, from the FMUs its metadata
     names (none if it has none, or they are gone)."""
     from cosim.analysis.csvio import metadata_path
-    from cosim.build.fmu_info import variables_of
+    from cosim.fmu.fmu_info import variables_of
 
     try:
         fmus = json.loads(metadata_path(Path(csv)).read_text()).get("fmus") or {}

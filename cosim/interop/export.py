@@ -105,7 +105,7 @@ def export_osp(scenario: Scenario, folder: Path) -> tuple[Path, Path]:
 
 def _python_left(scenario: Scenario, note: Callable[[str], None]) -> None:
     """With every FMU native (--native), the one the archive still has of Python: its signal source."""
-    from cosim.build.fmu_info import build_kind
+    from cosim.fmu.fmu_info import build_kind
     from cosim.interop.ssp import varying_inputs
 
     varying = [".".join(s.target) for s in varying_inputs(scenario)]

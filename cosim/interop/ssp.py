@@ -24,7 +24,7 @@ import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, register_namespace, tostring
 
-from cosim.build.fmu_build import build
+from cosim.fmu.fmu_build import build
 from cosim.errors import InputError
 from cosim.scenario import signals
 from cosim.scenario.model import NS, InputSignal, Scenario

@@ -2,6 +2,6 @@
 the FMU simulators (in process, or in a process of their own), the step loop (execution),
 the result files (CSV, metadata, progress), the run summary and ``run_scenario``.
 
-May import: ``cosim.scenario``, ``cosim.analysis``, ``cosim.build``, ``cosim.errors``,
+May import: ``cosim.scenario``, ``cosim.analysis``, ``cosim.fmu``, ``cosim.errors``,
 ``cosim.problems``, ``cosim.cache``, ``cosim.files``. Imported by: ``cosim.sweep``, ``cosim.cli``.
 """

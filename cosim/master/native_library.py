@@ -76,7 +76,7 @@ def library() -> Optional[ctypes.CDLL]:
 
 
 def _load() -> Optional[ctypes.CDLL]:
-    from cosim.build.native_build import find_compiler, native_source_dir
+    from cosim.fmu.native_build import find_compiler, native_source_dir
     from cosim.errors import InputError
 
     sources = [native_source_dir() / name for name in SOURCES]

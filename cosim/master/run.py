@@ -20,8 +20,8 @@ from typing import Optional
 from cosim import __version__
 from cosim.errors import RunError
 from cosim.master.execution import Execution, RunStatus, StopRequested
-from cosim.build.fmu_build import built_digest
-from cosim.build.fmu_info import file_sha256
+from cosim.fmu.fmu_build import built_digest
+from cosim.fmu.fmu_info import file_sha256
 from cosim.master.interrupts import StopSignals
 from cosim.analysis.csvio import metadata_path, partial_path, write_json_atomically
 from cosim.analysis.phase_peaks import PHASE_COLUMNS, PhasePeaks

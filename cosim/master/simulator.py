@@ -17,8 +17,8 @@ from cosim.master.fmi2 import (Fmi2Slave, FmiCallError, calloc, fmi2Boolean, fmi
                                fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
                                fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference, free)
 
-from cosim.build import pythonfmu_exit
-from cosim.build.fmu_info import variables_of
+from cosim.fmu import pythonfmu_exit
+from cosim.fmu.fmu_info import variables_of
 from cosim.errors import RunError
 
 STATUS_NAMES = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}

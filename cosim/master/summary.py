@@ -42,7 +42,7 @@ def print_run_summary(summary, echo: Callable[[str], None], profile: bool = Fals
 def what_ran(scenario, loop: str) -> str:
     """One line: each instance's build (Python, native) and own process, the step loop, where the
     FMU files are and which of them were built for this run."""
-    from cosim.build.fmu_info import build_kind
+    from cosim.fmu.fmu_info import build_kind
 
     fmus = scenario.fmus.values()
     builds = ", ".join(f"{f.name} {build_kind(f.model_description)}{' (own process)' if f.own_process else ''}"

@@ -2,6 +2,6 @@
 against the FMUs' model descriptions into the data the master runs (``model.Scenario``), and the
 time signals and schedules that drive inputs.
 
-May import: ``cosim.analysis`` (CSV tables for csv signals), ``cosim.build``, ``cosim.errors``,
+May import: ``cosim.analysis`` (CSV tables for csv signals), ``cosim.fmu``, ``cosim.errors``,
 ``cosim.problems``, ``cosim.cache``, ``cosim.files``. Imported by: ``cosim.master``, ``cosim.interop``, ``cosim.sweep``, ``cosim.cli``.
 """

@@ -8,8 +8,8 @@ import zipfile
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-from cosim.build.fmu_info import model_facts
-from cosim.build.native_build import NATIVE_FMU_NAMES, PLANT_FMU_NAMES
+from cosim.fmu.fmu_info import model_facts
+from cosim.fmu.native_build import NATIVE_FMU_NAMES, PLANT_FMU_NAMES
 from cosim.problems import did_you_mean
 from cosim.scenario.model import NATIVE_FOLDER, Overrides
 
@@ -46,7 +46,7 @@ def _native(overrides: Overrides, fmu_name) -> bool:
 
 def _build(name: str, fmu_name: str, path: Path, problem) -> Optional[bool]:
     """Build the project FMU at ``path`` if out of date: whether it was built, None if it cannot be."""
-    from cosim.build.fmu_build import FMU_NAMES, build
+    from cosim.fmu.fmu_build import FMU_NAMES, build
 
     if fmu_name not in FMU_NAMES:
         problem(f"fmus.{name}.build", f"unknown project FMU {fmu_name!r}"
@@ -57,7 +57,7 @@ def _build(name: str, fmu_name: str, path: Path, problem) -> Optional[bool]:
                 f"{fmu_name}.fmu, got {path.name}")
         return None
     if path.parent.name == NATIVE_FOLDER:  # the path chooses the build: fmus/native/ is the C one
-        from cosim.build.native_build import build_native
+        from cosim.fmu.native_build import build_native
 
         if fmu_name not in NATIVE_FMU_NAMES:
             problem(f"fmus.{name}.path", f"{fmu_name} has no native build (native builds: "

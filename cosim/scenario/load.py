@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-from cosim.build.fmu_info import variables_of
+from cosim.fmu.fmu_info import variables_of
 from cosim.problems import ScenarioError, did_you_mean, schema_problem
 from cosim.scenario.document import read_document, schema_errors
 from cosim.scenario.model import FmuInstance, Overrides, Scenario

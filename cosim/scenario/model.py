@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-from cosim.build.fmu_info import Variable
+from cosim.fmu.fmu_info import Variable
 from cosim.errors import InputError
 
 NS = 1_000_000_000  # nanoseconds per second

@@ -13,7 +13,7 @@ from typing import Any, Optional
 from traction_physics.parameters import ParameterError
 
 from cosim.analysis.roles import SIGNATURES, role_candidates, to_role_names
-from cosim.build.fmu_info import Variable, variables_of
+from cosim.fmu.fmu_info import Variable, variables_of
 from cosim.problems import did_you_mean
 from cosim.scenario import signals
 from cosim.scenario.document import article

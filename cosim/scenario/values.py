@@ -2,7 +2,7 @@
 value checked against the variable's FMI type."""
 from __future__ import annotations
 
-from cosim.build.fmu_info import Variable
+from cosim.fmu.fmu_info import Variable
 
 
 def parse_value(text: str):

@@ -3,5 +3,5 @@ one case in a process of its own, the sweep's summary table and figure, the robu
 scorecard, and studies (several runs of one scenario and their figures).
 
 May import: every layer below (``cosim.master``, ``cosim.interop``, ``cosim.scenario``,
-``cosim.analysis``, ``cosim.build``, ``cosim.errors``, ``cosim.problems``, ``cosim.files``). Imported by: ``cosim.cli``.
+``cosim.analysis``, ``cosim.fmu``, ``cosim.errors``, ``cosim.problems``, ``cosim.files``). Imported by: ``cosim.cli``.
 """

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 from typing import Optional
 
-from cosim.build import pythonfmu_exit
+from cosim.fmu import pythonfmu_exit
 from cosim.sweep.cases import CASE_DOCUMENT, CASE_PLAN
 
 

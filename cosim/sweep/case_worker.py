@@ -25,7 +25,7 @@ import os
 import sys
 from pathlib import Path
 
-from cosim.build import pythonfmu_exit
+from cosim.fmu import pythonfmu_exit
 from cosim.sweep import case
 from cosim.sweep.runner import CASE_LOG
 

@@ -69,8 +69,8 @@ def _kept(name: str, controller: str, variables: set[str]) -> bool:
 def oracle_fmu(scenario) -> Path:
     """The oracle FMU beside the scenario's rig (fmus/ or fmus/native/, as the rig's build is),
     built there if missing or out of date; so the oracle is Python or native as the plant is."""
-    from cosim.build.fmu_build import build
-    from cosim.build.native_build import build_native
+    from cosim.fmu.fmu_build import build
+    from cosim.fmu.native_build import build_native
     from cosim.scenario.model import NATIVE_FOLDER
 
     folder = scenario.fmus[scenario.roles.get("rig", "rig")].path.parent
@@ -86,7 +86,7 @@ def oracle_cases(cases: list, control: str, scenario, folder: Path, lag: int) ->
 
     from fmpy import read_model_description
 
-    from cosim.build.fmu_info import file_sha256
+    from cosim.fmu.fmu_info import file_sha256
     from cosim.sweep.cases import Case, case_id
 
     fmu = oracle_fmu(scenario)

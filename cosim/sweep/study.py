@@ -191,7 +191,7 @@ def _run_each(scenarios: dict, signals: StopSignals, force, progress, timeout, e
 
 
 def _digest(csv: Path) -> Optional[str]:
-    from cosim.build.fmu_info import file_sha256
+    from cosim.fmu.fmu_info import file_sha256
 
     return file_sha256(csv) if Path(csv).is_file() else None
 

@@ -197,7 +197,7 @@ def case_values(document: dict) -> list[tuple[Optional[str], dict]]:
 
 def _cases(document: dict, sweep_doc: dict, varied: dict[str, Varied], case_varied: dict[str, dict[str, Varied]],
            scenario: Scenario, folder: Path) -> list[Case]:
-    from cosim.build.fmu_info import file_sha256
+    from cosim.fmu.fmu_info import file_sha256
 
     fmu_hashes = {name: file_sha256(fmu.path) for name, fmu in scenario.fmus.items()}
     cases = []

@@ -1,7 +1,7 @@
 """Build the faulty test FMUs with pythonfmu: ``build(out_dir) -> {name: path}``.
 
 Each bundles ``torque_source.py``; the copies are identical, so the FMUs may share
-the module pythonfmu imports first (cosim/build/fmu_build.py explains the clash).
+the module pythonfmu imports first (cosim/fmu/fmu_build.py explains the clash).
 """
 from __future__ import annotations
 

@@ -24,7 +24,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from cosim.build.fmu_info import model_facts
+from cosim.fmu.fmu_info import model_facts
 from cosim.files import temporary_beside
 from cosim.errors import InputError, RunError
 

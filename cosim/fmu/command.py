@@ -13,14 +13,14 @@ def build_command(names, out: Path, source, force: bool, native: bool, fmi3: boo
     """Build the FMUs named (all when none), only what changed; ``fmi3`` implies ``native``."""
     extra = {}
     if native or fmi3:
-        from cosim.build.cross_build import cross_note
-        from cosim.build.native_build import NATIVE_FMU_NAMES as known, NATIVE_FOLDERS, build_all_native as build_all
-        from cosim.build.native_build import built_native_digest as digest
+        from cosim.fmu.cross_build import cross_note
+        from cosim.fmu.native_build import NATIVE_FMU_NAMES as known, NATIVE_FOLDERS, build_all_native as build_all
+        from cosim.fmu.native_build import built_native_digest as digest
 
         extra = {"fmi_version": 3 if fmi3 else 2, "cross": True}
         out, kind, refusal = out / NATIVE_FOLDERS[extra["fmi_version"]], "native, ", "{!r} has no native build"
     else:
-        from cosim.build.fmu_build import FMU_NAMES as known, build_all, built_digest as digest
+        from cosim.fmu.fmu_build import FMU_NAMES as known, build_all, built_digest as digest
 
         kind, refusal = "", "unknown FMU {!r}"
     unknown = [n for n in names if n not in known]

@@ -28,9 +28,9 @@ from xml.etree import ElementTree
 
 from cosim.files import temporary_beside
 from cosim.errors import InputError, RunError
-from cosim.build.fmu_info import NATIVE_GENERATION_TOOL
-from cosim.build import cross_build, fmi3_description
-from cosim.build.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
+from cosim.fmu.fmu_info import NATIVE_GENERATION_TOOL
+from cosim.fmu import cross_build, fmi3_description
+from cosim.fmu.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
 
 NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
 PLANT_FMU_NAMES = ("TractionMotor", "RollerRig")  # --native-plant: these native, the controller Python
