@@ -1,15 +1,22 @@
 """The package's folders are its architecture (docs/architecture.md): each layer imports only
 its own layer and the ones below, no import runs in a loop, and no module takes another's
-private name. Read from the source (every import, also those inside functions)."""
+private name. Below every layer of ``cosim`` lies the physics (``pythonfmu_src/traction_physics``,
+imported as ``traction_physics``), which imports nothing of the project but itself; the FMU
+scripts beside it (``pythonfmu_src/*.py``) import the physics and pythonfmu, never ``cosim``.
+Read from the source (every import, also those inside functions)."""
 import ast
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parent.parent / "cosim"
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "cosim"
+FMU_SCRIPTS = ROOT / "pythonfmu_src"
+PHYSICS = FMU_SCRIPTS / "traction_physics"
 
 #: Top to bottom; a module may import from its own layer and every layer below it.
 LAYERS = {
@@ -20,6 +27,14 @@ LAYERS = {
     "analysis": 1, "fmu": 1,
     "errors": 0, "problems": 0, "cache": 0, "files": 0, "__init__": 0,
 }
+#: The bottom layer, under every layer of ``cosim`` (each may import it): the physics.
+PHYSICS_PACKAGE = "traction_physics"
+#: What the physics may import besides itself (by relative imports: the FMU build bundles it
+#: under a renamed package, cosim/fmu/fmu_build.py): the standard library, numpy, scipy.
+PHYSICS_MAY_IMPORT = {"numpy", "scipy"}
+#: The installed names of the FMU source trees (pyproject.toml, docs/architecture.md "Folders
+#: and installed names") and the FMU scripts' own modules: only the FMU boundary reads them.
+FMU_SOURCE_NAMES = {"fmu_sources", "fmu_native", "fmu_support"} | {p.stem for p in FMU_SCRIPTS.glob("[A-Z]*.py")}
 
 
 def _module_name(path: Path) -> str:
@@ -110,6 +125,45 @@ def test_each_layer_imports_only_what_its_docstring_allows(package):
     assert used - allowed - {package, "cosim"} == set()
 
 
+def _top_level_imports(tree: ast.Module):
+    """(top-level name, is relative) of every import in ``tree``."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            yield (node.module or "").split(".")[0], node.level > 0
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name.split(".")[0], False
+
+
+def _physics_modules() -> dict[str, ast.Module]:
+    return {p.stem: ast.parse(p.read_text(), str(p)) for p in sorted(PHYSICS.glob("*.py"))}
+
+
+@pytest.mark.parametrize("module", sorted(_physics_modules()))
+def test_physics_imports_only_itself_the_standard_library_numpy_and_scipy(module):
+    allowed = set(sys.stdlib_module_names) | PHYSICS_MAY_IMPORT
+    tree = _physics_modules()[module]
+    absolute_self = [n for n, relative in _top_level_imports(tree) if not relative and n == PHYSICS_PACKAGE]
+    others = [n for n, relative in _top_level_imports(tree) if not relative and n not in allowed]
+    assert absolute_self == [], f"traction_physics.{module}: imports itself by name (relative imports only)"
+    assert others == [], f"traction_physics.{module} imports {others} (the physics is the bottom layer)"
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in FMU_SCRIPTS.glob("*.py")))
+def test_fmu_scripts_import_the_physics_and_pythonfmu_never_the_tool(script):
+    tree = ast.parse((FMU_SCRIPTS / script).read_text())
+    allowed = set(sys.stdlib_module_names) | {PHYSICS_PACKAGE, "pythonfmu", "fmu_support"}
+    assert [n for n, relative in _top_level_imports(tree) if not relative and n not in allowed] == []
+
+
+def test_only_the_fmu_boundary_reads_the_fmu_sources():
+    """``cosim`` reaches the FMU scripts and the C sources only through ``cosim.fmu`` (which finds
+    their folders); every layer may import the physics."""
+    readers = sorted({m for m, tree in MODULES.items() if not m.startswith("cosim.fmu")
+                      for n, _ in _top_level_imports(tree) if n in FMU_SOURCE_NAMES})
+    assert readers == []
+
+
 def test_no_source_module_over_400_lines():
     long = {str(p.relative_to(PACKAGE.parent)): n for p in PACKAGE.rglob("*.py")
             if (n := len(p.read_text().splitlines())) > 400}
@@ -126,3 +180,14 @@ def test_no_tracked_file_is_ignored():
     ignored = subprocess.run(["git", "ls-files", "--ignored", "--exclude-standard", "--cached"],
                              cwd=root, capture_output=True, text=True, check=True).stdout.split()
     assert ignored == []
+
+
+def test_installed_names_are_the_ones_documented():
+    """pyproject.toml's package folders and docs/architecture.md's table of installed names agree,
+    and every installed package's folder exists."""
+    tomllib = pytest.importorskip("tomllib")
+    package_dir = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-dir"]
+    section = (ROOT / "docs" / "architecture.md").read_text().split("## Folders and installed names", 1)[1]
+    documented = dict(re.findall(r"^\| `([\w/]+)/` \| `(\w+)` \|", section, re.M))
+    assert {folder: name for name, folder in package_dir.items()} == documented
+    assert all((ROOT / folder / "__init__.py").is_file() for folder in package_dir.values())
