@@ -15,6 +15,7 @@ import click
 
 from cosim import __version__
 from cosim.errors import CosimError, InputError, is_parameter_error
+from cosim.master.algorithm import ALGORITHMS
 
 DEFAULT_REFERENCE_OUT = Path("results/paper-reference.csv")
 
@@ -146,7 +147,7 @@ def _echo_warnings(warnings) -> None:
                    "Python in any FMU); the result CSV's name (a study's: every file) gains -native (docs/native.md).")
 @click.option("--profile", is_flag=True,
               help="Also say where the wall time went: each FMU's doStep, get/set, the master.")
-@click.option("--algorithm", type=click.Choice(["gauss-seidel", "jacobi"]), default=None,
+@click.option("--algorithm", type=click.Choice(list(ALGORITHMS)), default=None,
               help="The master algorithm instead of the scenario's (jacobi: as libcosim's fixedStep).")
 def run(scenario, out, set_values, stop_time, steps, timeout, force, quiet, native_plant, native, profile,
         algorithm):

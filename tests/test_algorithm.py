@@ -1,4 +1,6 @@
 """The co-simulation algorithms against mock simulators: exchange, hold, multi-rate, time grid."""
+from pathlib import Path
+
 import pytest
 
 from cosim.master.algorithm import FromOutput, FromSignal, GaussSeidel, Jacobi, Node
@@ -127,3 +129,24 @@ def test_each_kind_of_signal_reaches_the_input_at_its_time():
         assert inputs == [s(time) for s in signals], time
     assert [inputs[1] for _, _, inputs in sink.calls] == [1.0, 1.0, 1.0, 7.0, 7.0, 7.0, 7.0]
     assert len({inputs[2] for _, _, inputs in sink.calls}) == 5  # 0 until 1e-4 s, then up every step to 4
+
+
+def test_the_algorithm_names_have_one_source():
+    """``master.algorithm.ALGORITHMS`` names the algorithms; ``cosim run --algorithm`` offers its
+    keys and the scenario schema's enum must list the same, and a sweep's couplings name only them."""
+    import json
+
+    from cosim.cli import run
+    from cosim.master.algorithm import ALGORITHMS
+    from cosim.scenario.document import schema as scenario_schema
+    from cosim.sweep import envelope
+
+    schema = scenario_schema()
+    assert schema["properties"]["algorithm"]["enum"] == list(ALGORITHMS)
+    assert schema["properties"]["algorithm"]["default"] in ALGORITHMS
+    option = next(p for p in run.params if p.name == "algorithm")
+    assert list(option.type.choices) == list(ALGORITHMS)
+    sweep = json.loads((Path(envelope.__file__).parent / "sweep.schema.json").read_text())
+    assert sweep["properties"]["envelope"]["properties"]["ranges"]["properties"]["couplings"]["items"]["enum"] \
+        == list(envelope.COUPLINGS)
+    assert {c.split(" ")[0] for c in envelope.COUPLINGS} - {"own-process"} <= set(ALGORITHMS)
