@@ -1,5 +1,6 @@
 """The FMU boundary: building the project's FMUs (pythonfmu: ``fmu_build``; native C, FMI 2.0
-and 3.0: ``native_build``, ``fmi3_description``, ``cross_build``; the ``cosim build`` command:
+and 3.0: ``native_build``, ``fmi3_description``, ``cross_build``, with the project's one set of C
+flags, ``c_flags``; the ``cosim build`` command:
 ``command``), reading what an FMU file declares (``fmu_info``: variables, model facts, the
 file's hash), and the runtime quirk of pythonfmu's binary that every host of our FMUs works
 around (``pythonfmu_exit``).

@@ -30,6 +30,7 @@ from cosim.files import temporary_beside
 from cosim.errors import InputError, RunError
 from cosim.fmu.fmu_info import NATIVE_GENERATION_TOOL
 from cosim.fmu import cross_build, fmi3_description
+from cosim.fmu.c_flags import CFLAGS
 from cosim.fmu.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
 
 NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
@@ -48,9 +49,6 @@ MODEL_PHYSICS = {
                              "adhesion_limit", "robust_controller"),
     "OracleController": ("errors", "parameters", "speed_control", "oracle"),
 }
-#: -ffp-contract=off: no fused multiply-add, so the C arithmetic rounds as Python's does
-CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off",
-          "-Wall", "-Wextra")
 _TYPES = {"Real": "TP_REAL", "Integer": "TP_INTEGER", "Boolean": "TP_BOOLEAN"}
 _CAUSALITIES = {"input": "TP_INPUT", "output": "TP_OUTPUT", "parameter": "TP_PARAMETER"}
 _VARIABILITIES = {"continuous": "TP_CONTINUOUS", "discrete": "TP_DISCRETE", "fixed": "TP_FIXED",
@@ -100,6 +98,7 @@ def native_digest(name: str, native_dir: Path, source_dir: Path, fmi_version: in
         h.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
     h.update(FmuSource(name, source_dir).digest().encode())  # the declaration
     h.update(Path(__file__).read_bytes())
+    h.update(" ".join(CFLAGS).encode())
     if fmi_version == 3:
         h.update(Path(fmi3_description.__file__).read_bytes())
     return h.hexdigest()[:HASH_LENGTH]

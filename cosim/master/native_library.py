@@ -2,7 +2,7 @@
 ``compiled_loop``), the CSV writer's float formatter (``native/float_repr.c``, ``float_format``)
 and the CSV writer's thread (``native/csv_writer.c``, ``results.CsvRecorder``), one shared
 library in the user's cache folder (``cosim.cache``), named by the hash of its sources, of this
-module (which generates the formatter's tables and holds the flags), written whole or not at
+module (which generates the formatter's tables) and of the flags, written whole or not at
 all. Without a C compiler, or with ``COSIM_LOOP=python``, there is none and all three fall back
 to Python.
 """
@@ -18,11 +18,11 @@ from pathlib import Path
 from typing import Optional
 
 from cosim.cache import cache_folder
+from cosim.fmu.c_flags import CFLAGS
 
 SOURCES = ("master_loop.c", "float_repr.c", "csv_writer.c")
 HEADERS = ("master_loop.h", "float_repr.h")  # (in the library's hash too)
-FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-pthread", "-Wall",
-         "-Wextra")
+FLAGS = (*CFLAGS, "-pthread")  # the project's C flags (cosim.fmu.c_flags), and the CSV writer's thread
 
 
 INV_SIZE, SPLIT_SIZE, BITS = 342, 326, 125  # Ryu's table sizes and bit counts for doubles
@@ -81,7 +81,7 @@ def _load() -> Optional[ctypes.CDLL]:
 
     sources = [native_source_dir() / name for name in SOURCES]
     digest = hashlib.sha256(b"".join((native_source_dir() / name).read_bytes() for name in (*SOURCES, *HEADERS)) +
-                            Path(__file__).read_bytes()).hexdigest()[:16]
+                            Path(__file__).read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
     target = cache_folder() / f"master_loop-{digest}.so"
     global _why_not
     slower = "the step loop and the CSV writer run in Python, slower; the results are the same (docs/native.md)"
