@@ -19,7 +19,6 @@
 #include "master_loop.h"
 
 #define FMI2_WARNING 1
-#define REAL 0 /* a batch of fmi2Real; otherwise fmi2Integer / fmi2Boolean (both int) */
 
 static double seconds(void)
 {
@@ -30,7 +29,7 @@ static double seconds(void)
 
 static int call_set(const LoopNode* n, const Batch* b)
 {
-    if (b->type == REAL) {
+    if (b->type == LOOP_REAL) {
         for (size_t j = 0; j < b->n; ++j) b->reals[j] = n->inputs[b->positions[j]];
         return ((set_real_fn)b->function)(n->component, b->vrs, b->n, b->reals);
     }
@@ -41,7 +40,7 @@ static int call_set(const LoopNode* n, const Batch* b)
 static int call_get(LoopNode* n, const Batch* b)
 {
     int status;
-    if (b->type == REAL) {
+    if (b->type == LOOP_REAL) {
         status = ((get_real_fn)b->function)(n->component, b->vrs, b->n, b->reals);
         for (size_t j = 0; j < b->n; ++j) n->outputs[b->positions[j]] = b->reals[j];
     } else {
@@ -64,7 +63,8 @@ static void record(const LoopNode* nodes, const Columns* c, long long k, double 
     for (int j = 0; j < c->n_columns; ++j) {
         const int kind = c->kind[j];
         const LoopNode* n = &nodes[c->node[j]];
-        row[1 + j] = kind == 2 ? c->constants[c->index[j]] : (kind == 0 ? outputs_as_of(n, k) : n->inputs)[c->index[j]];
+        row[1 + j] = kind == COLUMN_CONSTANT ? c->constants[c->index[j]]
+                                            : (kind == COLUMN_OUTPUT ? outputs_as_of(n, k) : n->inputs)[c->index[j]];
     }
 }
 
@@ -82,23 +82,23 @@ static int advance(LoopNode* nodes, int i, int jacobi, const double* signals, lo
     const double started = seconds();
     for (int b = 0; b < n->n_in_batches; ++b) {
         const int status = call_set(n, &n->in_batches[b]);
-        if (status > FMI2_WARNING) return failure->what = 1, failure->status = status, -1;
+        if (status > FMI2_WARNING) return failure->what = FAILED_SETTING_INPUTS, failure->status = status, -1;
     }
     const double stepping = seconds();
     const int status = n->do_step(n->component, t, n->step_size, 1);
     const double stepped = seconds();
-    if (status > FMI2_WARNING) return failure->what = 2, failure->status = status, -1;
+    if (status > FMI2_WARNING) return failure->what = FAILED_DO_STEP, failure->status = status, -1;
     for (int j = 0; j < n->n_outputs; ++j) n->held[j] = n->outputs[j];
     n->tick_end = k + n->ticks;
     for (int b = 0; b < n->n_out_batches; ++b) {
         const int got = call_get(n, &n->out_batches[b]);
-        if (got > FMI2_WARNING) return failure->what = 3, failure->status = got, -1;
+        if (got > FMI2_WARNING) return failure->what = FAILED_GETTING_OUTPUTS, failure->status = got, -1;
     }
     const double done = seconds();
     n->step_seconds += stepped - stepping;
     n->exchange_seconds += (stepping - started) + (done - stepped);
     for (int j = 0; j < n->n_outputs; ++j)
-        if (!isfinite(n->outputs[j])) return failure->what = 4, failure->status = 0, -1;
+        if (!isfinite(n->outputs[j])) return failure->what = FAILED_NON_FINITE_OUTPUT, failure->status = 0, -1;
     return 0;
 }
 
@@ -108,7 +108,7 @@ __attribute__((visibility("default"))) long long cosim_run_ticks(
     Failure* failure)
 {
     long long n_rows = 0;
-    failure->what = 0;
+    failure->what = FAILED_NOTHING;
     for (long long k = k0; k < k1; ++k) {
         const double t = (double)(start_ns + k * base_ns) / 1e9; /* Algorithm.time: integer ns, never summed */
         if (k % out_every == 0) {

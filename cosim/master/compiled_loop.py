@@ -24,7 +24,10 @@ from cosim.master.algorithm import NonFiniteOutput
 
 CHUNK = 256  # most ticks per call into C: the stop signal and the deadline are looked at between chunks
 CHUNK_SECONDS = 0.005  # and at least this often (slow FMUs get shorter chunks, down to a tick)
-_REAL = 0
+#: native/master_loop.h's enums (tests/test_compiled_loop.py holds the two alike)
+LOOP_REAL, LOOP_INT = 0, 1  # Batch.type
+COLUMN_KINDS = {"output": 0, "input": 1, "constant": 2}  # Columns.kind: COLUMN_OUTPUT, _INPUT, _CONSTANT
+FAILED_NOTHING, FAILED_SETTING_INPUTS, FAILED_DO_STEP, FAILED_GETTING_OUTPUTS, FAILED_NON_FINITE_OUTPUT = range(5)
 
 
 class _Batch(Structure):
@@ -119,7 +122,7 @@ class CompiledLoop:
             for b, (kind, function, vrs, positions) in zip(getattr(s, field), calls):
                 scratch = self._keep_all(_ints(positions), _doubles([0.0] * len(positions)),
                                          _ints([0] * len(positions)), vrs)
-                b.type, b.function, b.n = (_REAL if kind == "Real" else 1), function, len(positions)
+                b.type, b.function, b.n = (LOOP_REAL if kind == "Real" else LOOP_INT), function, len(positions)
                 b.vrs, b.positions, b.reals, b.ints = ctypes.cast(vrs, POINTER(c_uint)), *scratch[:3]
         s.n_links = len(plan.links)
         s.link_slot, s.link_node, s.link_output = self._keep_all(
@@ -133,7 +136,7 @@ class CompiledLoop:
         nodes, kinds, index, constants = [], [], [], []
         for kind, instance, value in self.execution.column_sources():
             nodes.append(position[id(self.execution.nodes[instance])])
-            kinds.append({"output": 0, "input": 1, "constant": 2}[kind])
+            kinds.append(COLUMN_KINDS[kind])
             if kind == "constant":
                 index.append(len(constants))
                 constants.append(value)
@@ -172,8 +175,9 @@ class CompiledLoop:
             chunk = _next_chunk(chunk, time.perf_counter() - started)
             if n_rows:
                 emit_rows(memoryview(rows).cast("B")[:n_rows * width * 8], n_rows)
-            self._update_nodes(failure.tick if failure.what else k1)
-            if failure.what:
+            failed = failure.what != FAILED_NOTHING
+            self._update_nodes(failure.tick if failed else k1)
+            if failed:
                 raise self._error(failure)
             k0 = k1
         return n_ticks
@@ -190,10 +194,11 @@ class CompiledLoop:
     def _error(self, failure: _Failure) -> Exception:
         node = self.order[failure.node]
         adapter, time = node.sim, self.execution.algorithm.time
-        if failure.what == 1:
+        if failure.what == FAILED_SETTING_INPUTS:
             return adapter.input_batch.failure("setting", failure.status)
-        if failure.what == 2:
+        if failure.what == FAILED_DO_STEP:
             return adapter.sim.step_failure(time(failure.tick), failure.status)
-        if failure.what == 3:
+        if failure.what == FAILED_GETTING_OUTPUTS:
             return adapter.output_batch.failure("getting", failure.status)
+        # FAILED_NON_FINITE_OUTPUT
         return NonFiniteOutput(adapter, node.current, time(failure.tick + node.ticks))
