@@ -99,12 +99,14 @@ static int start(tp_instance* inst, tp_error* err)
     const double h = V(sample_time);
     const ReadhesionParams readhesion = {.reference_speed = V(reference_speed), .torque_kp = V(torque_kp),
                                          .torque_ki = V(torque_ki), .torque_rate = V(torque_rate), .sample_time = h};
-    const MachineParams machine = {V(model_L_m), V(model_L_s), V(model_L_r), V(model_R_s), V(model_R_r),
-                                   (int)V(model_pole_pairs)};
-    const RigParams rig = {V(model_R_wheel), V(model_R_roller), V(model_gear_ratio), V(model_J_motor),
-                           V(model_J_wheel), V(model_J_roller), V(model_F_N)};
-    const ContactParams contact = {V(model_G), V(model_a), V(model_b), V(model_C11),
-                                   TP_CREEP_SPEED_FLOOR}; /* the physics' default floor */
+    const MachineParams machine = {.L_m = V(model_L_m), .L_s = V(model_L_s), .L_r = V(model_L_r),
+                                   .R_s = V(model_R_s), .R_r = V(model_R_r),
+                                   .pole_pairs = (int)V(model_pole_pairs)};
+    const RigParams rig = {.R_wheel = V(model_R_wheel), .R_roller = V(model_R_roller),
+                           .gear_ratio = V(model_gear_ratio), .J_motor = V(model_J_motor),
+                           .J_wheel = V(model_J_wheel), .J_roller = V(model_J_roller), .F_N = V(model_F_N)};
+    const ContactParams contact = {.G = V(model_G), .a = V(model_a), .b = V(model_b), .C11 = V(model_C11),
+                                   .creep_speed_floor = TP_CREEP_SPEED_FLOOR}; /* the physics' default floor */
     if (tp_readhesion_params_check(&readhesion, err) || tp_machine_check(&machine, err) ||
         tp_rig_check(&rig, err) || tp_contact_check(&contact, err))
         return -1;

@@ -39,7 +39,8 @@ static const PolachCondition* condition(tp_instance* inst, tp_error* err)
     int changed = !r->has_condition;
     for (int k = 0; k < 5 && !changed; ++k) changed = inputs[k] != r->friction_inputs[k];
     if (changed) {
-        const PolachCondition cond = {inputs[0], inputs[1], inputs[2], inputs[3], inputs[4]};
+        const PolachCondition cond = {.mu0 = inputs[0], .A = inputs[1], .B = inputs[2], .k_A = inputs[3],
+                                      .k_S = inputs[4]};
         if (tp_polach_condition_check(&cond, err)) return NULL;
         r->condition = cond;
         memcpy(r->friction_inputs, inputs, sizeof inputs);
@@ -75,8 +76,11 @@ static int update_outputs(tp_instance* inst, tp_error* err)
 static int start(tp_instance* inst, tp_error* err)
 {
     RigData* r = inst->data;
-    const RigParams rig = {V(R_wheel), V(R_roller), V(gear_ratio), V(J_motor), V(J_wheel), V(J_roller), V(F_N)};
-    const ContactParams contact = {V(contact_G), V(contact_a), V(contact_b), V(contact_C11), V(contact_creep_speed_floor)};
+    const RigParams rig = {.R_wheel = V(R_wheel), .R_roller = V(R_roller), .gear_ratio = V(gear_ratio),
+                           .J_motor = V(J_motor), .J_wheel = V(J_wheel), .J_roller = V(J_roller),
+                           .F_N = V(F_N)};
+    const ContactParams contact = {.G = V(contact_G), .a = V(contact_a), .b = V(contact_b),
+                                   .C11 = V(contact_C11), .creep_speed_floor = V(contact_creep_speed_floor)};
     if (tp_rig_check(&rig, err) || tp_contact_check(&contact, err)) return -1;
     char text[40];
     if (!(V(step_size) > 0 && isfinite(V(step_size))))
@@ -84,7 +88,8 @@ static int start(tp_instance* inst, tp_error* err)
                        tp_repr(V(step_size), text, sizeof text));
     if (V(torque_profile) != 0.0 && V(torque_profile) != 1.0)
         return tp_fail(err, "ValueError", "parameter torque_profile must be 0 or 1, got %d", (int)V(torque_profile));
-    const LoadParams load = {V(vehicle_mass), V(resistance_A), V(resistance_B), V(resistance_C)};
+    const LoadParams load = {.vehicle_mass = V(vehicle_mass), .resistance_A = V(resistance_A),
+                             .resistance_B = V(resistance_B), .resistance_C = V(resistance_C)};
     if (tp_load_check(&load, err)) return -1;
     r->rig = rig;
     r->contact = contact;

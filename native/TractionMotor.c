@@ -48,12 +48,15 @@ static void update_outputs(tp_instance* inst)
 static int start(tp_instance* inst, tp_error* err)
 {
     MotorData* m = inst->data;
-    const MachineParams params = {V(L_m), V(L_s), V(L_r), V(R_s), V(R_r), (int)V(pole_pairs)};
-    const FocParams foc_params = {V(psi_r_ref), V(current_bandwidth), V(sample_time), V(U_max), V(I_max)};
+    const MachineParams params = {.L_m = V(L_m), .L_s = V(L_s), .L_r = V(L_r), .R_s = V(R_s), .R_r = V(R_r),
+                                  .pole_pairs = (int)V(pole_pairs)};
+    const FocParams foc_params = {.psi_r_ref = V(psi_r_ref), .current_bandwidth = V(current_bandwidth),
+                                  .sample_time = V(sample_time), .U_max = V(U_max), .I_max = V(I_max)};
     if (tp_machine_check(&params, err) || tp_foc_check(&foc_params, err)) return -1;
     m->k = tp_machine_coefficients(&params);
     const int weakened = V(field_weakening) != 0.0;
-    const FieldWeakeningParams weakening = {V(flux_voltage_share), V(voltage_margin)};
+    const FieldWeakeningParams weakening = {.flux_voltage_share = V(flux_voltage_share),
+                                            .voltage_margin = V(voltage_margin)};
     if (weakened && tp_field_weakening_check(&weakening, err)) return -1;
     tp_foc_init(&m->foc, &params, &foc_params, weakened ? &weakening : NULL);
     m->clock_start = inst->core->start_time;

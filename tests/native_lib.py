@@ -4,31 +4,60 @@ against the Python modules use it."""
 from __future__ import annotations
 
 import ctypes
+import re
 import shutil
 import subprocess
+from dataclasses import fields
 from pathlib import Path
 
 import pytest
 
 from cosim.fmu.native_build import CFLAGS, native_source_dir
+from traction_physics.parameters import (ContactParams, FieldWeakeningParams, FocParams, LoadParams, MachineParams,
+                                         PolachCondition, RigParams, SpeedLoopParams)
 
 
-#: C constructors of the parameter structs from arrays of doubles in the dataclasses' field order,
-#: for the wrappers of the back-to-back tests (parameters.h)
-PARAMETERS_OF = r"""
-static MachineParams machine_of(const double* v) {
-    MachineParams p = {v[0], v[1], v[2], v[3], v[4], (int)v[5]};
-    return p;
-}
-static RigParams rig_of(const double* v) {
-    RigParams p = {v[0], v[1], v[2], v[3], v[4], v[5], v[6]};
-    return p;
-}
-static ContactParams contact_of(const double* v) {
-    ContactParams p = {v[0], v[1], v[2], v[3], v[4]};
-    return p;
-}
-"""
+#: The parameter structs the back-to-back tests' wrappers build from arrays of doubles
+#: (parameters.h): the C constructor's name and the dataclass it mirrors (C type of the same name)
+PARAMETER_STRUCTS = {"machine_of": MachineParams, "rig_of": RigParams, "contact_of": ContactParams,
+                     "condition_of": PolachCondition, "load_of": LoadParams, "foc_of": FocParams,
+                     "weakening_of": FieldWeakeningParams, "speed_loop_of": SpeedLoopParams}
+
+
+def parameter_values(params) -> list[float]:
+    """A parameter dataclass's values in its fields' order, the order PARAMETERS_OF reads them in."""
+    return [float(getattr(params, f.name)) for f in fields(params)]
+
+
+def _constructor(name: str, cls) -> str:
+    """C99 designated initialisers by field name: a C field without a Python namesake does not
+    compile, and a reordered dataclass reorders the array and the reading alike (``inline``: a
+    wrapper that uses some of them compiles without unused-function warnings)."""
+    cast = {"int": "(int)"}
+    inits = ", ".join(f".{f.name} = {cast.get(str(f.type), '')}v[{i}]" for i, f in enumerate(fields(cls)))
+    return f"static inline {cls.__name__} {name}(const double* v) {{\n    {cls.__name__} p = {{{inits}}};\n    return p;\n}}\n"
+
+
+#: C constructors of the parameter structs from arrays of doubles (``parameter_values``)
+PARAMETERS_OF = "\n" + "".join(_constructor(name, cls) for name, cls in PARAMETER_STRUCTS.items())
+
+
+def c_structs(header: str) -> dict[str, list[tuple[str, str, int]]]:
+    """Each ``typedef struct {...} Name;`` of a C header's text as (field, C type without
+    ``const``, array length or 0), in order."""
+    source = re.sub(r"/\*.*?\*/", "", header, flags=re.S)
+    structs = {}
+    for body, name in re.findall(r"typedef struct\s*\{(.*?)\}\s*(\w+)\s*;", source, re.S):
+        found = []
+        for declaration in filter(None, (d.strip() for d in body.split(";"))):
+            base, declarators = re.match(r"(?:const\s+)?([\w ]+?)\s*((?:\*\s*)?\w+(?:\[\w+\])?(?:\s*,.*)?)$",
+                                         " ".join(declaration.split())).groups()
+            for declarator in (d.strip() for d in declarators.split(",")):
+                field, length = re.match(r"\*?\s*(\w+)(?:\[(\w+)\])?$", declarator).groups()
+                found.append((field, base + ("*" if declarator.startswith("*") else ""),
+                              int(length) if length and length.isdigit() else (length or 0)))
+        structs[name] = found
+    return structs
 
 
 def compile_physics(folder: Path, modules: tuple[str, ...], wrapper: str, name: str = "physics") -> ctypes.CDLL:

@@ -10,6 +10,7 @@ import pytest
 
 from cosim.fmu.native_build import native_source_dir
 from cosim.master import compiled_loop
+from native_lib import c_structs
 
 HEADER = native_source_dir() / "master_loop.h"
 #: the header's C types in ctypes (function pointers are passed as void*)
@@ -25,18 +26,7 @@ def _source() -> str:
 
 
 def header_structs() -> dict[str, list[tuple[str, str, int]]]:
-    """Each ``typedef struct {...} Name;`` as (field, C type, array length or 0), in order."""
-    structs = {}
-    for body, name in re.findall(r"typedef struct\s*\{(.*?)\}\s*(\w+)\s*;", _source(), re.S):
-        fields = []
-        for declaration in filter(None, (d.strip() for d in body.split(";"))):
-            base, first = re.match(r"(?:const\s+)?([\w ]+?)\s*((?:\*\s*)?\w+(?:\[\d+\])?(?:\s*,.*)?)$",
-                                   " ".join(declaration.split())).groups()
-            for declarator in (d.strip() for d in first.split(",")):
-                name_, length = re.match(r"\*?\s*(\w+)(?:\[(\d+)\])?$", declarator).groups()
-                fields.append((name_, base + ("*" if declarator.startswith("*") else ""), int(length or 0)))
-        structs[name] = fields
-    return structs
+    return c_structs(HEADER.read_text())
 
 
 def header_enums() -> dict[str, int]:

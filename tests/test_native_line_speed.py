@@ -171,10 +171,6 @@ WRAPPER = r"""
 #include "traction_physics/mechanics.h"
 #include "traction_physics/pyfloat.h"
 """ + PARAMETERS_OF + r"""
-static FocParams foc_of(const double* v) {
-    FocParams p = {v[0], v[1], v[2], v[3], v[4]};
-    return p;
-}
 static void copy_message(const tp_error* err, char* message) {
     for (int k = 0; k < 300 && (message[k] = err->message[k]); ++k) {}
 }
@@ -182,17 +178,17 @@ void hypot_(const double* x, const double* y, double* out, int n) {
     for (int k = 0; k < n; ++k) out[k] = py_hypot(x[k], y[k]);
 }
 double resistance_(const double* load, double v) {
-    const LoadParams p = {load[0], load[1], load[2], load[3]};
+    const LoadParams p = load_of(load);
     return tp_load_resistance(&p, v);
 }
 int load_check_(const double* load, char* message) {
-    const LoadParams p = {load[0], load[1], load[2], load[3]};
+    const LoadParams p = load_of(load);
     tp_error err;
     if (tp_load_check(&p, &err)) { copy_message(&err, message); return -1; }
     return 0;
 }
 int weakening_check_(const double* fw, char* message) {
-    const FieldWeakeningParams p = {fw[0], fw[1]};
+    const FieldWeakeningParams p = weakening_of(fw);
     tp_error err;
     if (tp_field_weakening_check(&p, &err)) { copy_message(&err, message); return -1; }
     return 0;
@@ -217,8 +213,8 @@ int rig_step_(const double* rig, const double* contact, const double* load, cons
               double w_m, double w_r, double h, double T_rate, double T_curvature, double* out, char* message) {
     const RigParams r = rig_of(rig);
     const ContactParams c = contact_of(contact);
-    const LoadParams l = {load[0], load[1], load[2], load[3]};
-    const PolachCondition p = {cond[0], cond[1], cond[2], cond[3], cond[4]};
+    const LoadParams l = load_of(load);
+    const PolachCondition p = condition_of(cond);
     RigIntegrator integ;
     tp_error err;
     tp_rig_integrator_init(&integ, &r, &c, &l);

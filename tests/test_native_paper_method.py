@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from native_lib import PARAMETERS_OF, compile_physics
+from native_lib import PARAMETERS_OF, compile_physics, parameter_values
 from traction_physics.clarke import abc_to_alpha_beta
 from traction_physics.estimator import N, EkfTuning, ExtendedKalmanFilter
 from traction_physics.parameters import ContactParams, MachineParams, ParameterError, RigParams
@@ -61,7 +61,8 @@ WRAPPER = r"""
 static void say(const tp_error* err, char* message) { strncpy(message, err->message, 511); message[511] = 0; }
 """ + PARAMETERS_OF + r"""
 static ReadhesionParams readhesion_of(const double* v) {
-    ReadhesionParams p = {v[0], v[1], v[2], v[3], v[4]};
+    ReadhesionParams p = {.reference_speed = v[0], .torque_kp = v[1], .torque_ki = v[2], .torque_rate = v[3],
+                          .sample_time = v[4]};
     return p;
 }
 
@@ -117,7 +118,7 @@ void ekf_restore_(void) { memcpy(&ekf, &saved, sizeof ekf); }
 int optimum_(const double* cond, const double* c, double F_N, double V, double gamma_max, double* out,
              char* message) {
     tp_error err;
-    const PolachCondition pc = {cond[0], cond[1], cond[2], cond[3], cond[4]};
+    const PolachCondition pc = condition_of(cond);
     const ContactParams cp = contact_of(c);
     if (tp_optimum_creepage(&pc, &cp, F_N, V, gamma_max, &out[0], &out[1], &err)) { say(&err, message); return -1; }
     return 0;
@@ -130,7 +131,7 @@ static double minus_force(double x, const void* context) {
 int bounded_(const double* cond, const double* c, double F_N, double V, double x1, double x2, double xatol,
              double* out, char* message) {
     tp_error err;
-    Curve curve = {{cond[0], cond[1], cond[2], cond[3], cond[4]}, contact_of(c), F_N, V};
+    Curve curve = {condition_of(cond), contact_of(c), F_N, V};
     TpBoundedResult result;
     if (tp_minimize_scalar_bounded(minus_force, &curve, x1, x2, xatol, 500, &result, &err)) {
         say(&err, message);
@@ -183,19 +184,19 @@ def _doubles(values):
 
 
 def _machine(p: MachineParams):
-    return _doubles((p.L_m, p.L_s, p.L_r, p.R_s, p.R_r, p.pole_pairs))
+    return _doubles(parameter_values(p))  # (the order PARAMETERS_OF's machine_of reads by name)
 
 
 def _rig(p: RigParams):
-    return _doubles((p.R_wheel, p.R_roller, p.gear_ratio, p.J_motor, p.J_wheel, p.J_roller, p.F_N))
+    return _doubles(parameter_values(p))
 
 
 def _contact(p: ContactParams):
-    return _doubles((p.G, p.a, p.b, p.C11, p.creep_speed_floor))
+    return _doubles(parameter_values(p))
 
 
 def _readhesion(p: ReadhesionParams):
-    return _doubles((p.reference_speed, p.torque_kp, p.torque_ki, p.torque_rate, p.sample_time))
+    return _doubles((p.reference_speed, p.torque_kp, p.torque_ki, p.torque_rate, p.sample_time))  # readhesion_of's
 
 
 def _tuning_values(fields: dict) -> list[float]:
@@ -237,7 +238,7 @@ def test_optimum_creepage_is_pythons_bit_for_bit(lib, name):
     for V in SPEEDS:
         for gamma_max in GAMMA_MAX:
             expected = optimum_creepage(cond, contact, F_N, V, gamma_max)
-            status = lib.optimum_(_doubles((cond.mu0, cond.A, cond.B, cond.k_A, cond.k_S)), _contact(contact),
+            status = lib.optimum_(_doubles(parameter_values(cond)), _contact(contact),
                                   D(F_N), D(V), D(gamma_max), out, message)
             assert status == 0, message.value
             assert tuple(out) == expected, (V, gamma_max)
@@ -262,7 +263,7 @@ def test_the_bounded_minimiser_takes_scipys_iterates(lib):
                     def f(x, cond=cond, V=V):
                         return -polach_force(cond, contact, F_N, math.exp(x), V)
                     expected = minimize_scalar(f, bounds=(x1, x2), method="bounded", options={"xatol": xatol})
-                    assert lib.bounded_(_doubles((cond.mu0, cond.A, cond.B, cond.k_A, cond.k_S)), _contact(contact),
+                    assert lib.bounded_(_doubles(parameter_values(cond)), _contact(contact),
                                         D(F_N), D(V), D(x1), D(x2), D(xatol), out, message) == 0
                     assert tuple(out) == (float(expected.x), float(expected.fun), expected.status, expected.nfev)
                     checked += 1
@@ -276,7 +277,7 @@ def test_bad_optimum_arguments_give_pythons_messages(lib):
         with pytest.raises(ParameterError) as python:
             optimum_creepage(cond, contact, 1e4, V, gamma_max)
         message = _message()
-        assert lib.optimum_(_doubles((cond.mu0, cond.A, cond.B, cond.k_A, cond.k_S)), _contact(contact), D(1e4),
+        assert lib.optimum_(_doubles(parameter_values(cond)), _contact(contact), D(1e4),
                             D(V), D(gamma_max), out, message) == -1
         assert message.value.decode() == str(python.value)
 

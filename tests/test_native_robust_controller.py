@@ -23,6 +23,7 @@ import json
 import math
 import random
 from pathlib import Path
+from dataclasses import fields
 from types import SimpleNamespace
 
 import numpy as np
@@ -33,7 +34,7 @@ from native_lib import PARAMETERS_OF, compile_physics
 from traction_physics.adhesion_limit import AdhesionLimit, AdhesionLimitParams
 from traction_physics.clarke import abc_to_alpha_beta
 from traction_physics.flux_observer import FluxObserver
-from traction_physics.parameters import (ContactParams, MachineParams, ParameterError, RigParams,
+from traction_physics.parameters import (ContactParams, MachineParams, ParameterError, RigParams, SpeedLoopParams,
                                          speed_loop)
 from traction_physics.rigid_body import DELAYS, RigidBodyModel, RigidBodyTuning, timing_weights
 from traction_physics.robust_controller import RobustController
@@ -43,10 +44,9 @@ from traction_physics.slip_observer import SlipObserver, SlipObserverTuning
 INPUTS = Path(__file__).resolve().parent / "reference_data" / "robust-controller-inputs.csv.gz"
 MODULES = ("errors", "parameters", "polach", "machine", "speed_control", "flux_observer", "rigid_body",
            "slip_observer", "adhesion_limit", "robust_controller")
-MACHINE = ("L_m", "L_s", "L_r", "R_s", "R_r", "pole_pairs")
-RIG = ("R_wheel", "R_roller", "gear_ratio", "J_motor", "J_wheel", "J_roller", "F_N")
-CONTACT = ("G", "a", "b", "C11", "creep_speed_floor")
-SPEED = ("K_p", "K_i", "T_max", "sample_time")
+# the order PARAMETERS_OF's constructors read them in (by name: native_lib.parameter_values)
+MACHINE, RIG, CONTACT, SPEED = (tuple(f.name for f in fields(cls))
+                                 for cls in (MachineParams, RigParams, ContactParams, SpeedLoopParams))
 TUNING = ("q_momentum", "momentum_error", "q_slip", "q_mu0", "r_speed", "mu0_start", "mu0_std", "mu0_lo", "mu0_hi",
           "mu0_relax_time", "mu0_hold", "idle_torque", "driven_share", "saturation_eps", "innovation_gate",
           "refit_std")
@@ -99,7 +99,7 @@ int controller_init(const double* machine, const double* rig, const double* cont
     const MachineParams m = machine_of(machine);
     const RigParams r = rig_of(rig);
     const ContactParams c = contact_of(contact);
-    const SpeedLoopParams s = {speed[0], speed[1], speed[2], speed[3]};
+    const SpeedLoopParams s = speed_loop_of(speed);
     const SlipObserverTuning t = tuning_of(tuning);
     const AdhesionLimitParams l = limit_of(limit);
     RigidBodyTuning rt;

@@ -159,7 +159,7 @@ int tp_speed_loop(double sample_time, double T_max, double inertia, double bandw
             bandwidth = TP_BANDWIDTH_PER_RATE / sample_time;
         if (speed_pi_gains(bandwidth, inertia, &K_p, &K_i, err)) return -1;
     }
-    const SpeedLoopParams p = {K_p, K_i, T_max, sample_time};
+    const SpeedLoopParams p = {.K_p = K_p, .K_i = K_i, .T_max = T_max, .sample_time = sample_time};
     static const char* const names[] = {"K_p", "K_i", "T_max", "sample_time"};
     const double values[] = {p.K_p, p.K_i, p.T_max, p.sample_time};
     if (check_finite(err, "SpeedLoopParams", names, values, 4) || check_positive(err, "SpeedLoopParams", names, values, 4))

@@ -107,7 +107,7 @@ void tp_friction_interpolation_init(FrictionInterpolation* f, const PolachCondit
 
 static PolachCondition held(double mu0, const PolachCondition* end)
 {
-    const PolachCondition c = {mu0, end->A, end->B, end->k_A, end->k_S};
+    const PolachCondition c = {.mu0 = mu0, .A = end->A, .B = end->B, .k_A = end->k_A, .k_S = end->k_S};
     return c;
 }
 
@@ -119,7 +119,8 @@ static PolachCondition interpolate(const FrictionInterpolation* f, double mu0)
             const double w = mu0 - f->lower[k];
             const double* v = f->values[k];
             const double* d = f->slopes[k];
-            const PolachCondition c = {mu0, v[0] + w * d[0], v[1] + w * d[1], v[2] + w * d[2], v[3] + w * d[3]};
+            const PolachCondition c = {.mu0 = mu0, .A = v[0] + w * d[0], .B = v[1] + w * d[1],
+                                       .k_A = v[2] + w * d[2], .k_S = v[3] + w * d[3]};
             return c;
         }
     }
