@@ -1,66 +1,34 @@
 """What every FMU shell of this project shares: declared variables with units, a
-complete modelDescription, the whole internal state, and a guarded doStep.
+complete modelDescription (its units and ModelStructure: ``fmu_description``), the whole
+internal state, and a guarded doStep; the sample instants of a discrete controller are
+``sample_clock``'s.
 
 Used as a mixin, ``class TractionMotor(FmuShell, Fmi2Slave)``: pythonfmu 0.7's
 loader fails every other instantiation when the script's namespace holds an
 ``Fmi2Slave`` subclass besides the FMU class itself (docs/fmus.md), so this
 module defines no such subclass.
 
-At build time this module is bundled as ``fmu_support_<hash>`` (docs/fmus.md):
-the suffix of its own module name is the hash of the sources the FMU was built
-from, and it is written into the modelDescription's ``version``.
+At build time this module is bundled as ``fmu_support_<hash>`` (docs/fmus.md), its two
+helpers as ``fmu_description_<hash>`` and ``sample_clock_<hash>``: the suffix of its own
+module name is the hash of the sources the FMU was built from, and it is written into the
+modelDescription's ``version``.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import fields
 from operator import attrgetter
-from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
+from fmu_description import UNITS, VARIANCE_UNITS, complete_description  # noqa: F401 (VARIANCE_UNITS: the shells')
+from sample_clock import SampleClock  # noqa: F401 (the shells import it from here)
 from traction_physics import __version__ as PHYSICS_VERSION
 
 _BASE_NAME = "fmu_support"
 SOURCE_HASH = __name__[len(_BASE_NAME) + 1:] if __name__.startswith(_BASE_NAME + "_") else "dev"
-
-#: SI base-unit exponents of every unit the FMUs use (FMI 2.0 UnitDefinitions).
-UNITS = {
-    "1": {},
-    "s": {"s": 1},
-    "1/s": {"s": -1},
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "s/m": {"s": 1, "m": -1},
-    "rad/s": {"rad": 1, "s": -1},
-    "rad": {"rad": 1},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "kg": {"kg": 1},
-    "N.s/m": {"kg": 1, "s": -1},
-    "N.s2/m2": {"kg": 1, "m": -1},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "N.m/s": {"kg": 1, "m": 2, "s": -3},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
-    "kg.m2": {"kg": 1, "m": 2},
-    "Pa": {"kg": 1, "m": -1, "s": -2},
-    "A": {"A": 1},
-    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
-    "Wb": {"kg": 1, "m": 2, "s": -2, "A": -1},
-    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
-    "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
-    # variances (the EKF's tuning): the square of the unit of their quantity
-    "A2": {"A": 2},
-    "Wb2": {"kg": 2, "m": 4, "s": -4, "A": -2},
-    "rad2/s2": {"rad": 2, "s": -2},
-    "N2": {"kg": 2, "m": 2, "s": -4},
-}
-
-#: The unit of a variance of a quantity in ``unit``, and how a description writes it
-VARIANCE_UNITS = {"A": ("A2", "A^2"), "Wb": ("Wb2", "Wb^2"), "rad/s": ("rad2/s2", "(rad/s)^2"),
-                  "N": ("N2", "N^2"), "1": ("1", "1")}
 
 _CAUSALITY = {
     "input": Fmi2Causality.input,
@@ -263,58 +231,14 @@ class FmuShell:
             return f"{call}: parameter {name} is fixed; it cannot be set after initialisation"
         return None
 
-    # ---- modelDescription -------------------------------------------------------
+    # ---- modelDescription (fmu_description) --------------------------------------
     def to_xml(self, model_options=dict()):
         """pythonfmu's modelDescription plus units, ModelStructure and the source hash."""
         root = super().to_xml(model_options)
         root.set("version", f"{PHYSICS_VERSION}+src.{SOURCE_HASH}")
         root.set("description", f"{type(self).description} (built from sources sha256:{SOURCE_HASH})")
-        self._add_unit_definitions(root)
-        variables = root.find("ModelVariables")
-        outputs, knowns = [], []
-        for index, node in enumerate(variables.findall("ScalarVariable"), start=1):
-            name = node.get("name")
-            unit = self._units.get(name)
-            real = node.find("Real")
-            if real is not None:
-                real.set("unit", unit)
-                if real.get("start") is not None:  # pythonfmu's %.16g does not round-trip
-                    real.set("start", repr(float(getattr(self, name))))
-            if node.get("causality") == "output":
-                outputs.append(index)
-            elif node.get("causality") == "parameter" or name in self.initial_inputs:
-                knowns.append(index)
-        self._rewrite_model_structure(root, outputs, knowns)
+        complete_description(root, self._units, lambda name: getattr(self, name), self.initial_inputs)
         return root
-
-    def _add_unit_definitions(self, root: Element) -> None:
-        """A UnitDefinition for every unit a Real variable carries (Integer and Boolean
-        variables carry none in FMI 2.0, so their "1" defines nothing)."""
-        reals = {node.get("name") for node in root.iter("ScalarVariable") if node.find("Real") is not None}
-        used = sorted({unit for name, unit in self._units.items() if name in reals})
-        node = Element("UnitDefinitions")
-        for unit in used:
-            unit_node = SubElement(node, "Unit", {"name": unit})
-            SubElement(unit_node, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
-        # FMI 2.0 order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
-        position = list(root).index(root.find("CoSimulation")) + 1
-        root.insert(position, node)
-
-    @staticmethod
-    def _rewrite_model_structure(root: Element, outputs: list[int], knowns: list[int]) -> None:
-        """Outputs depend on no input (no direct feedthrough); all are initial unknowns, computed
-        from the parameters and the ``initial_inputs`` (their indices: ``knowns``)."""
-        old = root.find("ModelStructure")
-        if old is not None:
-            root.remove(old)
-        structure = SubElement(root, "ModelStructure")
-        if outputs:
-            out_node = SubElement(structure, "Outputs")
-            init_node = SubElement(structure, "InitialUnknowns")
-            initial = " ".join(map(str, knowns))
-            for index in outputs:
-                SubElement(out_node, "Unknown", {"index": str(index), "dependencies": ""})
-                SubElement(init_node, "Unknown", {"index": str(index), "dependencies": initial})
 
     # ---- lifecycle ---------------------------------------------------------------
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
@@ -459,24 +383,3 @@ def missing_package_hint(module: str) -> str:
     package = (module or "").split(".")[0]
     return (f"this FMU runs in the host's Python ({platform.python_version()}, {sys.prefix}), which must "
             f"provide {package}: {sys.prefix}/bin/python -m pip install {package}")
-
-
-class SampleClock:
-    """The sample instants t0 + k T_s of a discrete controller, k an integer count.
-
-    Instants are computed, never accumulated, so they do not drift; an instant
-    within 1e-6 T_s of a step's end belongs to the next step.
-    """
-
-    def __init__(self, start_time: float, period: float):
-        self.start_time = start_time
-        self.period = period
-        self.next_index = 0
-
-    def next_due(self, t_end: float):
-        """The next sample instant if it falls before t_end, else None."""
-        instant = self.start_time + self.next_index * self.period
-        return instant if instant < t_end - 1e-6 * self.period else None
-
-    def advance(self) -> None:
-        self.next_index += 1

@@ -34,7 +34,7 @@ PHYSICS_PACKAGE = "traction_physics"
 PHYSICS_MAY_IMPORT = {"numpy", "scipy"}
 #: The installed names of the FMU source trees (pyproject.toml, docs/architecture.md "Folders
 #: and installed names") and the FMU scripts' own modules: only the FMU boundary reads them.
-FMU_SOURCE_NAMES = {"fmu_sources", "fmu_native", "fmu_support"} | {p.stem for p in FMU_SCRIPTS.glob("[A-Z]*.py")}
+FMU_SOURCE_NAMES = {"fmu_sources", "fmu_native"} | {p.stem for p in FMU_SCRIPTS.glob("*.py")} - {"__init__"}
 
 
 def _module_name(path: Path) -> str:
@@ -152,7 +152,9 @@ def test_physics_imports_only_itself_the_standard_library_numpy_and_scipy(module
 @pytest.mark.parametrize("script", sorted(p.name for p in FMU_SCRIPTS.glob("*.py")))
 def test_fmu_scripts_import_the_physics_and_pythonfmu_never_the_tool(script):
     tree = ast.parse((FMU_SCRIPTS / script).read_text())
-    allowed = set(sys.stdlib_module_names) | {PHYSICS_PACKAGE, "pythonfmu", "fmu_support"}
+    from cosim.fmu.fmu_build import SUPPORT_MODULES
+
+    allowed = set(sys.stdlib_module_names) | {PHYSICS_PACKAGE, "pythonfmu", *SUPPORT_MODULES}
     assert [n for n, relative in _top_level_imports(tree) if not relative and n not in allowed] == []
 
 

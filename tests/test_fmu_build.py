@@ -101,10 +101,13 @@ def test_bundled_modules_carry_the_hash_and_no_unhashed_import_remains(built_fmu
         names = archive.namelist()
         module = archive.read("resources/slavemodule.txt").decode().strip()
         script = archive.read(f"resources/{module}.py").decode()
+        support = archive.read(f"resources/fmu_support_{digest}.py").decode()
     assert module == f"RollerRig_{digest}"
     assert f"resources/traction_physics_{digest}/polach.py" in names
-    assert f"resources/fmu_support_{digest}.py" in names
+    assert all(f"resources/{m}_{digest}.py" in names for m in ("fmu_support", "fmu_description", "sample_clock"))
     assert "from traction_physics." not in script and "from fmu_support " not in script
+    assert f"from fmu_description_{digest} import" in support and f"from sample_clock_{digest} import" in support
+    assert "from fmu_description " not in support and "from sample_clock " not in support
     assert f"from traction_physics_{digest}.mechanics import" in script
 
 

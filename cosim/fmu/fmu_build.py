@@ -4,7 +4,8 @@ pythonfmu imports an FMU's script and bundled modules by name into the host's
 one interpreter, so two FMUs that bundle a module of the same name share
 whichever copy was imported first (pythonfmu issue #228). Every FMU therefore
 bundles its code under names carrying the hash of its sources:
-``TractionMotor_<h>.py``, ``fmu_support_<h>.py`` and ``traction_physics_<h>/``,
+``TractionMotor_<h>.py``, ``fmu_support_<h>.py`` (and its helpers ``fmu_description_<h>.py``,
+``sample_clock_<h>.py``) and ``traction_physics_<h>/``,
 with the script's and support module's imports rewritten to match (the physics
 package uses relative imports only). Two builds from different sources never
 share a module; two instances of one build share one, as they should.
@@ -30,10 +31,12 @@ from cosim.errors import InputError, RunError
 
 FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
 SUPPORT_MODULE = "fmu_support"
+#: the modules beside the scripts that every FMU bundles: the shell support and its helpers
+SUPPORT_MODULES = (SUPPORT_MODULE, "fmu_description", "sample_clock")
 PHYSICS_PACKAGE = "traction_physics"
 HASH_LENGTH = 12
 
-_IMPORT = re.compile(rf"^(\s*(?:from|import)\s+)({SUPPORT_MODULE}|{PHYSICS_PACKAGE})\b", re.M)
+_IMPORT = re.compile(rf"^(\s*(?:from|import)\s+)({'|'.join(SUPPORT_MODULES)}|{PHYSICS_PACKAGE})\b", re.M)
 _ABSOLUTE_PHYSICS_IMPORT = re.compile(rf"^\s*(?:from|import)\s+{PHYSICS_PACKAGE}\b", re.M)
 _OPTIONS = dict(needsExecutionTool=False, canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                 canHandleVariableCommunicationStepSize=True, canBeInstantiatedOnlyOncePerProcess=False)
@@ -72,8 +75,8 @@ class FmuSource:
         if not self.script.is_file():
             raise InputError(f"FMU source {self.script} does not exist (known FMUs: {', '.join(FMU_NAMES)})")
         physics = physics_dir(self.source_dir)
-        entries = [(f"{self.name}.py", self.script), (f"{SUPPORT_MODULE}.py",
-                                                      self.source_dir / f"{SUPPORT_MODULE}.py")]
+        entries = [(f"{self.name}.py", self.script)]
+        entries += [(f"{module}.py", self.source_dir / f"{module}.py") for module in SUPPORT_MODULES]
         entries += [(f"{PHYSICS_PACKAGE}/{p.name}", p) for p in sorted(physics.glob("*.py"))]
         return [(rel, path.read_bytes()) for rel, path in entries]
 
@@ -131,8 +134,8 @@ def _stage(source: FmuSource, digest: str, stage: Path) -> Path:
                 raise RunError(f"{rel} imports {PHYSICS_PACKAGE} absolutely; the bundled package "
                                f"is renamed, so it must use relative imports")
             (physics_out / Path(rel).name).write_text(text)
-        elif rel == f"{SUPPORT_MODULE}.py":
-            (stage / f"{SUPPORT_MODULE}_{digest}.py").write_text(rename(text))
+        elif rel[:-len(".py")] in SUPPORT_MODULES:
+            (stage / f"{rel[:-len('.py')]}_{digest}.py").write_text(rename(text))
         else:
             script = stage / f"{source.name}_{digest}.py"
             script.write_text(rename(text))
@@ -160,7 +163,8 @@ def build(name: str, out_dir: Path, source_dir: Path | None = None,
             stage = Path(tmp) / "stage"
             stage.mkdir()
             script = _stage(source, digest, stage)
-            project_files = [stage / f"{PHYSICS_PACKAGE}_{digest}", stage / f"{SUPPORT_MODULE}_{digest}.py"]
+            project_files = [stage / f"{PHYSICS_PACKAGE}_{digest}",
+                             *(stage / f"{module}_{digest}.py" for module in SUPPORT_MODULES)]
             try:
                 built = FmuBuilder.build_FMU(script, dest=Path(tmp) / f"{name}.fmu",
                                              project_files=project_files, **_OPTIONS)
