@@ -27,7 +27,7 @@ from cosim.master.run import run_scenario
 from cosim.scenario.model import Overrides
 from fmu_util import LoadedFmu
 from native_lib import (PARAMETERS_OF, SANITIZER_ENV, assert_sanitizer_clean, compile_physics, host_argument,
-                        sanitized_fmu_host)
+                        parameter_values, sanitized_fmu_host)
 from scenario_util import PROJECT, write_scenario
 from traction_physics.foc import FieldOrientedControl
 from traction_physics.mechanics import RigIntegrator, SolverError
@@ -246,10 +246,6 @@ def _doubles(values) -> ctypes.Array:
     return (ctypes.c_double * len(values))(*values)
 
 
-def _fields(params) -> list[float]:
-    return [float(getattr(params, name)) for name in params.__dataclass_fields__]
-
-
 def test_py_hypot_is_pythons_math_hypot_bit_for_bit(lib):
     """CPython's vector norm, not libm's hypot (which differs in the last bit in about 1 case in 200)."""
     rng = np.random.default_rng(7)
@@ -278,7 +274,7 @@ def test_the_running_resistance_and_the_load_checks_are_the_pythons(lib):
     speeds += [rng.uniform(-60, 60) for _ in range(200)]
     speeds += [sign * v for v in (1e-7, 0.005, 0.00999999, 0.01, 0.0100001) for sign in (1.0, -1.0)]  # near rest
     for load in loads:
-        c_load = _doubles(_fields(load))
+        c_load = _doubles(parameter_values(load))
         for v in speeds:
             expected, got = load.resistance(v), lib.resistance_(c_load, v)
             assert struct.pack("<d", got) == struct.pack("<d", expected), (load, v, got, expected)
@@ -325,9 +321,9 @@ def test_field_weakening_flux_command_torque_limit_and_a_sample_are_the_pythons(
                 expected = [python.flux_reference(omega), python.torque_limit(omega),
                             *python.sample(i_alpha, i_beta, omega, T_e_ref), *python.get_state(),
                             python.torque_limit(omega)]
-                lib.foc_(_doubles(_fields(machine)), _doubles(_fields(foc_params)),
-                         _doubles(_fields(weakening)) if weakening else None, psi, omega, i_alpha, i_beta, T_e_ref,
-                         out)
+                lib.foc_(_doubles(parameter_values(machine)), _doubles(parameter_values(foc_params)),
+                         _doubles(parameter_values(weakening)) if weakening else None, psi, omega, i_alpha, i_beta,
+                         T_e_ref, out)
                 assert list(out) == expected, (foc_params, weakening, omega)
                 if weakening is not None:
                     i_d, driving, braking = python._field_weakening(omega)
@@ -362,8 +358,9 @@ def test_a_rig_step_with_the_train_load_is_the_pythons(lib):
                                                                    T_curvature)
         except SolverError as exc:  # (from a slipping start without a near state) the same words
             expected = str(exc)
-        status = lib.rig_step_(_doubles(_fields(rig)), _doubles(_fields(contact)), _doubles(_fields(load)),
-                               _doubles(_fields(cond)), T_e, w_m, w_r, h, T_rate, T_curvature, out, message)
+        rig_values, contact_values = _doubles(parameter_values(rig)), _doubles(parameter_values(contact))
+        status = lib.rig_step_(rig_values, contact_values, _doubles(parameter_values(load)),
+                               _doubles(parameter_values(cond)), T_e, w_m, w_r, h, T_rate, T_curvature, out, message)
         got = tuple(out) if status == 0 else message.value.decode()
         assert got == expected, (load, cond, w_m, w_r, T_e, h)
         steps += status == 0

@@ -4,7 +4,7 @@ the scipy installed here, on functions of every kind the algorithm branches on: 
 minimum, two minima, a kink, a minimum at a bound, a plateau, a NaN (status 2) and too few
 evaluations (status 1). ``pyproject.toml`` allows any scipy >= 1.10: this test is what says the
 port still matches the installed one (the Polach curve's case is
-tests/test_native_paper_method.py::test_the_bounded_minimiser_takes_scipys_iterates). Equality
+tests/test_native_paper_limits.py::test_the_bounded_minimiser_takes_scipys_iterates). Equality
 is exact: the port is statement by statement, so its iterates are scipy's to the bit."""
 import ctypes
 import math

@@ -1,16 +1,14 @@
-"""The C twin of the controller's paper method (native/traction_physics/estimator.c, readhesion.c,
-optimum.c) against estimator.py, readhesion.py and polach.optimum_creepage.
+"""The C twin of the controller's paper method's EKF (native/traction_physics/estimator.c)
+against estimator.py (its optimum creepage and torque limit: tests/test_native_paper_limits.py;
+the C wrapper both call: tests/paper_method_lib.py).
 
-- optimum_creepage and the bounded Brent minimiser (scipy's _minimize_scalar_bounded, ported
-  statement by statement): bit for bit, the same iterates (same evaluation count);
-- TorqueLimit.gamma_opt / limit and TorqueTrim.sample: bit for bit over random sequences;
 - the EKF: fed with the inputs the Python controller sampled in a real run of
   scenarios/paper-method.yaml, compared at every step (x, P, estimates, episode peak). The C
   writes numpy's small matrix products (F P F^T, P H^T, the 3x3 batch's gain) as plain loops
   in ascending order, so it may differ from numpy's BLAS in the last bits there; everything
   else is the Python's arithmetic;
 - get_state / set_state / is_finite, and a byte-wise copy of the C filter (the FMU state);
-- bad parameters: the same ParameterError messages.
+- a bad EKF tuning or model: the same ParameterError messages.
 
 The recorded inputs, tests/reference_data/paper-method-controller-inputs.npz, were made by
 
@@ -26,21 +24,18 @@ estimates exactly: sample k of the controller reads the CSV's row k + 1).
 """
 from __future__ import annotations
 
-import ctypes
 import math
-import random
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from native_lib import PARAMETERS_OF, compile_physics, parameter_values
+from paper_method_lib import (D, TUNING_FIELDS, _contact, _doubles, _machine, _message, _rig, _tuning,
+                              _tuning_values, compile_paper_method)
 from traction_physics.clarke import abc_to_alpha_beta
 from traction_physics.estimator import N, EkfTuning, ExtendedKalmanFilter
 from traction_physics.parameters import ContactParams, MachineParams, ParameterError, RigParams
-from traction_physics.polach import TABLE1, optimum_creepage, polach_force
-from traction_physics.readhesion import ReadhesionParams, TorqueLimit, TorqueTrim
 
 DATA = Path(__file__).parent / "reference_data" / "paper-method-controller-inputs.npz"
 INPUTS = ["controller.omega_motor", "controller.i_a", "controller.i_b", "controller.i_c", "controller.u_a",
@@ -49,283 +44,9 @@ INPUTS = ["controller.omega_motor", "controller.i_a", "controller.i_b", "control
 SEGMENTS = {"start": (0, 600), "dry_to_wet": (14950, 800), "low": (24950, 2000)}
 SAMPLE_TIME = 1e-4
 STATE_SIZE = ExtendedKalmanFilter.STATE_SIZE
-TUNING_FIELDS = ("q", "r", "r_creep_law", "p0", "mu0_start", "mu0_range", "mu0_variance_max", "saturation_gate",
-                 "gate_sigmas", "innovation_gate")  # EkfTuning's struct order in C
-
-WRAPPER = r"""
-#include <string.h>
-#include "traction_physics/estimator.h"
-#include "traction_physics/optimum.h"
-#include "traction_physics/readhesion.h"
-
-static void say(const tp_error* err, char* message) { strncpy(message, err->message, 511); message[511] = 0; }
-""" + PARAMETERS_OF + r"""
-static ReadhesionParams readhesion_of(const double* v) {
-    ReadhesionParams p = {.reference_speed = v[0], .torque_kp = v[1], .torque_ki = v[2], .torque_rate = v[3],
-                          .sample_time = v[4]};
-    return p;
-}
-
-static ExtendedKalmanFilter ekf, saved;
-int size_of_tuning_(void) { return (int)(sizeof(EkfTuning) / sizeof(double)); }
-int ekf_init_(const double* m, const double* r, const double* c, const double* tuning, char* message) {
-    tp_error err;
-    EkfTuning t;
-    memcpy(&t, tuning, sizeof t);
-    const MachineParams mp = machine_of(m);
-    const RigParams rp = rig_of(r);
-    const ContactParams cp = contact_of(c);
-    if (tp_ekf_init(&ekf, &mp, &rp, &cp, &t, &err)) { say(&err, message); return -1; }
-    return 0;
-}
-int tuning_check_(const double* tuning, char* message) {
-    tp_error err;
-    EkfTuning t;
-    memcpy(&t, tuning, sizeof t);
-    if (tp_ekf_tuning_check(&t, &err)) { say(&err, message); return -1; }
-    return 0;
-}
-void ekf_default_tuning_(double* out) { const EkfTuning t = tp_ekf_tuning_default(); memcpy(out, &t, sizeof t); }
-void ekf_start_(double ia, double ib, double pa, double pb, double w) { tp_ekf_start(&ekf, ia, ib, pa, pb, w); }
-int ekf_predict_(double ua, double ub, double h, char* message) {
-    tp_error err;
-    if (tp_ekf_predict(&ekf, ua, ub, h, &err)) { say(&err, message); return -1; }
-    return 0;
-}
-int ekf_update_(double ia, double ib, double w, char* message) {
-    tp_error err;
-    if (tp_ekf_update(&ekf, ia, ib, w, &err)) { say(&err, message); return -1; }
-    return 0;
-}
-int ekf_estimates_(double ia, double ib, double* out, char* message) {
-    tp_error err;
-    Estimates e;
-    if (tp_ekf_estimates(&ekf, ia, ib, &e, &err)) { say(&err, message); return -1; }
-    out[0] = e.T_e; out[1] = e.creepage; out[2] = e.creep_force; out[3] = e.mu; out[4] = e.mu0;
-    out[5] = e.omega_roller;
-    return 0;
-}
-void ekf_get_state_(double* out) { tp_ekf_get_state(&ekf, out); }
-int ekf_set_state_(const double* values, char* message) {
-    tp_error err;
-    if (tp_ekf_set_state(&ekf, values, &err)) { say(&err, message); return -1; }
-    return 0;
-}
-int ekf_is_finite_(void) { return tp_ekf_is_finite(&ekf); }
-void ekf_save_(void) { memcpy(&saved, &ekf, sizeof ekf); }
-void ekf_restore_(void) { memcpy(&ekf, &saved, sizeof ekf); }
-
-int optimum_(const double* cond, const double* c, double F_N, double V, double gamma_max, double* out,
-             char* message) {
-    tp_error err;
-    const PolachCondition pc = condition_of(cond);
-    const ContactParams cp = contact_of(c);
-    if (tp_optimum_creepage(&pc, &cp, F_N, V, gamma_max, &out[0], &out[1], &err)) { say(&err, message); return -1; }
-    return 0;
-}
-typedef struct { PolachCondition cond; ContactParams contact; double F_N, V; } Curve;
-static double minus_force(double x, const void* context) {
-    const Curve* c = (const Curve*)context;
-    return -tp_polach_force(&c->cond, &c->contact, c->F_N, exp(x), c->V);
-}
-int bounded_(const double* cond, const double* c, double F_N, double V, double x1, double x2, double xatol,
-             double* out, char* message) {
-    tp_error err;
-    Curve curve = {condition_of(cond), contact_of(c), F_N, V};
-    TpBoundedResult result;
-    if (tp_minimize_scalar_bounded(minus_force, &curve, x1, x2, xatol, 500, &result, &err)) {
-        say(&err, message);
-        return -1;
-    }
-    out[0] = result.x; out[1] = result.fun; out[2] = result.status; out[3] = result.nfev;
-    return 0;
-}
-
-static TorqueLimit limit;
-int limit_init_(const double* r, const double* c, const double* params, char* message) {
-    tp_error err;
-    const RigParams rp = rig_of(r);
-    const ContactParams cp = contact_of(c);
-    const ReadhesionParams p = readhesion_of(params);
-    if (tp_torque_limit_init(&limit, &rp, &cp, &p, &err)) { say(&err, message); return -1; }
-    return 0;
-}
-void limit_points_(double* out) {
-    for (int k = 0; k < TP_TABLE1_SIZE; ++k) { out[k] = limit.mu0_points[k]; out[TP_TABLE1_SIZE + k] = limit.gamma_points[k]; }
-}
-double gamma_opt_(double mu0) { return tp_torque_limit_gamma_opt(&limit, mu0); }
-int limit_(double mu, double mu0, double creepage, double force, double* out, char* message) {
-    tp_error err;
-    if (tp_torque_limit_limit(&limit, mu, mu0, creepage, force, &out[0], &out[1], &out[2], &err)) {
-        say(&err, message);
-        return -1;
-    }
-    return 0;
-}
-int readhesion_check_(const double* params, char* message) {
-    tp_error err;
-    const ReadhesionParams p = readhesion_of(params);
-    if (tp_readhesion_params_check(&p, &err)) { say(&err, message); return -1; }
-    return 0;
-}
-
-static TorqueTrim trim;
-void trim_init_(const double* params) { const ReadhesionParams p = readhesion_of(params); tp_torque_trim_init(&trim, &p); }
-double trim_sample_(double command, double estimated, double lim) { return tp_torque_trim_sample(&trim, command, estimated, lim); }
-void trim_state_(double* out) { out[0] = trim.integ; out[1] = trim.last; }
-"""
-
-D = ctypes.c_double
-
-
-def _doubles(values):
-    values = list(values)
-    return (D * len(values))(*values)
-
-
-def _machine(p: MachineParams):
-    return _doubles(parameter_values(p))  # (the order PARAMETERS_OF's machine_of reads by name)
-
-
-def _rig(p: RigParams):
-    return _doubles(parameter_values(p))
-
-
-def _contact(p: ContactParams):
-    return _doubles(parameter_values(p))
-
-
-def _readhesion(p: ReadhesionParams):
-    return _doubles((p.reference_speed, p.torque_kp, p.torque_ki, p.torque_rate, p.sample_time))  # readhesion_of's
-
-
-def _tuning_values(fields: dict) -> list[float]:
-    values = []
-    for name in TUNING_FIELDS:
-        v = fields[name]
-        values.extend(v if isinstance(v, tuple) else (v,))
-    return [float(v) for v in values]
-
-
-def _tuning(t: EkfTuning):
-    return _doubles(_tuning_values({name: getattr(t, name) for name in TUNING_FIELDS}))
-
-
-def _message():
-    return ctypes.create_string_buffer(512)
-
-
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
-    library = compile_physics(tmp_path_factory.mktemp("paper_method"),
-                              ("errors", "parameters", "polach", "machine", "optimum", "estimator", "readhesion"),
-                              WRAPPER)
-    for name in ("gamma_opt_", "trim_sample_"):
-        getattr(library, name).restype = D
-    return library
-
-
-# ---- optimum_creepage and the bounded minimiser -----------------------------------------------
-
-SPEEDS = (0.2, 1.0, 10.0, 30.0)
-GAMMA_MAX = (1.0, 0.3, 0.05, 2.0)
-
-
-@pytest.mark.parametrize("name", sorted(TABLE1))
-def test_optimum_creepage_is_pythons_bit_for_bit(lib, name):
-    cond, contact, F_N = TABLE1[name], ContactParams(), RigParams().F_N
-    out, message = (D * 2)(), _message()
-    for V in SPEEDS:
-        for gamma_max in GAMMA_MAX:
-            expected = optimum_creepage(cond, contact, F_N, V, gamma_max)
-            status = lib.optimum_(_doubles(parameter_values(cond)), _contact(contact),
-                                  D(F_N), D(V), D(gamma_max), out, message)
-            assert status == 0, message.value
-            assert tuple(out) == expected, (V, gamma_max)
-
-
-def test_the_bounded_minimiser_takes_scipys_iterates(lib):
-    """Around the best grid point of each condition and speed, with several tolerances: the same
-    minimiser, the same value and the same number of evaluations as scipy's."""
-    from scipy.optimize import minimize_scalar
-
-    contact, F_N = ContactParams(), RigParams().F_N
-    rng = random.Random(11)
-    out, message = (D * 4)(), _message()
-    checked = 0
-    for cond in TABLE1.values():
-        for V in SPEEDS + (3.0, 20.0):
-            lo, hi = math.log(1e-6), math.log(1.0)
-            brackets = [(lo + (hi - lo) * a, lo + (hi - lo) * b) for a, b in ((0.5, 0.8), (0.0, 1.0), (0.3, 0.31))]
-            brackets += [tuple(sorted((rng.uniform(lo, hi), rng.uniform(lo, hi)))) for _ in range(3)]
-            for x1, x2 in brackets:
-                for xatol in (1e-10, 1e-5, 1e-3):
-                    def f(x, cond=cond, V=V):
-                        return -polach_force(cond, contact, F_N, math.exp(x), V)
-                    expected = minimize_scalar(f, bounds=(x1, x2), method="bounded", options={"xatol": xatol})
-                    assert lib.bounded_(_doubles(parameter_values(cond)), _contact(contact),
-                                        D(F_N), D(V), D(x1), D(x2), D(xatol), out, message) == 0
-                    assert tuple(out) == (float(expected.x), float(expected.fun), expected.status, expected.nfev)
-                    checked += 1
-    assert checked == 4 * 6 * 6 * 3
-
-
-def test_bad_optimum_arguments_give_pythons_messages(lib):
-    cond, contact = TABLE1["dry"], ContactParams()
-    out = (D * 2)()
-    for V, gamma_max in ((0.0, 1.0), (-1.0, 1.0), (math.nan, 1.0), (10.0, 0.0), (10.0, 2.5), (10.0, math.nan)):
-        with pytest.raises(ParameterError) as python:
-            optimum_creepage(cond, contact, 1e4, V, gamma_max)
-        message = _message()
-        assert lib.optimum_(_doubles(parameter_values(cond)), _contact(contact), D(1e4),
-                            D(V), D(gamma_max), out, message) == -1
-        assert message.value.decode() == str(python.value)
-
-
-# ---- the torque limit and the torque trim ------------------------------------------------------
-
-@pytest.mark.parametrize("reference_speed", [10.0, 1.0, 30.0])
-def test_the_torque_limit_is_pythons_bit_for_bit(lib, reference_speed):
-    rig, contact = RigParams(), ContactParams()
-    params = ReadhesionParams(reference_speed=reference_speed)
-    python = TorqueLimit(rig, contact, params)
-    message = _message()
-    assert lib.limit_init_(_rig(rig), _contact(contact), _readhesion(params), message) == 0, message.value
-    points = (D * 8)()
-    lib.limit_points_(points)
-    assert list(points) == python.mu0_points + python.gamma_points
-    rng = random.Random(5)
-    out = (D * 3)()
-    mu0s = [0.03, 0.06, 0.3, 0.55, 0.01, 1.0, 0.2] + [rng.uniform(0.005, 1.1) for _ in range(3000)]
-    for mu0 in mu0s:
-        assert lib.gamma_opt_(D(mu0)) == python.gamma_opt(mu0)
-        mu = mu0 * rng.uniform(0.4, 1.0)
-        creepage = rng.choice([0.0, rng.uniform(-0.1, 0.1), rng.uniform(-1e-3, 1e-3)])
-        force = rng.uniform(-3000.0, 3000.0)
-        assert lib.limit_(D(mu), D(mu0), D(creepage), D(force), out, message) == 0
-        assert tuple(out) == python.limit(mu, mu0, creepage, force), mu0
-    assert lib.gamma_opt_(D(math.nan)) == python.gamma_opt(math.nan)
-    with pytest.raises(ParameterError) as raised:
-        python.limit(0.3, math.nan)
-    assert lib.limit_(D(0.3), D(math.nan), D(0.0), D(0.0), out, message) == -1
-    assert message.value.decode() == str(raised.value)
-
-
-@pytest.mark.parametrize("params", [ReadhesionParams(), ReadhesionParams(torque_kp=0.5, torque_rate=2e4),
-                                    ReadhesionParams(torque_kp=2.0, torque_ki=300.0, torque_rate=1e3,
-                                                     sample_time=2e-4)])
-def test_the_torque_trim_is_pythons_bit_for_bit(lib, params):
-    python = TorqueTrim(params)
-    lib.trim_init_(_readhesion(params))
-    rng = random.Random(9)
-    state = (D * 2)()
-    for k in range(20000):
-        limit = rng.choice([1000.0, rng.uniform(0.0, 800.0), 0.0])
-        command = rng.choice([rng.uniform(-1.2, 1.2) * limit, limit, -limit, 0.0])
-        estimated = command + rng.gauss(0.0, 5.0)
-        assert lib.trim_sample_(D(command), D(estimated), D(limit)) == python.sample(command, estimated, limit), k
-        lib.trim_state_(state)
-        assert tuple(state) == (python.integ, python.last), k
+    return compile_paper_method(tmp_path_factory.mktemp("paper_method"))
 
 
 # ---- the EKF ---------------------------------------------------------------------------------
@@ -573,25 +294,6 @@ def test_the_default_tuning_is_pythons(lib):
     out = (D * lib.size_of_tuning_())()
     lib.ekf_default_tuning_(out)
     assert list(out) == _tuning_values({n: getattr(EkfTuning(), n) for n in TUNING_FIELDS})
-
-
-BAD_READHESION = [{"reference_speed": 0.0}, {"reference_speed": math.nan}, {"reference_speed": -1.0},
-                  {"torque_rate": -1.0}, {"torque_rate": math.inf}, {"torque_kp": -0.1}, {"torque_ki": math.nan},
-                  {"torque_kp": -1.0, "torque_ki": -2.0}, {"sample_time": 0.0}, {"sample_time": math.nan}]
-
-
-@pytest.mark.parametrize("changes", BAD_READHESION)
-def test_bad_readhesion_params_give_pythons_message(lib, changes):
-    with pytest.raises(ParameterError) as python:
-        ReadhesionParams(**changes)
-    default = ReadhesionParams()
-    values = _doubles(changes.get(n, getattr(default, n)) for n in ("reference_speed", "torque_kp", "torque_ki",
-                                                                     "torque_rate", "sample_time"))
-    message = _message()
-    assert lib.readhesion_check_(values, message) == -1
-    assert message.value.decode() == str(python.value)
-    assert lib.limit_init_(_rig(RigParams()), _contact(ContactParams()), values, message) == -1
-    assert message.value.decode() == str(python.value)
 
 
 def test_a_bad_model_is_refused_with_the_dataclasses_message(lib):
