@@ -35,7 +35,8 @@ def _constructor(name: str, cls) -> str:
     wrapper that uses some of them compiles without unused-function warnings)."""
     cast = {"int": "(int)"}
     inits = ", ".join(f".{f.name} = {cast.get(str(f.type), '')}v[{i}]" for i, f in enumerate(fields(cls)))
-    return f"static inline {cls.__name__} {name}(const double* v) {{\n    {cls.__name__} p = {{{inits}}};\n    return p;\n}}\n"
+    c_type = cls.__name__
+    return f"static inline {c_type} {name}(const double* v) {{\n    {c_type} p = {{{inits}}};\n    return p;\n}}\n"
 
 
 #: C constructors of the parameter structs from arrays of doubles (``parameter_values``)

@@ -166,10 +166,7 @@ def test_only_the_fmu_boundary_reads_the_fmu_sources():
     assert readers == []
 
 
-def test_no_source_module_over_400_lines():
-    long = {str(p.relative_to(PACKAGE.parent)): n for p in PACKAGE.rglob("*.py")
-            if (n := len(p.read_text().splitlines())) > 400}
-    assert long == {}
+# (the size rules, over the whole checkout: tests/test_sizes.py)
 
 
 def test_no_tracked_file_is_ignored():
