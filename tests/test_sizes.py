@@ -17,7 +17,6 @@ SKIPPED = {".git", "__pycache__", "build", "dist", "fmus", "results", "htmlcov",
 
 #: modules over the limit that wait for a change of their own
 LONG_MODULES = {
-    "pythonfmu_src/traction_physics/slip_observer.py": "the controller's estimator, split last (issue 28)",
     "tests/test_native_robust_controller.py": "the robust controller's back-to-back tests, under change with it",
     "tests/test_robust_estimator.py": "the robust controller's estimator tests, under change with it",
 }
