@@ -41,8 +41,8 @@ def make_broken_fmus(folder: Path, motor: Path) -> None:
     (folder / "NotAZip.fmu").write_text("this is not a zip archive\n")
     with zipfile.ZipFile(folder / "ZipNoModel.fmu", "w") as archive:
         archive.writestr("readme.txt", "a zip, but no modelDescription.xml")
-    rewrite_model_description(motor, folder / "Fmi3.fmu",
-                              lambda xml: xml.replace('fmiVersion="2.0"', 'fmiVersion="3.0"'))
+    rewrite_model_description(motor, folder / "Fmi1.fmu",
+                              lambda xml: xml.replace('fmiVersion="2.0"', 'fmiVersion="1.0"'))
     rewrite_model_description(motor, folder / "ModelExchange.fmu", lambda xml: re.sub(
         r"<CoSimulation\b", "<ModelExchange", xml))
     shutil.copy(motor, folder / "Escapes.fmu")

@@ -22,12 +22,13 @@ class Variable:
 
     name: str
     value_reference: int
-    type: str  # Real, Integer, Boolean, String
+    type: str  # Real, Integer, Boolean, String (FMI 2.0's names: an FMI 3.0 Float64 is Real, ``KINDS``)
     causality: str
     variability: str
     unit: str
     start: object
     description: str
+    fmi_type: str = ""  # the type as the FMU's FMI version names it (Real, Enumeration; Float64, UInt8, ...)
 
 
 #: The generationTool of the project's native (C) builds (``native_build``)
@@ -52,9 +53,15 @@ def variables_of(model_description) -> dict[str, Variable]:
     return _variables(model_description)
 
 
+#: The FMI 2.0 kind of each type name an FMU may give (FMI 2.0, 2.2.7; FMI 3.0, 2.4.7): what the
+#: scenario's checks and connections go by, so that an FMI 3.0 Float64 connects to an FMI 2.0 Real
+KINDS = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean", "String": "String",
+         "Float64": "Real", "Float32": "Real", **{f"{s}Int{n}": "Integer" for s in ("", "U") for n in (8, 16, 32, 64)}}
+
+
 def _variables(model_description) -> dict[str, Variable]:
-    return {v.name: Variable(v.name, v.valueReference, v.type, v.causality, v.variability,
-                             v.unit or "", v.start, v.description or "")
+    return {v.name: Variable(v.name, v.valueReference, KINDS.get(v.type, v.type), v.causality, v.variability,
+                             v.unit or "", v.start, v.description or "", v.type)
             for v in model_description.modelVariables}
 
 

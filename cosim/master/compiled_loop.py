@@ -55,6 +55,12 @@ class _Failure(Structure):
 def unfit_reason(execution) -> str:
     """Why the compiled loop cannot run this execution, or "" if it can."""
     nodes = execution.algorithm.nodes
+    for node in nodes:
+        sim = getattr(node.sim, "sim", None)
+        if getattr(sim, "fmi_version", "2.0") != "2.0":
+            return f"{node.sim.name} is an FMI {sim.fmi_version} FMU; the compiled loop calls FMI 2.0 only"
+        if getattr(sim, "may_terminate", False):
+            return f"{node.sim.name} may ask to end the simulation (fmi2Terminated), which the Python loop handles"
     if execution.scenario.events:
         return "the scenario has events"
     for node in nodes:

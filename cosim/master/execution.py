@@ -39,6 +39,7 @@ class RunStatus:
     fmu_seconds: dict  # {instance: {"doStep": s, "exchange": s}}: wall time inside its calls
     cpu_time: float = 0.0  # [s] of CPU in the loop: this process and the FMUs' own (the CSV writer's apart)
     loop: str = "python"  # the step loop that ran: "python", or "compiled" (cosim.master.compiled_loop)
+    loop_note: str = ""  # why the Python loop ran where the compiled one is built (compiled_loop.unfit_reason)
 
 
 def time_shares(wall_time: float, fmu_seconds: dict) -> tuple[dict, float, float]:
@@ -80,6 +81,9 @@ class Execution:
         self._build_nodes()
         self._events = sorted(scenario.events, key=lambda e: e.time)
         self._next_event = 0
+        self.loop_note = ""
+        # the FMUs that may ask to end the simulation (FMI 3.0 terminateSimulation, FMI 2.0 fmi2Terminated)
+        self._may_end = [sim for sim in simulators.values() if getattr(sim, "may_terminate", False)]
 
     # ---- wiring -----------------------------------------------------------------
     def _build_nodes(self) -> None:
@@ -253,6 +257,7 @@ class Execution:
             self._emit(recorders, k, row(k))
             rows += 1
         step, time_of = self.algorithm.step, self.algorithm.time
+        may_end = self._may_end
         # the stop signal and the deadline are looked at every CHECK_EVERY ticks (a few ms)
         watch = stop is not None or deadline is not None
 
@@ -293,6 +298,11 @@ class Execution:
                     end_if_requested(k)
                 # the row is recorded while FMUs in their own processes step (cosim.master.remote)
                 step(k, record if k % out_every == 0 else None)
+                if may_end and any(sim.terminated for sim in may_end):  # the run ends after this step
+                    k += 1
+                    record(k)
+                    message = self._termination(k)
+                    break
                 if k % progress_every == 0:
                     for o in observers:
                         o.on_progress(time_of(k))
@@ -314,7 +324,12 @@ class Execution:
                          time_reached=self.algorithm.time(k), rows=rows,
                          wall_time=wallclock.perf_counter() - started, fmu_seconds=self.fmu_seconds(),
                          cpu_time=wallclock.process_time() - cpu_started + remote_cpu_time,
-                         loop="python" if compiled is None else "compiled")
+                         loop="python" if compiled is None else "compiled", loop_note=self.loop_note)
+
+    def _termination(self, k: int) -> str:
+        """The run's message when an FMU asked to end the simulation in the step to tick k."""
+        names = ", ".join(sim.name for sim in self._may_end if sim.terminated)
+        return f"{names} asked to end the simulation at t={self.algorithm.time(k):.9g} s (FMI terminateSimulation)"
 
     def _compiled_loop(self):
         """The C loop for this run (``compiled_loop``) if it fits and is built, else None."""
@@ -322,9 +337,10 @@ class Execution:
         from cosim.master.native_library import library
 
         lib = library()
-        if lib is None or compiled_loop.unfit_reason(self):
+        if lib is None:
             return None
-        return compiled_loop.CompiledLoop(self, lib)
+        self.loop_note = compiled_loop.unfit_reason(self)
+        return None if self.loop_note else compiled_loop.CompiledLoop(self, lib)
 
     def column_sources(self) -> list[tuple[str, str, object]]:
         """Where each recorded column comes from: ("output" or "input", instance, slot) or

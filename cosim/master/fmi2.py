@@ -24,6 +24,7 @@ fmi2ValueReference = c_uint
 fmi2Status = c_int
 WARNING = 1
 CO_SIMULATION = 1
+TERMINATED = 3  # fmi2StatusKind fmi2Terminated
 
 fmi2CallbackLoggerTYPE = CFUNCTYPE(None, c_void_p, c_char_p, c_int, c_char_p, c_char_p)
 fmi2CallbackAllocateMemoryTYPE = CFUNCTYPE(c_void_p, c_size_t, c_size_t)
@@ -71,15 +72,15 @@ class FmiCallError(Exception):
         self.function, self.status = function, status
 
 
-#: What an instance needs of an FMU archive: its description, this platform's binaries, its
-#: resources (the sources and documentation stay in the archive)
-NEEDED = ("modelDescription.xml", "binaries/{platform}/", "resources/")
+#: What an instance needs of an FMU archive: its description, this platform's binaries (FMI 2.0's
+#: folder and FMI 3.0's), its resources (the sources and documentation stay in the archive)
+NEEDED = ("modelDescription.xml", "binaries/{platform}/", "binaries/{platform3}/", "resources/")
 
 
 def extract(fmu: str, folder: str) -> str:
     """Unzip of an FMU what NEEDED names into ``folder`` (its entries were checked before,
     ``cosim.scenario.fmu_files``: none escapes it); returns the folder."""
-    needed = tuple(entry.format(platform=platform_folder()[0]) for entry in NEEDED)
+    needed = tuple(entry.format(platform=platform_folder()[0], platform3=platform_tuple()) for entry in NEEDED)
     with zipfile.ZipFile(fmu) as archive:
         archive.extractall(folder, members=[name for name in archive.namelist() if name.startswith(needed)])
     return str(folder)
@@ -92,6 +93,18 @@ def platform_folder() -> tuple[str, str]:
     system, extension = (("win", ".dll") if sys.platform.startswith("win") else
                          ("darwin", ".dylib") if sys.platform.startswith("darwin") else ("linux", ".so"))
     return f"{system}{bits}", extension
+
+
+def platform_tuple() -> str:
+    """The FMI 3.0 binaries folder of this machine (FMI 3.0, 2.5.1.1: architecture-system, as fmpy's
+    ``platform_tuple``), without importing fmpy."""
+    machine = platform.machine().lower()
+    architecture = {"amd64": "x86_64", "arm64": "aarch64"}.get(machine, machine)
+    if architecture in {"i386", "i686"}:
+        architecture = "x86"
+    system = ("windows" if sys.platform.startswith("win") else
+              "darwin" if sys.platform.startswith("darwin") else "linux")
+    return f"{architecture}-{system}"
 
 
 class Fmi2Slave:
@@ -159,6 +172,16 @@ class Fmi2Slave:
 
     def terminate(self) -> None:
         self._call("fmi2Terminate")
+
+    def terminated(self) -> bool:
+        """Does the slave ask to end the simulation (after an fmi2Discard from fmi2DoStep: FMI 2.0, 4.2.3,
+        fmi2Terminated)? False where it cannot say."""
+        function = getattr(self.dll, "fmi2GetBooleanStatus", None)  # (bound only when asked)
+        if function is None:
+            return False
+        function.argtypes, function.restype = [fmi2Component, c_int, POINTER(fmi2Boolean)], fmi2Status
+        value = fmi2Boolean(0)
+        return function(self.component, TERMINATED, byref(value)) <= WARNING and bool(value.value)
 
     def reset(self) -> None:
         self._call("fmi2Reset")

@@ -238,11 +238,11 @@ def _serve(conn, request, reply, instance_name: str, unzip_dir: str) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     from fmpy import read_model_description
 
-    from cosim.master.simulator import Simulator
+    from cosim.master.simulator import simulator_for
 
     parent = os.getppid()
     try:
-        sim = Simulator(instance_name, read_model_description(unzip_dir), unzip_dir)
+        sim = simulator_for(instance_name, read_model_description(unzip_dir), unzip_dir)
     except Exception as exc:  # noqa: BLE001 - reported in the master, named
         conn.send(("error", str(exc) if isinstance(exc, RunError)
                    else f"{instance_name}: {type(exc).__name__}: {exc}"))

@@ -31,7 +31,7 @@ from cosim.master.results import CsvRecorder, check_output_target, package_versi
 from cosim.scenario.model import NS, Overrides, Scenario
 from cosim.scenario.load import load_scenario
 from cosim.master.fmi2 import extract
-from cosim.master.simulator import Simulator, close_all
+from cosim.master.simulator import Simulator, close_all, simulator_for
 
 
 @dataclass
@@ -187,7 +187,7 @@ def _instantiate(scenario: Scenario, workdir: Path) -> dict[str, Simulator]:
             if fmu.own_process:  # (multiprocessing imported only for an FMU in a process of its own)
                 from cosim.master.remote import RemoteSimulator as kind
             else:
-                kind = Simulator
+                kind = simulator_for  # (FMI 2.0's Simulator or FMI 3.0's)
             simulators[name] = kind(name, fmu.model_description, unzipped[fmu.path])
     except BaseException:
         close_all(simulators)

@@ -18,11 +18,12 @@ from cosim.master.fmi2 import (Fmi2Slave, FmiCallError, calloc, fmi2Boolean, fmi
                                fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference, free)
 
 from cosim.build import pythonfmu_exit
-from cosim.build.fmu_info import variables_of
+from cosim.build.fmu_info import NATIVE_GENERATION_TOOL, variables_of
 from cosim.errors import RunError
 
 STATUS_NAMES = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
-FATAL = 4
+DISCARD, FATAL = 2, 4
+CASTS = {"Real": float, "Integer": int, "Boolean": bool, "String": str}  # a value of each kind, for its set call
 
 
 def bound_function(fmu: Fmi2Slave, name: str):
@@ -41,22 +42,49 @@ def bound_function(fmu: Fmi2Slave, name: str):
 
 
 class _Batch:
-    """A fixed list of variables of one type, read or written in one FMI call."""
+    """A fixed list of variables of one type, read or written in one FMI call: ``function(*args)``
+    (FMI 2.0: component, value references, their number, values; FMI 3.0 adds the number of values)."""
 
     _CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
 
-    def __init__(self, fmu: Fmi2Slave, kind: str, vrs: Sequence[int], getter: bool):
+    def __init__(self, function, ctype, component, kind: str, vrs: Sequence[int], counted: bool = False):
         self.n = len(vrs)
         self.vrs = (fmi2ValueReference * self.n)(*vrs)
-        self.values = (self._CTYPES[kind] * self.n)()
-        name = f"fmi2{'Get' if getter else 'Set'}{kind}"
-        self.function = bound_function(fmu, name)
-        self.component = fmu.component
+        self.values = (ctype * self.n)()
+        self.function = function
+        self.component = component
         self.kind = kind
+        self.floats = ctype is fmi2Real  # (a read gives Python floats as they are)
+        self.cast = float if self.floats else int  # (a bool is an int: an fmi3Boolean takes it as it is)
+        self.args = (component, self.vrs, self.n, self.values) + ((self.n,) if counted else ())
+
+    @classmethod
+    def fmi2(cls, fmu: Fmi2Slave, kind: str, vrs: Sequence[int], getter: bool) -> "_Batch":
+        kind = FMI2_CALL_TYPES.get(kind, kind)
+        function = bound_function(fmu, f"fmi2{'Get' if getter else 'Set'}{kind}")
+        return cls(function, cls._CTYPES[kind], fmu.component, kind, vrs)
+
+
+#: the fmi2Get/fmi2Set function of each FMI 2.0 type that has none of its own (FMI 2.0, 2.1.7)
+FMI2_CALL_TYPES = {"Enumeration": "Integer"}
+
+
+def simulator_for(instance_name: str, model_description, unzip_dir: str):
+    """The simulator of an FMU of its model description's FMI version (2.0: ``Simulator``, 3.0:
+    ``fmi3_simulator.Fmi3Simulator``, which imports fmpy: only a run with an FMI 3.0 FMU does)."""
+    if model_description.fmiVersion == "3.0":
+        from cosim.master.fmi3_simulator import Fmi3Simulator
+
+        return Fmi3Simulator(instance_name, model_description, unzip_dir)
+    return Simulator(instance_name, model_description, unzip_dir)
 
 
 class Simulator:
     """An instantiated FMU: set, step and get by name; lifecycle errors become RunError."""
+
+    fmi_version = "2.0"
+    CALL_ERRORS: tuple = (FmiCallError,)  # what a lifecycle call raises for a status above warning
+    DO_STEP = "fmi2DoStep"
 
     def __init__(self, instance_name: str, model_description, unzip_dir: str):
         self.name = instance_name
@@ -64,6 +92,10 @@ class Simulator:
         self.variables = variables_of(model_description)
         self.messages: list[tuple[int, str]] = []
         self.fatal = False
+        self.terminated = False  # the FMU asked to end the simulation (fmi2Terminated after fmi2Discard)
+        # a PythonFMU FMU never asks, and pythonfmu 0.7 is not asked (its status functions are untested here)
+        self.may_terminate = not (model_description.generationTool or "").startswith(("PythonFMU",
+                                                                                     NATIVE_GENERATION_TOOL))
         self._fmu = Fmi2Slave(model_description.guid, unzip_dir, model_description.coSimulation.modelIdentifier,
                               instance_name)
         callbacks = fmi2CallbackFunctions()
@@ -93,7 +125,7 @@ class Simulator:
     def _checked(self, what: str, function, *args):
         try:
             return function(*args)
-        except FmiCallError as exc:
+        except self.CALL_ERRORS as exc:
             self.fatal = exc.status >= FATAL
             raise RunError(f"{self.name}: {what} returned {STATUS_NAMES.get(exc.status, exc.status)}"
                            f"{self._last_error()}") from exc
@@ -111,15 +143,20 @@ class Simulator:
         """Set variables by name (any type), for parameters and start values."""
         for name, value in values.items():
             var = self.variables[name]
-            cast = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[var.type]
-            self._checked(f"setting {name}", self._fmu.set, var.type, [var.value_reference], [cast(value)])
+            kind = FMI2_CALL_TYPES.get(var.fmi_type, var.type)
+            self._checked(f"setting {name}", self._fmu.set, kind, [var.value_reference], [CASTS[var.type](value)])
 
     def get_values(self, names: Sequence[str]) -> list:
         out = []
         for name in names:
             var = self.variables[name]
-            out.append(self._checked(f"getting {name}", self._fmu.get, var.type, [var.value_reference])[0])
+            out.append(self._checked(f"getting {name}", self._fmu.get, FMI2_CALL_TYPES.get(var.fmi_type, var.type),
+                                     [var.value_reference])[0])
         return out
+
+    def new_batch(self, kind: str, vrs: Sequence[int], getter: bool) -> _Batch:
+        """The call that reads (``getter``) or writes the variables of FMI type ``kind`` at ``vrs``."""
+        return _Batch.fmi2(self._fmu, kind, vrs, getter)
 
     def batch(self, names: Sequence[str], getter: bool) -> "VariableBatch":
         return VariableBatch(self, names, getter)
@@ -131,13 +168,20 @@ class Simulator:
 
     def step(self, time: float, step_size: float) -> None:
         status = self._do_step(self._fmu.component, time, step_size, 1)
-        if status > 1:
+        if status > 1 and not (status == DISCARD and self._asks_to_terminate()):
             raise self.step_failure(time, status)
 
+    def _asks_to_terminate(self) -> bool:
+        """After fmi2Discard: does the FMU ask to end the simulation (fmi2GetBooleanStatus(fmi2Terminated),
+        FMI 2.0, 4.2.3)? Then the step stands and the run ends after it (``Execution.run``)."""
+        if self.may_terminate:
+            self.terminated = self._fmu.terminated()
+        return self.terminated
+
     def step_failure(self, time: float, status: int) -> RunError:
-        """The error of a fmi2DoStep at ``time`` that returned ``status`` (above fmi2Warning)."""
+        """The error of a doStep at ``time`` that returned ``status`` (above warning)."""
         self.fatal = status >= FATAL
-        return RunError(f"{self.name}: fmi2DoStep at t={time:.9g} s returned "
+        return RunError(f"{self.name}: {self.DO_STEP} at t={time:.9g} s returned "
                         f"{STATUS_NAMES.get(status, status)}{self._last_error()}")
 
     def c_calls(self) -> tuple[int, int]:
@@ -145,16 +189,19 @@ class Simulator:
         return ctypes.cast(self._do_step, ctypes.c_void_p).value, self._fmu.component
 
     def close(self) -> None:
-        """Terminate and free; after fmi2Fatal no further call is allowed (FMI 2.0, 2.1.3)."""
+        """Terminate and free; after a fatal status no further call is allowed (FMI 2.0, 2.1.3; FMI 3.0, 2.2.3)."""
         if not self._instantiated or self.fatal:
             return
         self._instantiated = False
         try:
             self._fmu.terminate()
         finally:
-            self._fmu.free_instance()
-            pythonfmu_exit.release(self._fmu.dll)  # while the handle is valid (pythonfmu_exit)
-            self._fmu.free_library()
+            self._free()
+
+    def _free(self) -> None:
+        self._fmu.free_instance()
+        pythonfmu_exit.release(self._fmu.dll)  # while the handle is valid (pythonfmu_exit)
+        self._fmu.free_library()
 
 
 class VariableBatch:
@@ -166,15 +213,17 @@ class VariableBatch:
         self._batches = []
         by_type: dict[str, list[int]] = {}
         for position, name in enumerate(self.names):
-            by_type.setdefault(sim.variables[name].type, []).append(position)
+            var = sim.variables[name]
+            by_type.setdefault(var.fmi_type or var.type, []).append(position)
         self._positions = []
         for kind, positions in by_type.items():
-            if kind == "String":
-                raise RunError(f"{sim.name}: String variables cannot be exchanged ({self.names[positions[0]]})")
+            first = sim.variables[self.names[positions[0]]]
+            if first.type not in ("Real", "Integer", "Boolean"):
+                raise RunError(f"{sim.name}: {first.type} variables cannot be exchanged ({first.name})")
             vrs = [sim.variables[self.names[p]].value_reference for p in positions]
-            self._batches.append(_Batch(sim._fmu, kind, vrs, getter))
+            self._batches.append(sim.new_batch(kind, vrs, getter))
             self._positions.append(positions)
-        self._single = len(self._batches) == 1 and self._batches[0].kind == "Real"
+        self._single = len(self._batches) == 1 and self._batches[0].floats
         # the batches' values one after another, put back in the order of the names
         gathered = [p for positions in self._positions for p in positions]
         self._in_order = itemgetter(*sorted(range(len(gathered)), key=gathered.__getitem__))
@@ -182,13 +231,13 @@ class VariableBatch:
     def read(self) -> list[float]:
         if self._single:
             b = self._batches[0]
-            status = b.function(b.component, b.vrs, b.n, b.values)
+            status = b.function(*b.args)
             if status > 1:  # (fmi2Warning passes)
                 self._refused("getting", status)
             return b.values[:]
         values = []
         for b in self._batches:
-            status = b.function(b.component, b.vrs, b.n, b.values)
+            status = b.function(*b.args)
             if status > 1:
                 self._refused("getting", status)
             values += b.values
@@ -213,13 +262,14 @@ class VariableBatch:
         if self._single:
             b = self._batches[0]
             b.values[:] = values
-            status = b.function(b.component, b.vrs, b.n, b.values)
+            status = b.function(*b.args)
         else:
             status = 0
             for b, positions in zip(self._batches, self._positions):
+                cast = b.cast
                 for i, p in enumerate(positions):
-                    b.values[i] = values[p]
-                status = max(status, b.function(b.component, b.vrs, b.n, b.values))
+                    b.values[i] = cast(values[p])
+                status = max(status, b.function(*b.args))
         if status > 1:
             self._refused("setting", status)
 

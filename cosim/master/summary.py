@@ -16,7 +16,7 @@ def print_run_summary(summary, echo: Callable[[str], None], profile: bool = Fals
     echo(f"{summary.scenario.name}: {s.status} at t={s.time_reached:.6g} s; {s.rows} rows in {summary.csv}")
     echo(f"  wall time {s.wall_time:.2f} s, real-time factor {summary.real_time_factor:.2f} "
          f"(simulated seconds per wall-clock second; above 1 is faster than real time)")
-    echo(f"  {what_ran(summary.scenario, s.loop)}")
+    echo(f"  {what_ran(summary.scenario, s.loop, s.loop_note)}")
     if profile and s.wall_time > 0 and s.fmu_seconds:
         do_step, exchange, master = time_shares(s.wall_time, s.fmu_seconds)
         own = {name for name, seconds in s.fmu_seconds.items() if "wait" in seconds}  # cosim.master.remote
@@ -39,16 +39,19 @@ def print_run_summary(summary, echo: Callable[[str], None], profile: bool = Fals
         echo(f"  figure {figure}")
 
 
-def what_ran(scenario, loop: str) -> str:
-    """One line: each instance's build (Python, native) and own process, the step loop, where the
-    FMU files are and which of them were built for this run."""
+def what_ran(scenario, loop: str, loop_note: str = "") -> str:
+    """One line: each instance's build (Python, native) and FMI version when 3.0, its own process, the
+    step loop (and why the Python one, where the compiled one is built), where the FMU files are and
+    which of them were built for this run."""
     from cosim.build.fmu_info import build_kind
 
     fmus = scenario.fmus.values()
-    builds = ", ".join(f"{f.name} {build_kind(f.model_description)}{' (own process)' if f.own_process else ''}"
-                       for f in fmus)
+    builds = ", ".join(f"{f.name} {build_kind(f.model_description)}"
+                       f"{' FMI 3.0' if f.model_description.fmiVersion == '3.0' else ''}"
+                       f"{' (own process)' if f.own_process else ''}" for f in fmus)
     folders = ", ".join(dict.fromkeys(str(f.path.parent) for f in fmus))
-    line = f"ran: {builds}; loop {'compiled (C)' if loop == 'compiled' else 'Python'}; FMUs in {folders}"
+    kind = "compiled (C)" if loop == "compiled" else f"Python ({loop_note})" if loop_note else "Python"
+    line = f"ran: {builds}; loop {kind}; FMUs in {folders}"
     if scenario.built:
         line += f" (built now: {', '.join(path.name for path in scenario.built)})"
     return line

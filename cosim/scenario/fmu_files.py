@@ -1,6 +1,6 @@
 """The FMU files a scenario names: where each is (a replacement, the native build), building
 the project's own when they are out of date, and the archive checks (a zip, no entry escaping
-its folder, FMI 2.0, co-simulation) before fmpy reads the model description (once a file:
+its folder, FMI 2.0 or 3.0, co-simulation) before fmpy reads the model description (once a file:
 ``fmu_info.model_facts``)."""
 from __future__ import annotations
 
@@ -13,6 +13,10 @@ from cosim.build.native_build import NATIVE_FMU_NAMES, PLANT_FMU_NAMES
 from cosim.problems import did_you_mean
 from cosim.scenario.model import NATIVE_FOLDER, Overrides
 
+SUPPORTED_VERSIONS = ("2.0", "3.0")
+#: The folder of the FMI 3.0 native builds (``cosim build --native --fmi3``): a path into it chooses that build
+NATIVE_FMI3_FOLDER = "native-fmi3"
+
 def load_fmus(document: dict, path: Path, overrides: Overrides, build: bool, problem: Callable[[str, str], None],
               built: Optional[list] = None) -> dict[str, tuple[Path, Any]]:
     """{instance: (FMU file, model description)} of the FMUs that pass the checks; ``problem(where,
@@ -22,7 +26,8 @@ def load_fmus(document: dict, path: Path, overrides: Overrides, build: bool, pro
         where = f"fmus.{name}.path"
         replaced = overrides.fmus.get(name)
         fmu_path = Path(replaced).resolve() if replaced else (path.parent / spec["path"]).resolve()
-        if not replaced and _native(overrides, spec.get("build")):
+        native_path = fmu_path.parent.name in (NATIVE_FOLDER, NATIVE_FMI3_FOLDER)  # (a native build named)
+        if not replaced and not native_path and _native(overrides, spec.get("build")):
             fmu_path = fmu_path.parent / NATIVE_FOLDER / fmu_path.name
         if spec.get("build") and not replaced and build:
             made = _build(name, spec["build"], fmu_path, problem)
@@ -56,14 +61,14 @@ def _build(name: str, fmu_name: str, path: Path, problem) -> Optional[bool]:
         problem(f"fmus.{name}.path", f"a project FMU built from {fmu_name} must be named "
                 f"{fmu_name}.fmu, got {path.name}")
         return None
-    if path.parent.name == NATIVE_FOLDER:  # the path chooses the build: fmus/native/ is the C one
+    if path.parent.name in (NATIVE_FOLDER, NATIVE_FMI3_FOLDER):  # the path chooses the build: the C one
         from cosim.build.native_build import build_native
 
         if fmu_name not in NATIVE_FMU_NAMES:
             problem(f"fmus.{name}.path", f"{fmu_name} has no native build (native builds: "
                     f"{', '.join(NATIVE_FMU_NAMES)}); use ../fmus/{fmu_name}.fmu")
             return None
-        return build_native(fmu_name, path.parent)[1]
+        return build_native(fmu_name, path.parent, fmi_version=3 if path.parent.name == NATIVE_FMI3_FOLDER else 2)[1]
     return build(fmu_name, path.parent)[1]
 
 
@@ -91,8 +96,8 @@ def _model_description(where: str, given: str, path: Path, problem):
         problem(where, f"{given}: unreadable modelDescription.xml ({exc})")
         return None
     version = attributes.get("fmiVersion", "(unstated)")
-    if version != "2.0":
-        problem(where, f"{given} is an FMI {version} FMU; only FMI 2.0 is supported")
+    if version not in SUPPORTED_VERSIONS:
+        problem(where, f"{given} is an FMI {version} FMU; only FMI 2.0 and 3.0 are supported")
         return None
     missing = _missing_pythonfmu_script(path, names, attributes.get("generationTool", ""))
     if missing:
@@ -105,7 +110,8 @@ def _model_description(where: str, given: str, path: Path, problem):
         problem(where, f"{given}: unreadable modelDescription.xml ({exc})")
         return None
     if md.coSimulation is None:
-        problem(where, f"{given} is a model-exchange-only FMU; a co-simulation FMU is needed")
+        problem(where, f"{given} has no co-simulation interface (a model-exchange-only FMU); a co-simulation "
+                       f"FMU is needed")
         return None
     return md
 

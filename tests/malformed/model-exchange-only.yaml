@@ -1,4 +1,4 @@
-# expect: is a model-exchange-only FMU; a co-simulation FMU is needed
+# expect: has no co-simulation interface (a model-exchange-only FMU); a co-simulation FMU is needed
 name: plant-step
 description: 'The plant (motor, rig) under the speed loop alone, re-adhesion control
   off: a pi rad/s speed step at low adhesion (mu0 = 0.06), the case the co-simulation

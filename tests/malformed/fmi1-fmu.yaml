@@ -1,4 +1,4 @@
-# expect: is an FMI 3.0 FMU; only FMI 2.0 is supported
+# expect: is an FMI 1.0 FMU; only FMI 2.0 and 3.0 are supported
 name: plant-step
 description: 'The plant (motor, rig) under the speed loop alone, re-adhesion control
   off: a pi rad/s speed step at low adhesion (mu0 = 0.06), the case the co-simulation
@@ -19,7 +19,7 @@ fmus:
     parameters:
       readhesion_enabled: false
   motor:
-    path: ../fmus/Fmi3.fmu
+    path: ../fmus/Fmi1.fmu
     step: 0.0001
   rig:
     path: ../fmus/RollerRig.fmu
