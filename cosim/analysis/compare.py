@@ -95,6 +95,14 @@ def _inside_pointwise(y_ref: np.ndarray, y_test: np.ndarray, tol: Tolerances) ->
     return bool(np.all(np.abs(y_test - y_ref) <= half_height))
 
 
+def _numbers(column: pd.Series) -> np.ndarray:
+    """A column as numbers; the words true and false (a Boolean as the Reference FMUs' results and
+    fmpy write it) as 1 and 0, anything else not a number as NaN."""
+    if column.dtype == object:
+        column = column.replace({"true": 1.0, "false": 0.0, "True": 1.0, "False": 0.0})
+    return pd.to_numeric(column, errors="coerce").to_numpy(float)
+
+
 def selected(columns, patterns: Sequence[str] = ("*",), exclude: Sequence[str] = ()) -> list[str]:
     """The signal columns matching one of ``patterns`` and none of ``exclude``."""
     def matches(c, ps):
@@ -123,8 +131,7 @@ def compare_frames(reference: pd.DataFrame, test: pd.DataFrame, tol: Tolerances,
                                             f"time spans differ: reference {x_ref[0]:g}-{x_ref[-1]:g} s, "
                                             f"test {x_test[0]:g}-{x_test[-1]:g} s"))
                 continue
-            y_ref = pd.to_numeric(reference[name], errors="coerce").to_numpy(float)
-            y_test = pd.to_numeric(test[name], errors="coerce").to_numpy(float)
+            y_ref, y_test = _numbers(reference[name]), _numbers(test[name])
             if not (np.isfinite(y_ref).all() and np.isfinite(y_test).all()):
                 results.append(SignalResult(name, False, math.inf, math.nan, math.inf,
                                             "not a finite number in every row"))

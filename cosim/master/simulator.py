@@ -54,7 +54,7 @@ class _Batch:
         self.function = function
         self.component = component
         self.kind = kind
-        self.floats = ctype is fmi2Real  # (a read gives Python floats as they are)
+        self.floats = ctype in (fmi2Real, ctypes.c_float)  # (a read gives Python floats as they are)
         self.cast = float if self.floats else int  # (a bool is an int: an fmi3Boolean takes it as it is)
         self.args = (component, self.vrs, self.n, self.values) + ((self.n,) if counted else ())
 
