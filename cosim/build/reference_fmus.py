@@ -23,7 +23,7 @@ from pathlib import Path
 
 from cosim.build.native_build import find_compiler
 from cosim.errors import RunError
-from cosim.master.fmi2 import platform_folder, platform_tuple
+from cosim.build.platforms import platform_folder, platform_tuple
 
 MODELS = ("BouncingBall", "Dahlquist", "Stair", "VanDerPol", "Feedthrough")
 #: the flags of their CMakeLists.txt (-Werror included: the sources compile cleanly) and a shared library's

@@ -12,11 +12,12 @@ from __future__ import annotations
 import ctypes
 import os
 import pathlib
-import platform
 import sys
 import zipfile
 from ctypes import CFUNCTYPE, POINTER, Structure, byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
 from typing import Sequence
+
+from cosim.build.platforms import platform_folder, platform_tuple
 
 fmi2Component = c_void_p
 fmi2Real, fmi2Integer, fmi2Boolean, fmi2String = c_double, c_int, c_int, c_char_p
@@ -84,27 +85,6 @@ def extract(fmu: str, folder: str) -> str:
     with zipfile.ZipFile(fmu) as archive:
         archive.extractall(folder, members=[name for name in archive.namelist() if name.startswith(needed)])
     return str(folder)
-
-
-def platform_folder() -> tuple[str, str]:
-    """The FMI 2.0 binaries folder of this machine and its libraries' extension (FMI 2.0, 2.3;
-    as fmpy names them: an ARM machine's 64-bit folder too)."""
-    bits = "64" if sys.maxsize > 2 ** 32 or platform.machine().lower() in {"aarch64", "arm64"} else "32"
-    system, extension = (("win", ".dll") if sys.platform.startswith("win") else
-                         ("darwin", ".dylib") if sys.platform.startswith("darwin") else ("linux", ".so"))
-    return f"{system}{bits}", extension
-
-
-def platform_tuple() -> str:
-    """The FMI 3.0 binaries folder of this machine (FMI 3.0, 2.5.1.1: architecture-system, as fmpy's
-    ``platform_tuple``), without importing fmpy."""
-    machine = platform.machine().lower()
-    architecture = {"amd64": "x86_64", "arm64": "aarch64"}.get(machine, machine)
-    if architecture in {"i386", "i686"}:
-        architecture = "x86"
-    system = ("windows" if sys.platform.startswith("win") else
-              "darwin" if sys.platform.startswith("darwin") else "linux")
-    return f"{architecture}-{system}"
 
 
 class Fmi2Slave:

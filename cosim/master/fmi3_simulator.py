@@ -26,7 +26,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
 
 from cosim.errors import RunError
-from cosim.master.simulator import CASTS, Simulator, _Batch
+from cosim.master.simulator import CASTS, Simulator, Batch
 from cosim.build.fmu_info import variables_of
 
 #: the C type of each FMI 3.0 type the master exchanges (FMI 3.0, 2.2.2, fmi3PlatformTypes.h)
@@ -101,14 +101,14 @@ class Fmi3Simulator(Simulator):
         return [self._checked(f"getting {name}", getattr(self._fmu, f"get{self._call_type(name)}"),
                               [self.variables[name].value_reference])[0] for name in names]
 
-    def new_batch(self, kind: str, vrs: Sequence[int], getter: bool) -> _Batch:
+    def new_batch(self, kind: str, vrs: Sequence[int], getter: bool) -> Batch:
         kind = CALL_TYPES.get(kind, kind)
         if kind not in CTYPES:
             raise RunError(f"{self.name}: {kind} variables cannot be exchanged")
         ctype = CTYPES[kind]
         function = self._bound(f"fmi3{'Get' if getter else 'Set'}{kind}",
                                [c_void_p, POINTER(c_uint), c_size_t, POINTER(ctype), c_size_t])
-        return _Batch(function, ctype, self._fmu.component, kind, vrs, counted=True)
+        return Batch(function, ctype, self._fmu.component, kind, vrs, counted=True)
 
     def step(self, time: float, step_size: float) -> None:
         status = self._do_step(self._fmu.component, time, step_size, True, *self._flag_refs)

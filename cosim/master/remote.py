@@ -238,7 +238,7 @@ def _serve(conn, request, reply, instance_name: str, unzip_dir: str) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     from fmpy import read_model_description
 
-    from cosim.master.simulator import simulator_for
+    from cosim.master.simulators import simulator_for
 
     parent = os.getppid()
     try:

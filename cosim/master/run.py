@@ -31,7 +31,8 @@ from cosim.master.results import CsvRecorder, check_output_target, package_versi
 from cosim.scenario.model import NS, Overrides, Scenario
 from cosim.scenario.load import load_scenario
 from cosim.master.fmi2 import extract
-from cosim.master.simulator import Simulator, close_all, simulator_for
+from cosim.master.simulator import Simulator, close_all
+from cosim.master.simulators import simulator_for
 
 
 @dataclass

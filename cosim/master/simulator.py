@@ -35,13 +35,13 @@ def bound_function(fmu: Fmi2Slave, name: str):
     if name == "fmi2DoStep":
         function.argtypes = [fmi2Component, fmi2Real, fmi2Real, fmi2Boolean]
     else:
-        kind = _Batch._CTYPES[name[len("fmi2Get"):]]
+        kind = Batch._CTYPES[name[len("fmi2Get"):]]
         function.argtypes = [fmi2Component, POINTER(fmi2ValueReference), c_size_t, POINTER(kind)]
     function.restype = fmi2Status
     return function
 
 
-class _Batch:
+class Batch:
     """A fixed list of variables of one type, read or written in one FMI call: ``function(*args)``
     (FMI 2.0: component, value references, their number, values; FMI 3.0 adds the number of values)."""
 
@@ -59,7 +59,7 @@ class _Batch:
         self.args = (component, self.vrs, self.n, self.values) + ((self.n,) if counted else ())
 
     @classmethod
-    def fmi2(cls, fmu: Fmi2Slave, kind: str, vrs: Sequence[int], getter: bool) -> "_Batch":
+    def fmi2(cls, fmu: Fmi2Slave, kind: str, vrs: Sequence[int], getter: bool) -> "Batch":
         kind = FMI2_CALL_TYPES.get(kind, kind)
         function = bound_function(fmu, f"fmi2{'Get' if getter else 'Set'}{kind}")
         return cls(function, cls._CTYPES[kind], fmu.component, kind, vrs)
@@ -67,16 +67,6 @@ class _Batch:
 
 #: the fmi2Get/fmi2Set function of each FMI 2.0 type that has none of its own (FMI 2.0, 2.1.7)
 FMI2_CALL_TYPES = {"Enumeration": "Integer"}
-
-
-def simulator_for(instance_name: str, model_description, unzip_dir: str):
-    """The simulator of an FMU of its model description's FMI version (2.0: ``Simulator``, 3.0:
-    ``fmi3_simulator.Fmi3Simulator``, which imports fmpy: only a run with an FMI 3.0 FMU does)."""
-    if model_description.fmiVersion == "3.0":
-        from cosim.master.fmi3_simulator import Fmi3Simulator
-
-        return Fmi3Simulator(instance_name, model_description, unzip_dir)
-    return Simulator(instance_name, model_description, unzip_dir)
 
 
 class Simulator:
@@ -154,9 +144,9 @@ class Simulator:
                                      [var.value_reference])[0])
         return out
 
-    def new_batch(self, kind: str, vrs: Sequence[int], getter: bool) -> _Batch:
+    def new_batch(self, kind: str, vrs: Sequence[int], getter: bool) -> Batch:
         """The call that reads (``getter``) or writes the variables of FMI type ``kind`` at ``vrs``."""
-        return _Batch.fmi2(self._fmu, kind, vrs, getter)
+        return Batch.fmi2(self._fmu, kind, vrs, getter)
 
     def batch(self, names: Sequence[str], getter: bool) -> "VariableBatch":
         return VariableBatch(self, names, getter)

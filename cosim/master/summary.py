@@ -28,6 +28,8 @@ def print_run_summary(summary, echo: Callable[[str], None], profile: bool = Fals
             echo(f"  the last complete result, {summary.scenario.output.csv}, is as it was")
         click.echo(f"cosim: error: run {s.status}: {s.message}", err=True)
         return
+    if s.message:  # a complete run that an FMU ended (FMI terminateSimulation)
+        echo(f"  {s.message}")
     lines = summary.phase_lines
     if lines is None:  # (not kept by the run: read from its result, with pandas)
         from cosim.analysis.key_figures import phase_lines_of_file
