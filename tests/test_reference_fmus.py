@@ -18,8 +18,10 @@ import sys
 
 import pandas as pd
 import pytest
+from click.testing import CliRunner
 
 from cosim.build.reference_fmus import MODELS, build_all, reference_result
+from cosim.cli import main
 from cosim.errors import InputError
 from cosim.master.run import run_scenario
 from scenario_util import write_scenario
@@ -60,11 +62,12 @@ def signals(model: str, version: int) -> list[str]:
     return FEEDTHROUGH_FMI2 if version == 2 else [c for c in columns if c not in ("String_output", "Binary_output")]
 
 
-def cosim_compare(reference, test, names: list[str]) -> subprocess.CompletedProcess:
-    command = [sys.executable, "-m", "cosim.cli", "compare", str(reference), str(test), "--rename", "m.=", *TUBE]
+def cosim_compare(reference, test, names: list[str]):
+    """``cosim compare`` (in this process: the command's own code, without a new interpreter's start)."""
+    arguments = ["compare", str(reference), str(test), "--rename", "m.=", *TUBE]
     for name in names:
-        command += ["--signals", name]
-    return subprocess.run(command, capture_output=True, text=True)
+        arguments += ["--signals", name]
+    return CliRunner().invoke(main, arguments)
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -76,8 +79,8 @@ def test_the_reference_fmu_in_our_master_matches_its_reference_result(reference_
     assert run.scenario.fmus["m"].model_description.fmiVersion == f"{version}.0"
     names = signals(model, version)
     result = cosim_compare(reference_result(model), run.csv, names)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert f"{len(names)} of {len(names)} signals pass" in result.stdout
+    assert result.exit_code == 0, result.output
+    assert f"{len(names)} of {len(names)} signals pass" in result.output
     ours, reference = pd.read_csv(run.csv), pd.read_csv(reference_result(model))
     assert len(ours) == len(reference)  # row for row: the same grid
     for name in names:
@@ -139,3 +142,13 @@ def test_a_model_exchange_only_fmu_is_refused_in_one_line_naming_it(reference_fm
     assert f"{broken} has no co-simulation interface (a model-exchange-only FMU)" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
 
+
+
+def test_the_tube_fails_a_run_of_another_computation(reference_fmus, tmp_path):
+    """The tube has room for the time grids only: Dahlquist with its k changed by one part in 1e9
+    (x changes by about 1e-10, 100 times the tube's half-height) fails."""
+    doc = one_fmu_document(reference_fmus[("Dahlquist", 3)], "Dahlquist", tmp_path / "ours.csv")
+    doc["fmus"]["m"]["parameters"] = {"k": 1.0 + 1e-9}
+    run = run_scenario(write_scenario(tmp_path, doc), progress=False)
+    result = cosim_compare(reference_result("Dahlquist"), run.csv, ["x"])
+    assert result.exit_code == 1 and "FAIL  x  outside the tube" in result.output, result.output
