@@ -88,17 +88,23 @@ def test_the_reference_fmu_in_our_master_matches_its_reference_result(reference_
         assert deviation <= MEASURED[(model, version)], (name, deviation)
 
 
+@pytest.mark.parametrize("process", ["shared", "own"])
 @pytest.mark.parametrize("version", [2, 3])
-def test_stair_asks_to_end_the_simulation_at_9_s_and_the_run_ends_there(reference_fmus, version, tmp_path):
+def test_stair_asks_to_end_the_simulation_at_9_s_and_the_run_ends_there(reference_fmus, version, process, tmp_path):
     """Stair counts to 10 and then asks to end the simulation (FMI 3.0: terminateSimulation from
     fmi3DoStep; FMI 2.0: fmi2Discard, then fmi2Terminated): the run ends after that step, as the
-    reference result does, where the scenario would go on to 10 s."""
+    reference result does, where the scenario would go on to 10 s; also from a process of its own."""
     doc = one_fmu_document(reference_fmus[("Stair", version)], "Stair", tmp_path / "ours.csv")
+    doc["fmus"]["m"]["process"] = process
     run = run_scenario(write_scenario(tmp_path, doc), progress=False)
-    assert run.status.completed and run.status.time_reached == 9.0
+    assert run.status.completed and run.status.time_reached == 9.0, run.status.message
     assert run.status.message == "m asked to end the simulation at t=9 s (FMI terminateSimulation)"
-    assert pd.read_csv(run.csv)["m.counter"].iloc[-1] == 10
-    assert "may ask to end the simulation" in run.status.loop_note or "FMI 3.0" in run.status.loop_note
+    counter = pd.read_csv(run.csv)["m.counter"]
+    assert len(counter) == 46 and counter.iloc[-1] == 10
+    if process == "shared":
+        assert run.status.loop_note == ("m may ask to end the simulation (fmi2Terminated), which the Python loop "
+                                        "handles" if version == 2 else
+                                        "m is an FMI 3.0 FMU; the compiled loop calls FMI 2.0 only")
 
 
 #: Feedthrough's inputs set from the scenario (constant signals): each output is its input

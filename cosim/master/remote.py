@@ -33,11 +33,13 @@ from time import perf_counter, process_time
 from typing import Sequence
 
 from cosim.errors import RunError
+from cosim.master.simulator import may_ask_to_end
 
 SPIN_SECONDS = 0.0002  # [s] of non-blocking polls of a semaphore before a blocking wait
 _POLLS = 16  # polls between looks at the clock
 _yield = os.sched_yield
 _CONTROL, _STEP = 1.0, 2.0  # request kinds (the block's first double)
+_TERMINATED = 2.0  # a step's reply status: done, and its FMU asks to end the simulation (1.0: failed)
 _HEADER = struct.Struct("3d")  # the start of a request: kind, time, step size
 
 
@@ -74,6 +76,8 @@ class RemoteSimulator:
         """As ``Simulator``'s; the process reads the model description from ``unzip_dir``."""
         self.name = instance_name
         self.messages: list[tuple[int, str]] = []  # the FMU's log, taken at close
+        self.may_terminate = may_ask_to_end(model_description)
+        self.terminated = False  # its FMU asked to end the simulation (the step's reply says so)
         context = multiprocessing.get_context("spawn")
         self._conn, child = context.Pipe()
         self._request, self._reply = context.Semaphore(0), context.Semaphore(0)
@@ -212,7 +216,9 @@ class RemoteAdapter:
         sim._stepping = False
         status, do_step, exchange, *outputs = self._reply.unpack_from(sim._block.buf, self._reply_at)
         self.worker_seconds = (do_step, exchange)
-        if status:  # the process sent the step's RunError on the pipe
+        if status == _TERMINATED:  # the step stands; the run ends after it (Execution.run)
+            sim.terminated = True
+        elif status:  # the process sent the step's RunError on the pipe
             sim._answer(f"reporting the step from t={self._time:.9g} s")
         self._outputs = outputs
         return outputs
@@ -324,6 +330,7 @@ class _Server:
             outputs = self.reader.read() if self.reader is not None else ()
             seconds[0] += stepped - stepping
             seconds[1] += (stepping - started) + (clock() - stepped)
+            status = _TERMINATED if self.sim.terminated else 0.0
         except RunError as exc:
             status, outputs = 1.0, (0.0,) * (self.reply_struct.size // 8 - 3)
             self.conn.send(("error", str(exc)))

@@ -69,6 +69,15 @@ class Batch:
 FMI2_CALL_TYPES = {"Enumeration": "Integer"}
 
 
+def may_ask_to_end(model_description) -> bool:
+    """May the FMU ask to end the simulation (FMI 3.0 terminateSimulation, FMI 2.0 fmi2Terminated)? Any
+    FMI 3.0 FMU and any FMI 2.0 FMU of another tool; not a PythonFMU one (pythonfmu never asks, and
+    its status functions are not called) nor the project's native ones (whose fmi2Terminated is false)."""
+    if model_description.fmiVersion == "3.0":
+        return True
+    return not (model_description.generationTool or "").startswith(("PythonFMU", NATIVE_GENERATION_TOOL))
+
+
 class Simulator:
     """An instantiated FMU: set, step and get by name; lifecycle errors become RunError."""
 
@@ -83,9 +92,7 @@ class Simulator:
         self.messages: list[tuple[int, str]] = []
         self.fatal = False
         self.terminated = False  # the FMU asked to end the simulation (fmi2Terminated after fmi2Discard)
-        # a PythonFMU FMU never asks, and pythonfmu 0.7 is not asked (its status functions are untested here)
-        self.may_terminate = not (model_description.generationTool or "").startswith(("PythonFMU",
-                                                                                     NATIVE_GENERATION_TOOL))
+        self.may_terminate = may_ask_to_end(model_description)
         self._fmu = Fmi2Slave(model_description.guid, unzip_dir, model_description.coSimulation.modelIdentifier,
                               instance_name)
         callbacks = fmi2CallbackFunctions()
