@@ -1,5 +1,6 @@
-"""The step loop in C (``native/master_loop.c``) for the runs it fits: every FMU in this
-process (at one rate or several), no scenario events. It does what
+"""The step loop in C (``native/master_loop.c``) for the runs it fits: every FMU an FMI 2.0 one
+that never asks to end the simulation (PythonFMU's and ours) in this process (at one rate or
+several), no scenario events; the others take the Python loop (``unfit_reason``). It does what
 ``Execution.run``'s loop does with the Gauss-Seidel or Jacobi algorithm, tick by tick,
 without the Python work around each FMU call (a native FMU's doStep costs microseconds,
 and the Python loop's own work per step was the larger part of an all-native run).
