@@ -8,7 +8,7 @@ output interval, the model integrated inside by the same fixed-step forward Eule
 (``FIXED_SOLVER_STEP`` of its config.h) in both FMI versions. Our scenario takes the same stop
 time and the same step, so the values are the same computation and come out the same to the bit
 (``MEASURED``). What differs is the time column: the reference's times are sums of steps
-(0.30000000000000004), ours integer nanoseconds (0.3), at most 1e-15 s apart. So the tube is
+(0.30000000000000004), ours integer nanoseconds (0.3), at most 3.6e-15 s apart. So the tube is
 1e-9 s wide in time (far below any step, 0.01 s the smallest) and 1e-12 of each signal's range
 high: room for the time grids' rounding, none for a different computation (one Euler step of any
 of these models changes a value by far more).
