@@ -2,7 +2,7 @@
 lines, no C file over 500 without its reason at its top, and no function (Python or C) over 60 lines unless it is a faithful port of code whose
 shape it must keep, marked so where it stands (``FAITHFUL PORT`` in the comment above it).
 Every Python and C file of the checkout is measured (cosim/, pythonfmu_src/, native/, bench/,
-tests/), the ones added since too. What is over today and waits for its own change is listed
+tests/), the ones added since too; vendored third_party/ is not. What is over today and waits for its own change is listed
 below with the reason; the list may only shrink: a listed file or function that is back under
 its limit fails here until it is taken off the list."""
 import ast
@@ -13,7 +13,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 MODULE_LINES, C_FILE_LINES, FUNCTION_LINES = 400, 500, 60
-SKIPPED = {".git", "__pycache__", "build", "dist", "fmus", "results", "htmlcov", ".venv", ".pytest_cache"}
+#: not measured: generated or installed files, and third_party/ (vendored sources kept byte for byte
+#: as their project ships them, so that an update is a plain copy)
+SKIPPED = {".git", "__pycache__", "build", "dist", "fmus", "results", "htmlcov", ".venv", ".pytest_cache",
+           "third_party"}
 
 #: modules over the limit that wait for a change of their own
 LONG_MODULES = {

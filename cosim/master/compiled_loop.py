@@ -1,5 +1,6 @@
-"""The step loop in C (``native/master_loop.c``) for the runs it fits: every FMU in this
-process (at one rate or several), no scenario events. It does what
+"""The step loop in C (``native/master_loop.c``) for the runs it fits: every FMU an FMI 2.0 one
+that never asks to end the simulation (PythonFMU's and ours) in this process (at one rate or
+several), no scenario events; the others take the Python loop (``unfit_reason``). It does what
 ``Execution.run``'s loop does with the Gauss-Seidel or Jacobi algorithm, tick by tick,
 without the Python work around each FMU call (a native FMU's doStep costs microseconds,
 and the Python loop's own work per step was the larger part of an all-native run).
@@ -58,6 +59,12 @@ class _Failure(Structure):
 def unfit_reason(execution) -> str:
     """Why the compiled loop cannot run this execution, or "" if it can."""
     nodes = execution.algorithm.nodes
+    for node in nodes:
+        sim = getattr(node.sim, "sim", None)
+        if getattr(sim, "fmi_version", "2.0") != "2.0":
+            return f"{node.sim.name} is an FMI {sim.fmi_version} FMU; the compiled loop calls FMI 2.0 only"
+        if getattr(sim, "may_terminate", False):
+            return f"{node.sim.name} may ask to end the simulation (fmi2Terminated), which the Python loop handles"
     if execution.scenario.events:
         return "the scenario has events"
     for node in nodes:
