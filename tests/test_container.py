@@ -3,6 +3,7 @@ and the rig in fmu-manipulation-toolbox's container, stepped in the scenario's G
 give our master's run of the three FMUs, and every FMU passes the toolbox's FMI 2.0 checker."""
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -10,6 +11,9 @@ import pytest
 import yaml
 
 from scenario_util import plant_step_document, write_scenario
+
+#: the toolbox's command, beside the interpreter that runs the tests (found with the venv not activated too)
+FMUTOOL = str(Path(sys.executable).with_name("fmutool"))
 
 pytest.importorskip("fmu_manipulation_toolbox")
 
@@ -89,7 +93,7 @@ def test_every_fmu_passes_the_toolboxs_fmi_2_checker(built_fmus, exported, name,
         fmu = request.getfixturevalue("native_fmus")[name.split()[1]]
     else:
         fmu = exported[0] / "export" / "Plant.fmu" if name == "container" else built_fmus[name]
-    result = subprocess.run(["fmutool", "-input", str(fmu), "-check"], capture_output=True, text=True)
+    result = subprocess.run([FMUTOOL, "-input", str(fmu), "-check"], capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
     text = result.stdout + result.stderr
     assert "compliant with FMI-2.0" in text and "No semantic error" in text
