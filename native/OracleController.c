@@ -95,5 +95,7 @@ static void internal_state(const tp_instance* inst, double* values)
     values[2] = isfinite(sum) ? 0.0 : NAN;
 }
 
-const tp_model TP_MODEL = {TP_MODEL_IDENTIFIER, TP_MODEL_GUID, TP_N_VARIABLES, TP_VARIABLES, sizeof(OracleData),
-                           3, INTERNAL_NAMES, start, advance, internal_state};
+const tp_model TP_MODEL = {.identifier = TP_MODEL_IDENTIFIER, .guid = TP_MODEL_GUID, .n_variables = TP_N_VARIABLES,
+                           .variables = TP_VARIABLES, .data_size = sizeof(OracleData), .n_internal = 3,
+                           .internal_names = INTERNAL_NAMES, .start = start, .advance = advance,
+                           .internal_state = internal_state};

@@ -328,5 +328,7 @@ static void internal_state(const tp_instance* inst, double* values)
     values[6] = tp_robust_controller_is_finite(&c->robust) ? 0.0 : NAN;
 }
 
-const tp_model TP_MODEL = {TP_MODEL_IDENTIFIER, TP_MODEL_GUID, TP_N_VARIABLES, TP_VARIABLES, sizeof(ControllerData),
-                           7, INTERNAL_NAMES, start, advance, internal_state};
+const tp_model TP_MODEL = {.identifier = TP_MODEL_IDENTIFIER, .guid = TP_MODEL_GUID, .n_variables = TP_N_VARIABLES,
+                           .variables = TP_VARIABLES, .data_size = sizeof(ControllerData), .n_internal = 7,
+                           .internal_names = INTERNAL_NAMES, .start = start, .advance = advance,
+                           .internal_state = internal_state};

@@ -150,5 +150,7 @@ static void internal_state(const tp_instance* inst, double* values)
     values[1] = r->w[1];
 }
 
-const tp_model TP_MODEL = {TP_MODEL_IDENTIFIER, TP_MODEL_GUID, TP_N_VARIABLES, TP_VARIABLES, sizeof(RigData),
-                           2, INTERNAL_NAMES, start, advance, internal_state};
+const tp_model TP_MODEL = {.identifier = TP_MODEL_IDENTIFIER, .guid = TP_MODEL_GUID, .n_variables = TP_N_VARIABLES,
+                           .variables = TP_VARIABLES, .data_size = sizeof(RigData), .n_internal = 2,
+                           .internal_names = INTERNAL_NAMES, .start = start, .advance = advance,
+                           .internal_state = internal_state};

@@ -6,7 +6,7 @@
 #include "fmi2Functions.h"
 #include "fmu_shell.h"
 
-static const char* const TYPE_NAMES[] = {"Real", "Integer", "Boolean"};
+static const char* const TYPE_NAMES[] = {"Real", "Integer", "Boolean", "String"};
 
 /* the message is the format (FMI 2.0, 2.1.5): a host such as fmpy passes it on unformatted, so
  * it carries no conversion; a literal % is written %% */
@@ -113,18 +113,15 @@ SET(fmi2SetBoolean, fmi2Boolean, TP_BOOLEAN, FROM_BOOLEAN)
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
-    (void)vr;
-    (void)value;
-    tp_instance* inst = c;
-    if (!inst) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
-    tp_log(inst, TP_ERROR, "%s: fmi2GetString: %s has no String variables", inst->name, inst->model->identifier);
-    return fmi2Error;
+    tp_instance* inst = c; /* the texts stay until they are set again, the instance reset or a state set */
+    if (tp_check_get(inst, "fmi2GetString", vr, nvr, value, TP_STRING, TYPE_NAMES[TP_STRING])) return fmi2Error;
+    for (size_t k = 0; k < nvr; ++k) value[k] = inst->texts[vr[k]];
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
-    return fmi2GetString(c, vr, nvr, (fmi2String*)value);
+    return (fmi2Status)tp_set_texts(c, "fmi2SetString", vr, nvr, value, TYPE_NAMES[TP_STRING]);
 }
 
 /* ---- FMU state -------------------------------------------------------------------- */

@@ -11,7 +11,7 @@
 #include "fmi3Functions.h"
 #include "fmu_shell.h"
 
-static const char* const TYPE_NAMES[] = {"Float64", "Int32", "Boolean"};
+static const char* const TYPE_NAMES[] = {"Float64", "Int32", "Boolean", "String"};
 
 /* FMI 3.0's logger takes the message as it is (no format, no instance name: the environment
  * tells the host whose it is) */

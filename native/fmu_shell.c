@@ -69,6 +69,22 @@ static int may_set(tp_instance* inst, const char* call, const tp_variable* var)
     return 1;
 }
 
+/* In initialisation mode a get reads the outputs the model computes from the parameters set so far
+ * (tp_model.initial_output); nonzero (logged) if one cannot be. */
+static int initial_outputs(tp_instance* inst, const char* call, const unsigned int* vr, size_t n)
+{
+    if (inst->core->mode != TP_INITIALIZATION || !inst->model->initial_output) return 0;
+    for (size_t k = 0; k < n; ++k) {
+        if (inst->model->variables[vr[k]].causality != TP_OUTPUT) continue;
+        tp_error err = {{0}, {0}};
+        if (inst->model->initial_output(inst, vr[k], &err) != 0) {
+            tp_log(inst, TP_ERROR, "%s: %s: %s", inst->name, call, err.message);
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static int check_access(tp_instance* inst, const char* call, const unsigned int* vr, size_t n, const void* values,
                         int type, const char* type_name, int setting)
 {
@@ -78,7 +94,7 @@ static int check_access(tp_instance* inst, const char* call, const unsigned int*
         const tp_variable* var = variable(inst, call, vr[k], type, type_name);
         if (!var || (setting && !may_set(inst, call, var))) return 1;
     }
-    return 0;
+    return setting ? 0 : initial_outputs(inst, call, vr, n);
 }
 
 int tp_check_get(tp_instance* inst, const char* call, const unsigned int* vr, size_t n, const void* values, int type,
@@ -168,9 +184,11 @@ tp_instance* tp_instantiate(const tp_instance* probe, const char* call, const ch
     inst->core_size = aligned(sizeof(tp_core)) + aligned(sizeof(double) * (size_t)model->n_variables) +
                       aligned(model->data_size);
     inst->core = calloc(1, inst->core_size);
-    if (!inst->name || !inst->core) {
+    inst->texts = tp_new_texts(model, NULL);
+    if (!inst->name || !inst->core || !inst->texts) {
         free(inst->name);
         free(inst->core);
+        tp_free_texts(inst->texts, model->n_variables);
         free(inst);
         return NULL;
     }
@@ -185,6 +203,8 @@ tp_instance* tp_instantiate(const tp_instance* probe, const char* call, const ch
 void tp_free_instance(tp_instance* inst)
 {
     if (!inst) return;
+    if (inst->model->release) inst->model->release(inst);
+    tp_free_texts(inst->texts, inst->model->n_variables);
     free(inst->core);
     free(inst->name);
     free(inst);
@@ -238,19 +258,23 @@ int tp_terminate(tp_instance* inst, const char* call)
 int tp_reset(tp_instance* inst)
 {
     if (!inst) return TP_ERROR;
+    char** texts = tp_new_texts(inst->model, NULL);
+    if (!texts) return tp_refuse(inst, "fmi2Reset: out of memory");
+    tp_use_texts(inst, texts);
     memset(inst->core, 0, inst->core_size);
     set_starts(inst);
     inst->core->mode = TP_INSTANTIATED;
     return TP_OK;
 }
 
-/* ---- FMU state: a copy of the instance's core block ------------------------------ */
+/* ---- FMU state: a copy of the instance's core block, then its texts -------------- */
 int tp_get_state(tp_instance* inst, void** state)
 {
     if (!inst || !state) return TP_ERROR;
-    void* copy = *state ? *state : malloc(inst->core_size);
+    char* copy = realloc(*state, inst->core_size + tp_texts_size(inst)); /* (*state: one of ours, or NULL) */
     if (!copy) return TP_ERROR;
     memcpy(copy, inst->core, inst->core_size);
+    tp_pack_texts(inst, copy + inst->core_size);
     *state = copy;
     return TP_OK;
 }
@@ -262,7 +286,13 @@ int tp_set_state(tp_instance* inst, const char* call, const void* state)
         tp_log(inst, TP_ERROR, "%s: %s: the state is NULL (none was got before)", inst->name, call);
         return TP_ERROR;
     }
+    char** texts = tp_new_texts(inst->model, (const char*)state + inst->core_size);
+    if (!texts) {
+        tp_log(inst, TP_ERROR, "%s: %s: out of memory", inst->name, call);
+        return TP_ERROR;
+    }
     memcpy(inst->core, state, inst->core_size);
+    tp_use_texts(inst, texts);
     return TP_OK;
 }
 
@@ -274,36 +304,40 @@ int tp_free_state(tp_instance* inst, void** state)
     return TP_OK;
 }
 
-/* serialised: the GUID (a state of another model or build is refused), then the core */
+/* serialised: the GUID (a state of another model or build is refused), then the state */
 #define GUID_FIELD 64
 
 int tp_serialized_size(tp_instance* inst, const void* state, size_t* size)
 {
     if (!inst || !state || !size) return TP_ERROR;
-    *size = GUID_FIELD + inst->core_size;
+    *size = GUID_FIELD + tp_state_size(inst, state);
     return TP_OK;
 }
 
 int tp_serialize(tp_instance* inst, const void* state, char* bytes, size_t size)
 {
-    if (!inst || !state || !bytes || size < GUID_FIELD + inst->core_size) return TP_ERROR;
+    if (!inst || !state || !bytes) return TP_ERROR;
+    const size_t used = tp_state_size(inst, state);
+    if (size < GUID_FIELD + used) return TP_ERROR;
     memset(bytes, 0, GUID_FIELD);
     strncpy(bytes, inst->model->guid, GUID_FIELD - 1);
-    memcpy(bytes + GUID_FIELD, state, inst->core_size);
+    memcpy(bytes + GUID_FIELD, state, used);
     return TP_OK;
 }
 
 int tp_deserialize(tp_instance* inst, const char* call, const char* bytes, size_t size, void** state)
 {
     if (!inst || !bytes || !state) return TP_ERROR;
-    if (size != GUID_FIELD + inst->core_size || strncmp(bytes, inst->model->guid, GUID_FIELD) != 0) {
+    const size_t head = GUID_FIELD + inst->core_size;
+    if (size < head || strncmp(bytes, inst->model->guid, GUID_FIELD) != 0 ||
+        tp_packed_size(inst->model, bytes + head, size - head) != size - head) {
         tp_log(inst, TP_ERROR, "%s: %s: the state is not one of this build of %s", inst->name, call,
                inst->model->identifier);
         return TP_ERROR;
     }
-    void* copy = malloc(inst->core_size);
+    void* copy = malloc(size - GUID_FIELD);
     if (!copy) return TP_ERROR;
-    memcpy(copy, bytes + GUID_FIELD, inst->core_size);
+    memcpy(copy, bytes + GUID_FIELD, size - GUID_FIELD);
     *state = copy;
     return TP_OK;
 }

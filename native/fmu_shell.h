@@ -8,7 +8,11 @@
  *
  * A model (TractionMotor.c, RollerRig.c) defines `const tp_model TP_MODEL` with its
  * start, advance and internal-state functions; its variables come from the generated
- * <Model>_variables.h (cosim build --native, from the Python FMU's declaration). */
+ * <Model>_variables.h (cosim build --native, from the Python FMU's declaration).
+ *
+ * String variables (SignalSource.c's step tables) are texts the instance owns beside the state
+ * block; an FMU state holds them after the block. A model that reads them may keep what it makes
+ * of them in inst->cache (freed by its release), remade when texts_version changes. */
 #ifndef FMU_SHELL_H
 #define FMU_SHELL_H
 
@@ -16,7 +20,7 @@
 
 #include "traction_physics/errors.h"
 
-enum { TP_REAL, TP_INTEGER, TP_BOOLEAN };
+enum { TP_REAL, TP_INTEGER, TP_BOOLEAN, TP_STRING };
 enum { TP_INPUT, TP_OUTPUT, TP_PARAMETER };
 enum { TP_CONTINUOUS, TP_DISCRETE, TP_FIXED, TP_TUNABLE };
 
@@ -24,6 +28,7 @@ typedef struct {
     const char* name;
     int type, causality, variability;
     double start;
+    const char* text; /* a String's start (NULL for the other types) */
 } tp_variable;
 
 typedef struct tp_instance tp_instance;
@@ -42,6 +47,11 @@ typedef struct {
     int (*advance)(tp_instance* inst, double t, double h, tp_error* err);
     /* everything not held in a variable, as doubles named by internal_names */
     void (*internal_state)(const tp_instance* inst, double* values);
+    /* in initialisation mode, before a get reads the output vr: its value from the parameters as
+     * set so far (NULL: an output holds its start value until initialisation ends) */
+    int (*initial_output)(tp_instance* inst, unsigned int vr, tp_error* err);
+    /* free inst->cache (NULL: the model keeps none) */
+    void (*release)(tp_instance* inst);
 } tp_model;
 
 /* The state of an instance that a FMU state saves: this header, the variables, the model's data. */
@@ -67,6 +77,9 @@ struct tp_instance {
     tp_core* core; /* one block: tp_core, then v[n_variables], then the model's data */
     double* v;     /* the variables by value reference */
     void* data;
+    char** texts;                /* the String variables' values by value reference (NULL for the others) */
+    unsigned long texts_version; /* changes whenever a text may have: set, reset, an FMU state restored */
+    void* cache;                 /* the model's, made from the texts; not part of an FMU state */
 };
 
 extern const tp_model TP_MODEL;
@@ -103,6 +116,7 @@ int tp_check_get(tp_instance* inst, const char* call, const unsigned int* vr, si
                  const char* type_name);
 int tp_check_set(tp_instance* inst, const char* call, const unsigned int* vr, size_t n, const void* values, int type,
                  const char* type_name);
+
 int tp_get_state(tp_instance* inst, void** state);
 int tp_set_state(tp_instance* inst, const char* call, const void* state);
 int tp_free_state(tp_instance* inst, void** state);
@@ -110,6 +124,22 @@ int tp_serialized_size(tp_instance* inst, const void* state, size_t* size);
 int tp_serialize(tp_instance* inst, const void* state, char* bytes, size_t size);
 int tp_deserialize(tp_instance* inst, const char* call, const char* bytes, size_t size, void** state);
 int tp_do_step(tp_instance* inst, const char* call, double t, double h);
+
+/* ---- the String variables' texts (fmu_texts.c) ----------------------------------- */
+/* set String variables (each text copied), after tp_check_set's checks; a NULL text is refused */
+int tp_set_texts(tp_instance* inst, const char* call, const unsigned int* vr, size_t n, const char* const* values,
+                 const char* type_name);
+/* a texts array by value reference: the String variables' texts from `packed` (as an FMU state
+ * holds them) or, packed NULL, their starts; NULL if out of memory */
+char** tp_new_texts(const tp_model* model, const char* packed);
+void tp_free_texts(char** texts, int n);
+void tp_use_texts(tp_instance* inst, char** texts); /* the instance's texts from now on (the old freed) */
+size_t tp_texts_size(const tp_instance* inst);     /* what tp_pack_texts writes */
+void tp_pack_texts(const tp_instance* inst, char* packed);
+/* the size of an FMU state this build made: the block and its texts */
+size_t tp_state_size(const tp_instance* inst, const void* state);
+/* the bytes of the texts packed in `bytes`, or (size_t)-1 if they do not end within `available` */
+size_t tp_packed_size(const tp_model* model, const char* bytes, size_t available);
 
 /* SampleClock.next_due (pythonfmu_src/fmu_support.py), for the models that sample: the instant
  * start + index * period (computed, never summed, so it does not drift) in *instant, and whether it

@@ -36,8 +36,8 @@ from cosim.fmu.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, def
 NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
 PLANT_FMU_NAMES = ("TractionMotor", "RollerRig")  # --native-plant: these native, the controller Python
 #: the shell every model compiles, and its FMI 2.0 or FMI 3.0 functions (fmu_shell.h)
-SHARED_SOURCES = {2: ("fmu_shell.c", "fmu_shell.h", "fmi2_functions.c"),
-                  3: ("fmu_shell.c", "fmu_shell.h", "fmi3_functions.c", "fmi3_refusals.c")}
+SHARED_SOURCES = {2: ("fmu_shell.c", "fmu_shell.h", "fmu_texts.c", "fmi2_functions.c"),
+                  3: ("fmu_shell.c", "fmu_shell.h", "fmu_texts.c", "fmi3_functions.c", "fmi3_refusals.c")}
 #: where each FMI version's build goes under ``cosim build``'s folder, and its binaries' folder
 NATIVE_FOLDERS = {2: "native", 3: "native-fmi3"}
 #: The physics modules each model compiles (native/traction_physics/<module>.c)
@@ -49,7 +49,7 @@ MODEL_PHYSICS = {
                              "adhesion_limit", "robust_controller"),
     "OracleController": ("errors", "parameters", "speed_control", "oracle"),
 }
-_TYPES = {"Real": "TP_REAL", "Integer": "TP_INTEGER", "Boolean": "TP_BOOLEAN"}
+_TYPES = {"Real": "TP_REAL", "Integer": "TP_INTEGER", "Boolean": "TP_BOOLEAN", "String": "TP_STRING"}
 _CAUSALITIES = {"input": "TP_INPUT", "output": "TP_OUTPUT", "parameter": "TP_PARAMETER"}
 _VARIABILITIES = {"continuous": "TP_CONTINUOUS", "discrete": "TP_DISCRETE", "fixed": "TP_FIXED",
                   "tunable": "TP_TUNABLE"}
@@ -126,14 +126,22 @@ def variables_header(root: ElementTree.Element, guid: str) -> str:
             raise RunError(f"{name}: value references must be 0, 1, 2, ... in order; "
                            f"{node.get('name')} has {vr}, expected {expected}")
         kind = next(child for child in node if child.tag in _TYPES)
-        start = kind.get("start", "0")
-        value = {"true": "1.0", "false": "0.0"}.get(start, start)
+        start = kind.get("start", "" if kind.tag == "String" else "0")
+        value = 0.0 if kind.tag == "String" else float({"true": "1.0", "false": "0.0"}.get(start, start))
+        text = _c_string(start) if kind.tag == "String" else "NULL"
         lines.append(f"    VR_{node.get('name')} = {vr},")
         rows.append(f'    {{"{node.get("name")}", {_TYPES[kind.tag]}, {_CAUSALITIES[node.get("causality")]}, '
-                    f'{_VARIABILITIES[node.get("variability")]}, {float(value)!r}}},')
+                    f'{_VARIABILITIES[node.get("variability")]}, {value!r}, {text}}},')
     lines += [f"    TP_N_VARIABLES = {len(rows)}", "};", "",
               "static const tp_variable TP_VARIABLES[TP_N_VARIABLES] = {", *rows, "};", "", "#endif", ""]
     return "\n".join(lines)
+
+
+def _c_string(text: str) -> str:
+    """A C string literal of ``text`` (UTF-8; what is not printable ASCII as octal escapes)."""
+    escaped = "".join(chr(b) if 32 <= b < 127 and chr(b) not in '"\\?' else f"\\{b:03o}"
+                      for b in text.encode("utf-8"))
+    return f'"{escaped}"'
 
 
 def native_model_description(root: ElementTree.Element, digest: str, guid: str,
