@@ -112,10 +112,11 @@ def reference(out, stop_time, output_interval, reading, method, rtol, plot):
               default=None, help="Folder with the FMU sources (default: the installed pythonfmu_src).")
 @click.option("--force", is_flag=True, help="Rebuild even when up to date.")
 @click.option("--native", is_flag=True,
-              help="Build the native (C) FMUs (motor, rig, controller) into OUT/native/ instead (docs/native.md).")
+              help="Build the native (C) FMUs (motor, rig, controllers, the SSP export's signal source) into "
+                   "OUT/native/ instead (docs/native.md).")
 @click.option("--fmi3", is_flag=True, help="With --native (implied): as FMI 3.0 FMUs, into OUT/native-fmi3/.")
 def build(names, out, source, force, native, fmi3):
-    """Build the FMUs (all three, or the NAMES given), rebuilding only what changed."""
+    """Build the FMUs (all of the kind, or the NAMES given), rebuilding only what changed."""
     from cosim.fmu.command import build_command
 
     build_command(names, out, source, force, native, fmi3, click.echo)

@@ -86,7 +86,18 @@ def native_fmus(tmp_path_factory):
     except InputError as exc:
         pytest.skip(str(exc))
     out = tmp_path_factory.mktemp("native")
-    return {path.stem: path for path, _ in build_all_native(out)}
+    return {path.stem: path for path, _ in build_all_native(out, NATIVE_FMU_NAMES)}  # (not the signal source)
+
+
+@pytest.fixture(scope="session")
+def signal_sources(native_fmus, tmp_path_factory):
+    """The SSP export's signal source (no scenario's model) built from the working tree, as
+    pythonfmu_src/SignalSource.py and as its C twin native/SignalSource.c: build -> path."""
+    from cosim.fmu.fmu_build import SIGNAL_SOURCE, build
+    from cosim.fmu.native_build import build_native
+
+    out = tmp_path_factory.mktemp("signal-source")
+    return {"python": build(SIGNAL_SOURCE, out)[0], "native": build_native(SIGNAL_SOURCE, out / "native")[0]}
 
 
 @pytest.fixture(scope="session", params=["python", "native"])

@@ -19,7 +19,7 @@ from fmpy import read_model_description
 
 import fmpy
 from cosim.errors import InputError
-from cosim.fmu.native_build import NATIVE_FMU_NAMES, build_native, built_native_digest, native_source_dir
+from cosim.fmu.native_build import NATIVE_BUILDS, NATIVE_FMU_NAMES, build_native, built_native_digest, native_source_dir
 from cosim.master.run import run_scenario
 from cosim.scenario.load import load_scenario
 from fmu_util import LoadedFmu
@@ -105,11 +105,11 @@ def test_native_fmu_declares_the_python_fmus_variables(built_fmus, native_fmus, 
     assert all(f"sources/{f}" in names for f in sources) and f"binaries/linux64/{name}.so" in names
 
 
-@pytest.mark.parametrize("name", NATIVE_FMU_NAMES)
-def test_native_library_links_nothing_of_python(native_fmus, name, tmp_path):
+@pytest.mark.parametrize("name", NATIVE_BUILDS)
+def test_native_library_links_nothing_of_python(native_fmus, signal_sources, name, tmp_path):
     if shutil.which("readelf") is None:
         pytest.skip("needs readelf")
-    with zipfile.ZipFile(native_fmus[name]) as archive:
+    with zipfile.ZipFile({**native_fmus, "SignalSource": signal_sources["native"]}[name]) as archive:
         library = Path(archive.extract(f"binaries/linux64/{name}.so", tmp_path))
     dynamic = subprocess.run(["readelf", "-d", str(library)], capture_output=True, text=True, check=True).stdout
     needed = [line.split("[")[1].rstrip("]") for line in dynamic.splitlines() if "(NEEDED)" in line]
@@ -271,10 +271,14 @@ def test_no_c_compiler_is_a_one_line_error_naming_the_fix(tmp_path):
 
 
 def test_a_name_without_a_native_build_is_refused(tmp_path):
-    result = _cosim("build", "--native", "SignalSource", "--out", tmp_path)
-    assert result.returncode != 0 and "'SignalSource' has no native build" in result.stderr
+    result = _cosim("build", "--native", "Dahlquist", "--out", tmp_path)  # (a Reference FMU, built otherwise)
+    assert result.returncode != 0 and "'Dahlquist' has no native build" in result.stderr
     with pytest.raises(InputError, match="has no native build"):
-        build_native("SignalSource", tmp_path)
+        build_native("Dahlquist", tmp_path)
+    result = _cosim("build", "--native", "--fmi3", "SignalSource", "--out", tmp_path)  # its tables are Strings
+    assert result.returncode != 0 and "'SignalSource' has no FMI 3.0 build" in result.stderr
+    with pytest.raises(InputError, match="SignalSource has no FMI 3.0 build"):
+        build_native("SignalSource", tmp_path, fmi_version=3)
 
 
 @needs_compiler

@@ -51,7 +51,8 @@ def test_a_time_within_eps_of_a_change_counts_as_the_change():
     assert source.get_real([vr["y1"]]) == [2.0]
 
 
-@pytest.mark.parametrize("table, message", [
+#: malformed tables and what they are refused with (the C twin's messages too: test_native_signal_source.py)
+MALFORMED = [
     ("0.0 1.0; 0.1", "table_y3: table row '0.1': expected 'time value', two finite numbers"),
     ("0 1; 0.1 2 3", "table_y3: table row '0.1 2 3': expected 'time value', two finite numbers"),
     ("0 1; 0.1 x", "table_y3: table row '0.1 x': expected 'time value', two finite numbers"),
@@ -62,7 +63,12 @@ def test_a_time_within_eps_of_a_change_counts_as_the_change():
     ("", "table_y3: the table has no rows (expected 't0 v0; t1 v1; ...')"),
     (" ; ;", "table_y3: the table has no rows (expected 't0 v0; t1 v1; ...')"),
     ("0 1; 0.5 \u00e9", "table_y3: character 9 of the table is not ASCII"),
-])
+    ("0 1;\t0.1 'x\\\x7f\x01", "table_y3: table row \"0.1 'x\\\\\\x7f\\x01\": expected 'time value', two finite numbers"),
+    ("0 1; " + "9" * 70, f"table_y3: table row '{'9' * 60}': expected 'time value', two finite numbers"),
+]
+
+
+@pytest.mark.parametrize("table, message", MALFORMED)
 def test_a_malformed_table_is_refused_naming_the_table_and_the_row(table, message):
     with pytest.raises(ValueError) as refused:
         parse_table(table, "table_y3")

@@ -14,11 +14,13 @@ def build_command(names, out: Path, source, force: bool, native: bool, fmi3: boo
     extra = {}
     if native or fmi3:
         from cosim.fmu.cross_build import cross_note
-        from cosim.fmu.native_build import NATIVE_FMU_NAMES as known, NATIVE_FOLDERS, build_all_native as build_all
+        from cosim.fmu.native_build import NATIVE_FOLDERS, build_all_native as build_all, native_builds
         from cosim.fmu.native_build import built_native_digest as digest
 
         extra = {"fmi_version": 3 if fmi3 else 2, "cross": True}
-        out, kind, refusal = out / NATIVE_FOLDERS[extra["fmi_version"]], "native, ", "{!r} has no native build"
+        known = native_builds(extra["fmi_version"])
+        refusal = "{!r} has no FMI 3.0 build" if fmi3 else "{!r} has no native build"
+        out, kind = out / NATIVE_FOLDERS[extra["fmi_version"]], "native, "
     else:
         from cosim.fmu.fmu_build import FMU_NAMES as known, build_all, built_digest as digest
 

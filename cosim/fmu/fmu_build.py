@@ -30,6 +30,8 @@ from cosim.files import temporary_beside
 from cosim.errors import InputError, RunError
 
 FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
+#: the SSP export's signal source (cosim.interop.ssp): built by name, no scenario's model
+SIGNAL_SOURCE = "SignalSource"
 SUPPORT_MODULE = "fmu_support"
 #: the modules beside the scripts that every FMU bundles: the shell support and its helpers
 SUPPORT_MODULES = (SUPPORT_MODULE, "fmu_description", "sample_clock")

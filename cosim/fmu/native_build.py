@@ -1,5 +1,6 @@
 """Building the native (C) FMUs: ``native/`` compiled into ``fmus/native/TractionMotor.fmu``,
-``fmus/native/RollerRig.fmu`` and ``fmus/native/ReadhesionController.fmu``.
+``RollerRig.fmu``, ``ReadhesionController.fmu``, ``OracleController.fmu`` and ``SignalSource.fmu``
+(the SSP export's signal source, cosim.interop.ssp).
 
 The C models are software-in-the-loop twins of the Python ones (docs/native.md):
 one declaration, the Python shell's ``_declare`` calls, gives both. The Python FMU
@@ -31,10 +32,14 @@ from cosim.errors import InputError, RunError
 from cosim.fmu.fmu_info import NATIVE_GENERATION_TOOL
 from cosim.fmu import cross_build, fmi3_description
 from cosim.fmu.c_flags import CFLAGS
-from cosim.fmu.fmu_build import HASH_LENGTH, FmuSource, build, built_digest, default_source_dir
+from cosim.fmu.fmu_build import HASH_LENGTH, SIGNAL_SOURCE, FmuSource, build, built_digest, default_source_dir
 
+#: the scenarios' models with a native build (what --native takes; FMI 2.0 and 3.0)
 NATIVE_FMU_NAMES = ("TractionMotor", "RollerRig", "ReadhesionController", "OracleController")
 PLANT_FMU_NAMES = ("TractionMotor", "RollerRig")  # --native-plant: these native, the controller Python
+#: what ``cosim build --native`` builds (FMI 2.0): the models and the SSP export's signal source,
+#: whose step tables are String parameters, which the FMI 3.0 translation does not carry
+NATIVE_BUILDS = NATIVE_FMU_NAMES + (SIGNAL_SOURCE,)
 #: the shell every model compiles, and its FMI 2.0 or FMI 3.0 functions (fmu_shell.h)
 SHARED_SOURCES = {2: ("fmu_shell.c", "fmu_shell.h", "fmu_texts.c", "fmi2_functions.c"),
                   3: ("fmu_shell.c", "fmu_shell.h", "fmu_texts.c", "fmi3_functions.c", "fmi3_refusals.c")}
@@ -48,6 +53,7 @@ MODEL_PHYSICS = {
                              "optimum", "estimator", "readhesion", "flux_observer", "rigid_body", "slip_observer",
                              "adhesion_limit", "robust_controller"),
     "OracleController": ("errors", "parameters", "speed_control", "oracle"),
+    SIGNAL_SOURCE: ("errors",),
 }
 _TYPES = {"Real": "TP_REAL", "Integer": "TP_INTEGER", "Boolean": "TP_BOOLEAN", "String": "TP_STRING"}
 _CAUSALITIES = {"input": "TP_INPUT", "output": "TP_OUTPUT", "parameter": "TP_PARAMETER"}
@@ -84,7 +90,10 @@ def model_sources(name: str, native_dir: Path, fmi_version: int = 2) -> list[tup
     """(path inside the FMU's sources/, file) of every C source of one model, in a fixed order."""
     model = native_dir / f"{name}.c"
     if name not in MODEL_PHYSICS or not model.is_file():
-        raise InputError(f"{name} has no native build (native builds: {', '.join(NATIVE_FMU_NAMES)})")
+        raise InputError(f"{name} has no native build (native builds: {', '.join(NATIVE_BUILDS)})")
+    if fmi_version == 3 and name not in NATIVE_FMU_NAMES:
+        raise InputError(f"{name} has no FMI 3.0 build (FMI 3.0 builds: {', '.join(NATIVE_FMU_NAMES)}): build it "
+                         f"as FMI 2.0 (cosim build --native {name})")
     files = [(f"{name}.c", model)] + [(s, native_dir / s) for s in SHARED_SOURCES[fmi_version]]
     physics = native_dir / "traction_physics"
     files += [(f"traction_physics/{p.name}", p) for p in sorted(physics.glob("*.h"))]
@@ -243,9 +252,15 @@ def _up_to_date(fmu: Path, digest: str, binaries: list[str]) -> bool:
         return set(binaries) <= set(archive.namelist())
 
 
-def build_all_native(out_dir: Path, names=NATIVE_FMU_NAMES, source_dir: Path | None = None,
+def build_all_native(out_dir: Path, names=None, source_dir: Path | None = None,
                      force: bool = False, fmi_version: int = 2, cross: bool = False) -> list[tuple[Path, bool]]:
-    """``cross``: with the other platforms' binaries, when the toolchain is installed (else
-    ``cross_build.cross_note`` says what is left out)."""
+    """``names``: by default every native build of the FMI version (``native_builds``). ``cross``: with
+    the other platforms' binaries, when the toolchain is installed (else ``cross_build.cross_note``
+    says what is left out)."""
     return [build_native(name, out_dir, source_dir, force=force, fmi_version=fmi_version, cross=cross)
-            for name in names]
+            for name in names or native_builds(fmi_version)]
+
+
+def native_builds(fmi_version: int = 2) -> tuple[str, ...]:
+    """The FMUs with a native build of this FMI version."""
+    return NATIVE_BUILDS if fmi_version == 2 else NATIVE_FMU_NAMES
