@@ -355,7 +355,7 @@ def export(scenario, kind, out, instances, native_plant, native):
     instances = instances.split(",") if instances else None
     loaded = load_scenario(scenario, Overrides(native_plant=native_plant, native=native))
     for path in export_scenario(loaded, kind, out, instances,
-                                lambda note: click.echo(f"cosim: note: {note}", err=True)):
+                                lambda note: click.echo(f"cosim: note: {note}", err=True), native):
         click.echo(f"wrote {path}")
 
 

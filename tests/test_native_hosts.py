@@ -1,6 +1,6 @@
 """The all-native loop (motor, rig and the C controller) in the third-party hosts: exported as
-SSP with constant inputs (so no signal-source FMU, which is a Python one, travels with it) and
-run by libcosim and by Ecos, each matching our master under the same coupling (Jacobi) within
+SSP with --native, its step inputs travelling with it in the C signal source (native/SignalSource.c),
+and run by libcosim and by Ecos, each matching our master under the same coupling (Jacobi) within
 1e-6 of every signal's range: through their Python bindings in processes without LD_PRELOAD or
 PYTHONPATH, and through their C libraries (libcosimc, libecosc) in C programs with no Python in
 the process or its environment (tests/c_host/libcosim_host.c, ecos_host.c). The FMUs link only
@@ -23,15 +23,17 @@ SIGNALS = ["rig.omega_motor", "rig.creepage", "rig.creep_force", "motor.T_e", "c
 
 @pytest.fixture(scope="module")
 def exported(native_fmus, tmp_path_factory):
-    """A speed step onto the low-adhesion rail, all native, exported and run here under Jacobi."""
+    """A speed step onto the low-adhesion rail, all native, exported with --native and run here under Jacobi."""
     folder = tmp_path_factory.mktemp("native-ssp")
     doc = paper_document(native_fmus)
-    # the rig starts at 2 pi rad/s (the scenario's start): a step to 3 pi from t = 0 on the low rail
-    doc["inputs"].update({"controller.omega_ref": 9.42477796076938, "rig.mu0": 0.06, "rig.B": 0.2})
+    # the rig starts at 2 pi rad/s (the scenario's start) on dry rail; the rail turns wet at 10 ms and the
+    # speed reference steps to 3 pi at 20 ms: step inputs, so the signal source travels with the archive
+    doc["inputs"].update({"controller.omega_ref": {"steps": [[0.0, 6.283185307179586], [0.02, 9.42477796076938]]},
+                          "rig.mu0": {"steps": [[0.0, 0.3], [0.01, 0.06]]}, "rig.B": 0.2})
     doc.update(stop_time=STOP, algorithm="jacobi")
     doc["output"].update(csv=str(folder / "ours.csv"), figures=[])
     path = write_scenario(folder, doc, "native.yaml")
-    for args in (("export", path, "--format", "ssp", "--out", folder), ("run", "--quiet", path)):
+    for args in (("export", path, "--format", "ssp", "--native", "--out", folder), ("run", "--quiet", path)):
         result = subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True)
         assert result.returncode == 0, result.stderr
     return folder / "paper-with-controller.ssp", pd.read_csv(folder / "ours.csv")
@@ -52,12 +54,13 @@ def _assert_matches(theirs: pd.DataFrame, ours: pd.DataFrame) -> None:
     assert_matches(theirs, ours, SIGNALS, STOP, STEP)  # the wheel slipped: the controller had work
 
 
-def test_the_archive_carries_only_the_three_native_fmus(exported):
+def test_the_archive_carries_only_native_fmus_the_signal_source_among_them(exported):
     ssp, _ = exported
     with zipfile.ZipFile(ssp) as archive:
         fmus = sorted(n for n in archive.namelist() if n.endswith(".fmu"))
         descriptions = [archive.read(n) for n in fmus]
-    assert fmus == ["resources/ReadhesionController.fmu", "resources/RollerRig.fmu", "resources/TractionMotor.fmu"]
+    assert fmus == ["resources/ReadhesionController.fmu", "resources/RollerRig.fmu", "resources/SignalSource.fmu",
+                    "resources/TractionMotor.fmu"]
     import io
 
     for blob in descriptions:

@@ -103,22 +103,24 @@ def export_osp(scenario: Scenario, folder: Path) -> tuple[Path, Path]:
     return structure, events
 
 
-def _python_left(scenario: Scenario, note: Callable[[str], None]) -> None:
-    """With every FMU native (--native), the one the archive still has of Python: its signal source."""
+def _python_left(scenario: Scenario, native_source: bool, note: Callable[[str], None]) -> None:
+    """Every FMU of the scenario native but the signal source Python (no --native): the one FMU of the
+    archive that needs Python in the host, and how to leave it out."""
     from cosim.fmu.fmu_info import build_kind
     from cosim.interop.ssp import varying_inputs
 
     varying = [".".join(s.target) for s in varying_inputs(scenario)]
-    if varying and all(build_kind(f.model_description) != "Python" for f in scenario.fmus.values()):
-        note(f"the archive's signal source (the time-varying {', '.join(varying)}) is a Python FMU, the one "
-             f"that needs Python in the host: it has no native build")
+    if varying and not native_source and all(build_kind(f.model_description) != "Python"
+                                             for f in scenario.fmus.values()):
+        note(f"the archive's signal source (the time-varying {', '.join(varying)}) is the Python build, the one "
+             f"FMU that needs Python in the host: --native packs its C build")
 
 
 def export_scenario(scenario: Scenario, kind: str, out: Path, instances: Optional[Sequence[str]] = None,
-                    note: Callable[[str], None] = lambda text: None) -> list[Path]:
+                    note: Callable[[str], None] = lambda text: None, native: bool = False) -> list[Path]:
     """``cosim export``: ``kind`` "osp" (libcosim), "ssp" (an SSP 1.0 archive, cosim.interop.ssp) or
     "container" (``instances`` as one FMU, cosim.interop.container); ``note`` hears what the user
-    should know. The files written."""
+    should know; ``native`` (--native): the SSP's signal source is the C build. The files written."""
     if kind == "container":
         from cosim.interop.container import export_container
 
@@ -128,8 +130,8 @@ def export_scenario(scenario: Scenario, kind: str, out: Path, instances: Optiona
     if kind == "ssp":
         from cosim.interop.ssp import export_ssp
 
-        written = [export_ssp(scenario, out)]
-        _python_left(scenario, note)
+        written = [export_ssp(scenario, out, native_source=native)]
+        _python_left(scenario, native, note)
         if scenario.algorithm != "jacobi":
             note("Ecos and libcosim couple Jacobi-style: compare with cosim run --algorithm jacobi")
         if len({f.step_ns for f in scenario.fmus.values()}) > 1 or scenario.start_ns:

@@ -1,7 +1,9 @@
 """Export a scenario as an SSP 1.0 archive (System Structure and Parameterization, Modelica
 Association): ``SystemStructure.ssd`` with the instances, their connections and parameter values,
 the FMUs under ``resources/``, and the scenario's time-varying inputs travelling with it as a
-signal-source FMU (``pythonfmu_src/SignalSource.py``) whose step tables are its parameters.
+signal-source FMU (``pythonfmu_src/SignalSource.py``, or with --native its C twin
+``native/SignalSource.c``: then an archive of native FMUs has nothing of Python) whose step tables
+are its parameters.
 
 Written for the two SSP hosts tested (docs/third-party.md, "SSP"): Ecos and libcosim parse the
 prefixes literally, so the file uses exactly ``ssd:``, ``ssc:``, ``ssv:`` and ``osp:``; every
@@ -24,7 +26,7 @@ import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, register_namespace, tostring
 
-from cosim.fmu.fmu_build import build
+from cosim.fmu.fmu_build import SIGNAL_SOURCE, build
 from cosim.errors import InputError
 from cosim.scenario import signals
 from cosim.scenario.model import NS, InputSignal, Scenario
@@ -38,7 +40,7 @@ NAMESPACES = {
 for _prefix, _uri in NAMESPACES.items():  # ElementTree writes these prefixes, which both hosts need
     register_namespace(_prefix, _uri)
 PARAMETER_SET = "initialValues"
-SOURCE = "SignalSource"
+SOURCE = SIGNAL_SOURCE
 SOURCE_OUTPUTS = 8  # SignalSource.OUTPUTS
 MAX_TABLE_ROWS = 100_000
 
@@ -140,8 +142,17 @@ def _archive_sources(scenario: Scenario) -> dict[str, tuple[Path, str]]:
     return sources
 
 
-def export_ssp(scenario: Scenario, out: Path) -> Path:
-    """``out/<scenario name>.ssp``, written whole or not at all."""
+def _build_source(folder: Path, native: bool) -> tuple[Path, bool]:
+    if native:
+        from cosim.fmu.native_build import build_native
+
+        return build_native(SOURCE, folder / "native")
+    return build(SOURCE, folder)
+
+
+def export_ssp(scenario: Scenario, out: Path, native_source: bool = False) -> Path:
+    """``out/<scenario name>.ssp``, written whole or not at all; ``native_source``: the signal source's
+    C build (it needs a C compiler, as every native build)."""
     if scenario.events:
         raise InputError(f"{scenario.path}: events: an SSP has no events (override, bias, reset); "
                          f"export without them, or use --format osp (libcosim's scenario carries them)")
@@ -162,7 +173,7 @@ def export_ssp(scenario: Scenario, out: Path) -> Path:
             for path, entry in dict.fromkeys(sources.values()):  # (in the scenario's order, each file once)
                 ssp.write(path, entry, compress_type=zipfile.ZIP_STORED)
             if varying:
-                source, _ = build(SOURCE, Path(folder))
+                source, _ = _build_source(Path(folder), native_source)
                 ssp.write(source, f"resources/{SOURCE}.fmu", compress_type=zipfile.ZIP_STORED)
         os.replace(part, archive)
     return archive
