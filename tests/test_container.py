@@ -108,7 +108,8 @@ def test_a_scenario_with_events_exports_with_its_events_on_the_container(built_f
 
 
 def test_a_native_export_has_no_python_anywhere_and_runs_in_a_c_host(tmp_path):
-    """Issue 27: the container and the SSP archive packed the Python FMUs only, so a host needed Python."""
+    """Issue 27: the container and the SSP archive packed the Python FMUs only, so a host needed Python
+    (the SSP archive's signal source too, until its C twin, native/SignalSource.c)."""
     import os
     import shutil
     import zipfile
@@ -156,12 +157,12 @@ def test_a_native_export_has_no_python_anywhere_and_runs_in_a_c_host(tmp_path):
     finally:
         loaded.close()
     assert from_c == from_fmpy and from_c[-1] > from_c[0]  # the wheel speeds up under 100 N.m
-    # the SSP archive: the three FMUs native; its signal source the one Python FMU, said
+    # the SSP archive: the three FMUs and the signal source (the time-varying omega_ref) native, nothing said
     ssp = cosim("export", scenario, "--format", "ssp", "--native", "--out", tmp_path / "ssp")
     assert ssp.returncode == 0, ssp.stderr
-    assert "the archive's signal source (the time-varying controller.omega_ref) is a Python FMU" in ssp.stderr
+    assert "Python" not in ssp.stderr
     with zipfile.ZipFile(tmp_path / "ssp" / "plant-step.ssp") as archive:
-        for name in ("TractionMotor", "RollerRig", "ReadhesionController"):
+        for name in ("TractionMotor", "RollerRig", "ReadhesionController", "SignalSource"):
             with zipfile.ZipFile(archive.open(f"resources/{name}.fmu")) as fmu:
                 assert f"binaries/linux64/{name}.so" in fmu.namelist() and "resources/slavemodule.txt" not in fmu.namelist()
     assert os.path.exists(tmp_path / "fmus" / "native" / "RollerRig.fmu")
