@@ -1,0 +1,175 @@
+"""How strongly a slip shows in the motor's speed at the sample the lag-1 oracle cuts: the
+signal any controller that reads the motor alone must see the slip by, to cut as early.
+
+The lag-1 oracle (docs/robustness.md, "The oracle") cuts one controller sample after the
+true contact saturates (Polach's epsilon of eq. 2-9 at least 3). A controller that measures
+the motor's speed (and its currents and voltages, from which it knows the torque) sees the
+slip only through the rig's slip velocity s = omega_motor - omega_R (omega_R: the roller's
+speed referred to the motor shaft): the momentum speed omega_c = rho omega_motor +
+(1 - rho) omega_R follows the torque whatever the rail does (docs/estimator.md), and the
+motor's speed is omega_c + (1 - rho) s. So the most the speed can show of the contact at the
+oracle's cut is (1 - rho) |s|, the whole slip velocity then (generous to the controller: it
+counts the creep of an adhering wheel, which a perfect model would predict, as signal).
+
+For each case of an envelope sweep's results (``cosim sweep scenarios/robustness-envelope.yaml``
+writes them), the runs without control give the plant's own trajectory up to the first cut.
+At each onset in the low-adhesion phase (the first controller sample of a saturated spell),
+the signal at the next sample, (1 - rho) |s|, is compared with
+
+- the speed sensor's noise (the case's ``noise_speed``, 0.01 rad/s in the envelope's noisy
+  cases): a detector that tests one sample at z standard deviations raises a false alarm in
+  a share 2 (1 - Phi(z)) of the 35,000 adhering samples of a run (z = 3: about 95 a run);
+- the model's error of the momentum speed's gain over the sample, |J / J_model - 1| |d omega_c|
+  (the inertia's share of the model error only, before anything is learnt: generous again).
+
+    python bench/first_slip_signal.py results/robustness-envelope
+
+prints the share of onsets (and of cases, at their first onset) whose signal exceeds 3 and 4
+noise standard deviations, and the inertia error's share of the gain, with the lag-2 oracle's
+pass rate of criterion (a) when the folder also holds a lag-2 scorecard (``--lag2 FILE``).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "pythonfmu_src"))
+
+from traction_physics.oracle import OracleParams, RailCapacity  # noqa: E402
+from traction_physics.parameters import ContactParams, RigParams  # noqa: E402
+
+NOISE_SPEED = 0.01  # rad/s: the envelope's noisy cases (cosim.sweep.envelope.NOISE)
+Z_LEVELS = (3.0, 4.0)
+PRIOR_SIGMAS = (0.03, 0.1, 0.15)  # the gain's relative uncertainty: learnt well, the envelope's, the prior's
+COLUMNS = ["time", "rig.creepage", "rig.mu", "rig.mu0", "rig.omega_motor", "rig.omega_roller", "motor.T_e"]
+
+
+def onsets(run: pd.DataFrame, h: float, low_mu0: float, oracle: RailCapacity) -> list[int]:
+    """Row indices of the controller samples at which a saturated spell begins in the low phase."""
+    on_grid = np.isclose(np.mod(run["time"].to_numpy() + 1e-9, h), 0.0, atol=2e-9)
+    rows = np.flatnonzero(on_grid & (run["rig.mu0"].to_numpy() <= low_mu0 + 1e-12))
+    found, before = [], False
+    for row in rows:
+        now = oracle.saturated(run["rig.creepage"].iat[row], run["rig.mu"].iat[row])
+        if now and not before:
+            found.append(int(row))
+        before = now
+    return found
+
+
+def signals(run: pd.DataFrame, h: float, low_mu0: float, rig: RigParams, oracle: RailCapacity, J_error: float):
+    """(signal (1 - rho)|s| at the sample after each onset [rad/s], the inertia error's share of the
+    momentum speed's gain over that sample [rad/s]) for each onset."""
+    rho = rig.J_eqv / rig.J_total
+    to_motor = rig.gear_ratio * rig.R_roller / rig.R_wheel  # omega_R per omega_roller
+    step_rows = max(int(round(h / (run["time"].iat[1] - run["time"].iat[0]))), 1)
+    out = []
+    for row in onsets(run, h, low_mu0, oracle):
+        after = row + step_rows
+        if after >= len(run):
+            continue
+        s = run["rig.omega_motor"].iat[after] - to_motor * run["rig.omega_roller"].iat[after]
+        torque = 0.5 * (run["motor.T_e"].iat[row] + run["motor.T_e"].iat[after])
+        gain = abs(torque) * h / rig.J_total
+        out.append(((1.0 - rho) * abs(s), J_error * gain, gain, run["time"].iat[row]))
+    return out
+
+
+def _second_step(scenario: Path) -> float:
+    """The time of the speed command's second step: before it, no manoeuvre has ended, so
+    nothing of the rig's inertia or torque has been learnt (rigid_body learns between quiet spells)."""
+    import yaml
+
+    steps = yaml.safe_load(scenario.read_text())["inputs"]["controller.omega_ref"]["steps"]
+    changes = [t for (t, v), (_, before) in zip(steps[1:], steps[:-1]) if v != before]
+    return changes[1] if len(changes) > 1 else math.inf
+
+
+def _bound(table: pd.DataFrame, lag1: Path, lag2: Path) -> None:
+    """The cases no controller reading the motor alone can pass (a) in: the lag-2 oracle fails
+    them, and their first low-adhesion slip comes in the first manoeuvre after start (nothing
+    learnt) with a signal at the lag-1 cut within the envelope's largest inertia error of the
+    gain plus 3 noise standard deviations (a detector that tolerates the envelope's model errors
+    cannot call it a slip yet)."""
+    key = "low_adhesion_peak_creepage"
+    base, lag2 = pd.read_csv(lag1).set_index("case"), pd.read_csv(lag2).set_index("case")
+    oracle1 = base[f"{key}_oracle"]
+    limit = np.maximum(0.06, 1.1 * oracle1)
+    lag2_fails = (lag2[f"{key}_oracle"] > limit) & oracle1.notna()
+    first = table[table["first"]].set_index("case")
+    e_max = table["J_error"].max()
+    noise = np.where(first["noisy"], NOISE_SPEED, 1e-3)
+    hidden = first["unlearnt"] & (first["signal"] < e_max * first["gain"] + 3.0 * noise)
+    lost = hidden & lag2_fails.reindex(first.index, fill_value=False)
+    n = len(base)
+    print(f"largest inertia error of the model in the envelope: {e_max:.1%}; cases whose first slip comes in the "
+          f"first manoeuvre: {int(first['unlearnt'].sum())}, of them hidden at the lag-1 cut: {int(hidden.sum())}; "
+          f"hidden and failed by the lag-2 oracle: {int(lost.sum())} of {n} cases: at most "
+          f"{1 - lost.sum() / n:.1%} of the envelope can pass (a) ({', '.join(lost[lost].index)})")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("folder", type=Path, help="an envelope sweep's output folder")
+    parser.add_argument("--lag1", type=Path, help="the envelope's scorecard.csv with the oracle at lag 1")
+    parser.add_argument("--lag2", type=Path, help="the scorecard.csv of the same envelope with the oracle at lag 2")
+    args = parser.parse_args(argv)
+    drawn_csv = args.folder / "envelope-cases.csv"  # a sweep without a scorecard writes none: the lag-1 one's
+    if not drawn_csv.exists() and args.lag1:
+        drawn_csv = args.lag1.parent / "envelope-cases.csv"
+    cases = pd.read_csv(drawn_csv).set_index("case")
+    summary = pd.read_csv(args.folder / "summary.csv")
+    plain = summary[(summary["controller.readhesion_enabled"] == False) & summary["oracle_lag"].isna()]  # noqa: E712
+    rig, contact = RigParams(), ContactParams()
+    oracle = RailCapacity(rig, contact, OracleParams())
+    rows = []
+    for _, case in plain.iterrows():
+        drawn = cases.loc[case["case_name"]]
+        csv = args.folder / "cases" / case["case"] / "result.csv"
+        if not csv.exists():
+            continue
+        run = pd.read_csv(csv, usecols=COLUMNS)
+        J_model = (rig.J_motor * drawn.model_J_motor_factor + rig.J_wheel * drawn.model_J_wheel_factor
+                   / rig.gear_ratio ** 2 + rig.J_roller * drawn.model_J_roller_factor
+                   * (rig.R_wheel / (rig.gear_ratio * rig.R_roller)) ** 2)
+        J_error = abs(rig.J_total / J_model - 1.0)
+        second_step = _second_step(args.folder / "cases" / case["case"] / "scenario.yaml")
+        for k, (signal, model, gain, time) in enumerate(signals(run, drawn.controller_step, drawn.mu0_low, rig, oracle,
+                                                    J_error)):
+            rows.append({"case": case["case_name"], "first": k == 0, "noisy": drawn.noise_seed > 0,
+                         "signal": signal, "snr": signal / NOISE_SPEED, "inertia_error": model,
+                         "gain": gain, "unlearnt": time < second_step, "J_error": J_error})
+    table = pd.DataFrame(rows)
+    if table.empty:
+        print(f"{args.folder}: no onsets found (no runs without control?)")
+        return 1
+    print(f"{len(table)} onsets in {table['case'].nunique()} cases; signal (1 - rho)|s| at the lag-1 cut "
+          f"[rad/s]: median {table['signal'].median():.4g}, 90 % below {table['signal'].quantile(0.9):.4g}")
+    for label, part in (("every onset", table), ("first onset of each case", table[table["first"]])):
+        shares = ", ".join(f">= {z:g} sigma: {(part['snr'] >= z).mean():.1%}" for z in Z_LEVELS)
+        beaten = (part["signal"] <= part["inertia_error"]).mean()
+        prior = ", ".join(f"{(part['signal'] >= 3.0 * np.sqrt((sigma * part['gain']) ** 2 + NOISE_SPEED ** 2)).mean():.1%}"
+                          f" at {sigma:.0%}" for sigma in PRIOR_SIGMAS)
+        print(f"{label} ({len(part)}): with the envelope's speed noise {NOISE_SPEED:g} rad/s, {shares}; "
+              f"signal within the inertia error's share of the gain: {beaten:.1%}; beyond 3 sigma of noise and a "
+              f"gain known to a relative sigma: {prior}; signal / gain median {(part['signal'] / part['gain']).median():.2f}")
+    if args.lag2 and args.lag1:
+        _bound(table, args.lag1, args.lag2)
+        lag2 = pd.read_csv(args.lag2).set_index("case")
+        lag1 = pd.read_csv(args.lag1).set_index("case")
+        key = "low_adhesion_peak_creepage"
+        limit = np.maximum(lag1[f"{key}_limit"], 1.1 * lag1[f"{key}_oracle"])
+        measured = lag1[f"{key}_oracle"].notna() & lag2[f"{key}_oracle"].notna()
+        passed = (lag2[f"{key}_oracle"] <= limit)[measured]
+        print(f"the lag-2 oracle against the lag-1 limits of (a): {int(passed.sum())} of {int(measured.sum())} "
+              f"cases ({passed.mean():.1%})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
