@@ -25,8 +25,12 @@ the signal at the next sample, (1 - rho) |s|, is compared with
     python bench/first_slip_signal.py results/robustness-envelope
 
 prints the share of onsets (and of cases, at their first onset) whose signal exceeds 3 and 4
-noise standard deviations, and the inertia error's share of the gain, with the lag-2 oracle's
-pass rate of criterion (a) when the folder also holds a lag-2 scorecard (``--lag2 FILE``).
+noise standard deviations, and the inertia error's share of the gain; with the lag-1 and lag-2
+scorecards of the same envelope (``--lag1 FILE --lag2 FILE``) the lag-2 oracle's pass rate of
+criterion (a) and the bound: the cases whose first slip is hidden at the lag-1 cut even from
+the best-learnt model (``learnt_spread``) and which the lag-2 oracle fails, so that no
+controller of the motor's measurements passes (a) in them (docs/robustness.md, "What a
+controller reading the motor can reach in the envelope").
 """
 from __future__ import annotations
 
@@ -63,11 +67,14 @@ def onsets(run: pd.DataFrame, h: float, low_mu0: float, oracle: RailCapacity) ->
 
 
 def signals(run: pd.DataFrame, h: float, low_mu0: float, rig: RigParams, oracle: RailCapacity, J_error: float):
-    """(signal (1 - rho)|s| at the sample after each onset [rad/s], the inertia error's share of the
-    momentum speed's gain over that sample [rad/s]) for each onset."""
+    """For each onset: (signal (1 - rho)|s| at the sample after it [rad/s], the inertia error's
+    share of the momentum speed's gain over that sample [rad/s], that gain [rad/s], the onset's
+    time [s], the best-learnt prediction's spread per unit noise (``learnt_spread``))."""
     rho = rig.J_eqv / rig.J_total
     to_motor = rig.gear_ratio * rig.R_roller / rig.R_wheel  # omega_R per omega_roller
     step_rows = max(int(round(h / (run["time"].iat[1] - run["time"].iat[0]))), 1)
+    impulse = _impulse(run, rig)
+    adhering = ~np.vectorize(oracle.saturated)(run["rig.creepage"].to_numpy(), run["rig.mu"].to_numpy())
     out = []
     for row in onsets(run, h, low_mu0, oracle):
         after = row + step_rows
@@ -76,8 +83,32 @@ def signals(run: pd.DataFrame, h: float, low_mu0: float, rig: RigParams, oracle:
         s = run["rig.omega_motor"].iat[after] - to_motor * run["rig.omega_roller"].iat[after]
         torque = 0.5 * (run["motor.T_e"].iat[row] + run["motor.T_e"].iat[after])
         gain = abs(torque) * h / rig.J_total
-        out.append(((1.0 - rho) * abs(s), J_error * gain, gain, run["time"].iat[row]))
+        before = np.arange(row - step_rows, -1, -step_rows)  # the controller's samples before the onset
+        spread = learnt_spread(impulse[before[adhering[before]]], impulse[after])
+        out.append(((1.0 - rho) * abs(s), J_error * gain, gain, run["time"].iat[row], spread))
     return out
+
+
+def _impulse(run: pd.DataFrame, rig: RigParams) -> np.ndarray:
+    """The torque's impulse per inertia since the start, the integral of T_e / J dt [rad/s]: what the
+    momentum speed has gained (J d(omega_c)/dt = T_e, docs/estimator.md), row by row."""
+    t, torque = run["time"].to_numpy(), run["motor.T_e"].to_numpy()
+    steps = np.diff(t) * 0.5 * (torque[1:] + torque[:-1]) / rig.J_total
+    return np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def learnt_spread(history: np.ndarray, at_cut: float) -> float:
+    """The spread of the best prediction of the motor's speed at the cut, per unit speed noise, by
+    a controller that has fitted omega = a + g I (I the torque's impulse per inertia, g the gain
+    its model has wrong) by least squares to every adhering sample since the start: the
+    regression's prediction interval sqrt(1 + 1/n + (I_cut - mean I)^2 / Sxx) (generous: the
+    plant's creep while adhering, the torque estimate's noise and the time to learn are not
+    counted). Infinite with fewer than two samples or no excitation."""
+    n = len(history)
+    sxx = float(np.sum((history - history.mean()) ** 2)) if n else 0.0
+    if n < 2 or sxx <= 0.0:
+        return math.inf
+    return math.sqrt(1.0 + 1.0 / n + (at_cut - history.mean()) ** 2 / sxx)
 
 
 def _second_step(scenario: Path) -> float:
@@ -91,26 +122,48 @@ def _second_step(scenario: Path) -> float:
 
 
 def _bound(table: pd.DataFrame, lag1: Path, lag2: Path) -> None:
-    """The cases no controller reading the motor alone can pass (a) in: the lag-2 oracle fails
-    them, and their first low-adhesion slip comes in the first manoeuvre after start (nothing
-    learnt) with a signal at the lag-1 cut within the envelope's largest inertia error of the
-    gain plus 3 noise standard deviations (a detector that tolerates the envelope's model errors
-    cannot call it a slip yet)."""
+    """The cases a controller reading the motor alone cannot pass (a) in: the lag-2 oracle fails
+    them, and at their first low-adhesion slip the signal at the lag-1 cut is hidden
+
+    - from a controller that learns its model only between manoeuvres (as the rigid body's
+      momentum balance does): the slip comes in the first manoeuvre after start, and its signal
+      is within the envelope's largest inertia error of the gain plus 3 noise standard deviations
+      (a detector that tolerates the envelope's model errors cannot call it a slip yet);
+    - from the best a controller can learn (the physical bound): the signal is within z times the
+      prediction interval of a least-squares fit of the speed to the torque's impulse over every
+      adhering sample before (``learnt_spread``), at z = 3 and at the z of one false alarm a run
+      (35,000 samples); the noise-free cases, with nothing to hide a slip, are never lost."""
     key = "low_adhesion_peak_creepage"
     base, lag2 = pd.read_csv(lag1).set_index("case"), pd.read_csv(lag2).set_index("case")
     oracle1 = base[f"{key}_oracle"]
     limit = np.maximum(0.06, 1.1 * oracle1)
-    lag2_fails = (lag2[f"{key}_oracle"] > limit) & oracle1.notna()
-    first = table[table["first"]].set_index("case")
+    lag2_fails = ((lag2[f"{key}_oracle"] > limit) & oracle1.notna()).rename("lag2_fails")
+    first = table[table["first"]].set_index("case").join(lag2_fails)
+    first["lag2_fails"] = first["lag2_fails"].fillna(False).astype(bool)
+    noise = np.where(first["noisy"], NOISE_SPEED, 0.0)
     e_max = table["J_error"].max()
-    noise = np.where(first["noisy"], NOISE_SPEED, 1e-3)
-    hidden = first["unlearnt"] & (first["signal"] < e_max * first["gain"] + 3.0 * noise)
-    lost = hidden & lag2_fails.reindex(first.index, fill_value=False)
     n = len(base)
-    print(f"largest inertia error of the model in the envelope: {e_max:.1%}; cases whose first slip comes in the "
-          f"first manoeuvre: {int(first['unlearnt'].sum())}, of them hidden at the lag-1 cut: {int(hidden.sum())}; "
-          f"hidden and failed by the lag-2 oracle: {int(lost.sum())} of {n} cases: at most "
-          f"{1 - lost.sum() / n:.1%} of the envelope can pass (a) ({', '.join(lost[lost].index)})")
+    by_noise = first["signal"] < 3.0 * noise * first["spread"]  # hidden even from the best-learnt model
+    hidden = by_noise | (first["unlearnt"] & (first["signal"] < e_max * first["gain"] + 3.0 * noise))
+    lost = hidden & first["lag2_fails"]
+    print(f"learning only between manoeuvres: largest inertia error of the model in the envelope {e_max:.1%}; "
+          f"first slips in the first manoeuvre: {int(first['unlearnt'].sum())}, of them hidden at the lag-1 cut: "
+          f"{int(hidden.sum())}; hidden and failed by the lag-2 oracle: {int(lost.sum())} of {n} cases: at most "
+          f"{1 - lost.sum() / n:.1%} of the envelope can pass (a)")
+    for z in (3.0, _one_false_alarm_z(35_000)):
+        hidden = first["signal"] < z * noise * first["spread"]
+        lost = hidden & first["lag2_fails"]
+        print(f"learning from every adhering sample (the physical bound), z = {z:.2f}: first slips hidden at the "
+              f"lag-1 cut: {int(hidden.sum())}; hidden and failed by the lag-2 oracle: {int(lost.sum())} of {n} "
+              f"cases: at most {1 - lost.sum() / n:.1%} of the envelope can pass (a)"
+              f"{' (' + ', '.join(lost[lost].index) + ')' if lost.any() else ''}")
+
+
+def _one_false_alarm_z(samples: int) -> float:
+    """The z of a two-sided one-sample test that raises one false alarm in ``samples`` samples."""
+    from scipy.stats import norm
+
+    return float(norm.isf(0.5 / samples))
 
 
 def main(argv=None) -> int:
@@ -124,7 +177,8 @@ def main(argv=None) -> int:
         drawn_csv = args.lag1.parent / "envelope-cases.csv"
     cases = pd.read_csv(drawn_csv).set_index("case")
     summary = pd.read_csv(args.folder / "summary.csv")
-    plain = summary[(summary["controller.readhesion_enabled"] == False) & summary["oracle_lag"].isna()]  # noqa: E712
+    by_oracle = summary["oracle_lag"].notna() if "oracle_lag" in summary else pd.Series(False, summary.index)
+    plain = summary[(summary["controller.readhesion_enabled"] == False) & ~by_oracle]  # noqa: E712
     rig, contact = RigParams(), ContactParams()
     oracle = RailCapacity(rig, contact, OracleParams())
     rows = []
@@ -139,11 +193,11 @@ def main(argv=None) -> int:
                    * (rig.R_wheel / (rig.gear_ratio * rig.R_roller)) ** 2)
         J_error = abs(rig.J_total / J_model - 1.0)
         second_step = _second_step(args.folder / "cases" / case["case"] / "scenario.yaml")
-        for k, (signal, model, gain, time) in enumerate(signals(run, drawn.controller_step, drawn.mu0_low, rig, oracle,
-                                                    J_error)):
+        for k, (signal, model, gain, time, spread) in enumerate(
+                signals(run, drawn.controller_step, drawn.mu0_low, rig, oracle, J_error)):
             rows.append({"case": case["case_name"], "first": k == 0, "noisy": drawn.noise_seed > 0,
                          "signal": signal, "snr": signal / NOISE_SPEED, "inertia_error": model,
-                         "gain": gain, "unlearnt": time < second_step, "J_error": J_error})
+                         "gain": gain, "unlearnt": time < second_step, "J_error": J_error, "spread": spread})
     table = pd.DataFrame(rows)
     if table.empty:
         print(f"{args.folder}: no onsets found (no runs without control?)")

@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "pythonfmu_src")
 
 from RollerRig import RollerRig  # noqa: E402
 from TractionMotor import TractionMotor  # noqa: E402
-from traction_physics.oracle import Oracle, OracleParams  # noqa: E402
+from traction_physics.oracle import CUT, Oracle, OracleParams  # noqa: E402
 from traction_physics.parameters import ContactParams, RigParams  # noqa: E402
 
 H_NS = 100_000  # the step [ns]: times on the master's grid, (k H_NS) / 1e9 (cosim.master.algorithm)
@@ -47,10 +47,11 @@ def _slave(cls, name, **parameters):
 
 
 def peak_creepage(mu0: float, B: float, lag: int, jacobi: bool = False, torque: float = STEP_TORQUE,
-                  duration: float = 0.01) -> float:
+                  duration: float = 0.01, brake: float = 0.0) -> float:
     """The largest |creepage| from 0 to ``duration`` of the oracle with this ``lag``; ``jacobi``:
     the exchanges of a Jacobi master (the motor takes the command of the step before, the
-    rig the motor's torque of the step before)."""
+    rig the motor's torque of the step before); ``brake`` [N.m]: the cut's first sample commands
+    -brake (against the slip) in place of 0 N.m."""
     omega0 = 2 * math.pi
     motor = _slave(TractionMotor, "motor", psi_r_ref=5.0)
     rig = _slave(RollerRig, "rig", torque_profile=1, omega_motor_start=omega0, mu0=mu0, B=B, A=0.4)
@@ -58,11 +59,13 @@ def peak_creepage(mu0: float, B: float, lag: int, jacobi: bool = False, torque: 
     motor.exit_initialization_mode()
     rig.exit_initialization_mode()
     oracle = Oracle(RigParams(), ContactParams(), OracleParams(lag=lag))
-    peak, command, command_before = 0.0, 0.0, 0.0
+    peak, command, command_before, braked = 0.0, 0.0, 0.0, False
     for k in range(int(round(duration / H))):
         peak = max(peak, abs(rig.creepage))
-        limit = oracle.sample(rig.creepage, rig.mu, command).torque
-        command = max(-limit, min(limit, torque))  # the demand saturated at the limit, as the speed PI does
+        limit = oracle.sample(rig.creepage, rig.mu, command)
+        command = max(-limit.torque, min(limit.torque, torque))  # the demand saturated at the limit, as the speed PI does
+        if brake and limit.reason == CUT and not braked:
+            command, braked = -math.copysign(brake, torque), True
         motor.T_e_ref = command_before if jacobi else command
         before = (motor.T_e, motor.T_e_mean, motor.T_e_start)  # the motor's outputs before its step
         motor.omega_motor = rig.omega_motor
@@ -80,6 +83,8 @@ def main() -> None:
     parser.add_argument("--mu0", type=float, default=0.06)
     parser.add_argument("--B", type=float, default=0.2)
     parser.add_argument("--jacobi", action="store_true", help="exchange as a Jacobi master does")
+    parser.add_argument("--brake", type=float, default=0.0,
+                        help="the cut's first sample commands this torque against the slip [N.m] (default 0: a cut to 0 N.m)")
     parser.add_argument("--torque", type=float, default=STEP_TORQUE,
                         help="command before the cut [N.m] (default: the drive's step; 452 is the wet phase's "
                              "remembered limit the paper scenario's 2.5 s step meets)")
@@ -87,7 +92,7 @@ def main() -> None:
     coupling = "Jacobi" if args.jacobi else "Gauss-Seidel controller-motor-rig"
     for lag in range(4):
         print(f"mu0 {args.mu0:g}, {coupling}: cut commanded {lag} sample(s) after the slip begins -> peak "
-              f"creepage {100 * peak_creepage(args.mu0, args.B, lag, args.jacobi, args.torque):.2f} %")
+              f"creepage {100 * peak_creepage(args.mu0, args.B, lag, args.jacobi, args.torque, brake=args.brake):.2f} %")
 
 
 if __name__ == "__main__":
