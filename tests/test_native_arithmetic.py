@@ -1,9 +1,10 @@
 """The C physics' arithmetic against Python's, function by function: the complex
-operations of cplx.h (CPython's algorithms) and repr(float) of errors.c, compiled
-into a small library of their own and called through ctypes."""
+operations of cplx.h (CPython's algorithms, with x86-64 glibc's hypot on every platform) and
+repr(float) of errors.c, compiled into a small library of their own and called through ctypes."""
 import cmath
 import ctypes
 import math
+import platform
 import random
 import shutil
 import subprocess
@@ -21,6 +22,27 @@ WRAPPER = r"""
     cplx z = cplx_##name(cplx_of(a[0], a[1])); r[0] = z.re; r[1] = z.im; }
 BINARY(mul) BINARY(div) UNARY(exp) UNARY(sqrt)
 const char* repr_(double x, char* buf, size_t n) { return tp_repr(x, buf, n); }
+#include <stdint.h>
+#include <string.h>
+static uint64_t state;
+static uint64_t next_(void) { state ^= state << 13; state ^= state >> 7; state ^= state << 17; return state; }
+/* of n pairs, in turn of the size of a motor's numbers, of any exponent, and of any bits: how many
+   cplx_hypot rounds otherwise than libm's hypot (NaN as NaN) */
+long hypot_mismatches_(long n, uint64_t seed) {
+    long bad = 0;
+    state = seed;
+    for (long i = 0; i < n; ++i) {
+        double x, y;
+        uint64_t a = next_(), b = next_();
+        if (i % 3 == 0) { x = (double)(a >> 11) * 0x1p-49 - 8.0; y = (double)(b >> 11) * 0x1p-50; }
+        else if (i % 3 == 1) { x = ldexp((double)(a >> 11) * 0x1p-53, (int)(a % 240) - 120);
+                               y = ldexp((double)(b >> 11) * 0x1p-53, (int)(b % 240) - 120); }
+        else { memcpy(&x, &a, sizeof x); memcpy(&y, &b, sizeof y); }
+        double ours = cplx_hypot(x, y), libm = hypot(x, y);
+        bad += memcmp(&ours, &libm, sizeof ours) != 0 && !(isnan(ours) && isnan(libm));
+    }
+    return bad;
+}
 """
 
 
@@ -62,6 +84,21 @@ def test_complex_operations_round_as_cpythons(arithmetic):
         if abs(za.real) < 700:
             arithmetic.exp_(ca, out)
             assert complex(out[0], out[1]) == cmath.exp(za), za
+
+
+def _glibc_x86_64_since_2_35() -> bool:
+    libc, version = platform.libc_ver()
+    return platform.machine() == "x86_64" and libc == "glibc" and tuple(map(int, version.split("."))) >= (2, 35)
+
+
+@pytest.mark.skipif(not _glibc_x86_64_since_2_35(), reason="cplx_hypot is x86-64 glibc's hypot (2.35 and later)")
+def test_cplx_hypot_rounds_as_x86_64_glibcs_hypot(arithmetic):
+    """cmath.sqrt calls libm's hypot, so the Python models round as the platform's; cplx.h carries
+    x86-64 glibc's algorithm, so the C models round so on every platform (ARM64 glibc's fused one
+    rounds otherwise in 1 case in 8: docs/third-party.md)."""
+    arithmetic.hypot_mismatches_.restype = ctypes.c_long
+    arithmetic.hypot_mismatches_.argtypes = [ctypes.c_long, ctypes.c_uint64]
+    assert arithmetic.hypot_mismatches_(3_000_000, 20261222) == 0
 
 
 def test_repr_writes_floats_as_python_does(arithmetic):

@@ -59,7 +59,39 @@ static inline cplx cplx_exp(cplx z)
     return cplx_of(l * cos(z.im), l * sin(z.im));
 }
 
-/* cmath.sqrt (cmath_sqrt_impl) */
+/* hypot(x, y) as x86-64 glibc (2.35 and later) computes it, whatever the platform's libm: the
+ * rounded sqrt(x^2 + y^2) with Borges's correction, the variant without fused multiply-add
+ * (C. F. Borges, "Algorithm 1014: An Improved Algorithm for hypot(x, y)", ACM TOMS 47(1), 2021),
+ * huge and tiny arguments scaled by 2^-600 as glibc does. CPython's cmath.sqrt calls libm's hypot,
+ * so the Python models round as this does on x86-64; ARM64 glibc takes the fused variant, which
+ * rounds otherwise in 1 case in 8 (tests/test_native_arithmetic.py, docs/third-party.md). */
+static inline double cplx_hypot_kernel(double ax, double ay) /* ax >= ay >= 0, squares in range */
+{
+    double h = sqrt(ax * ax + ay * ay), t1, t2;
+    if (h <= 2.0 * ay) {
+        const double delta = h - ay;
+        t1 = ax * (2.0 * delta - ax);
+        t2 = (delta - 2.0 * (ax - ay)) * delta;
+    } else {
+        const double delta = h - ax;
+        t1 = 2.0 * delta * (ax - 2.0 * ay);
+        t2 = (4.0 * delta - ay) * ay + delta * delta;
+    }
+    return h - (t1 + t2) / (2.0 * h);
+}
+
+static inline double cplx_hypot(double x, double y)
+{
+    if (!isfinite(x) || !isfinite(y)) return isinf(x) || isinf(y) ? INFINITY : x + y;
+    x = fabs(x), y = fabs(y);
+    const double ax = x < y ? y : x, ay = x < y ? x : y;
+    const double scale = 0x1p-600, eps = 0x1p-54;
+    if (ax > 0x1p+511) return ay <= ax * eps ? ax + ay : cplx_hypot_kernel(ax * scale, ay * scale) / scale;
+    if (ay < 0x1p-511) return ax >= ay / eps ? ax + ay : cplx_hypot_kernel(ax / scale, ay / scale) * scale;
+    return ay <= ax * eps ? ax + ay : cplx_hypot_kernel(ax, ay);
+}
+
+/* cmath.sqrt (cmath_sqrt_impl), with cplx_hypot for libm's hypot */
 static inline cplx cplx_sqrt(cplx z)
 {
     if (z.re == 0.0 && z.im == 0.0) return cplx_of(0.0, z.im);
@@ -68,10 +100,10 @@ static inline cplx cplx_sqrt(cplx z)
     double s;
     if (ax < DBL_MIN && ay < DBL_MIN) {
         ax = ldexp(ax, 53);
-        s = ldexp(sqrt(ax + hypot(ax, ldexp(ay, 53))), -27);
+        s = ldexp(sqrt(ax + cplx_hypot(ax, ldexp(ay, 53))), -27);
     } else {
         ax /= 8.0;
-        s = 2.0 * sqrt(ax + hypot(ax, ay / 8.0));
+        s = 2.0 * sqrt(ax + cplx_hypot(ax, ay / 8.0));
     }
     const double d = ay / (2.0 * s);
     if (z.re >= 0.0) return cplx_of(s, copysign(d, z.im));
