@@ -89,6 +89,20 @@ def native_fmus(tmp_path_factory):
     return {path.stem: path for path, _ in build_all_native(out)}
 
 
+@pytest.fixture(scope="session")
+def cross_fmus(native_fmus, tmp_path_factory):
+    """The paper scenario's three native FMUs built with every platform's binary (the cross
+    toolchain: tests/test_native_cross.py, tests/test_native_cross_loop.py)."""
+    from cosim.fmu import cross_build
+    from cosim.fmu.native_build import build_native
+
+    if cross_build.zig() is None:
+        pytest.skip("needs the cross toolchain: pip install '.[cross]'")
+    out = tmp_path_factory.mktemp("cross")
+    return {name: build_native(name, out, cross=True)[0]
+            for name in ("ReadhesionController", "TractionMotor", "RollerRig")}
+
+
 @pytest.fixture(scope="session", params=["python", "native"])
 def plant_fmus(request, built_fmus):
     """The FMU-level tests run on both builds of the plant: the native one must pass them as the Python one does."""

@@ -3,8 +3,10 @@ extra, cosim/fmu/cross_build.py; docs/third-party.md, "Platforms and FMI version
 reading them: each exports the FMI functions the host compiler's binary exports and nothing else,
 imports only the platform's C runtime and math library, the Linux ones no glibc symbol newer than
 2.17; the cross-built Linux x86-64 binaries give our master the paper scenario's CSV to the byte
-as gcc's do; the ARM64 ones, under qemu-user, the plain C host's outputs to the last digit; and
-without the toolchain the build says in one line what it left out.
+as gcc's do, and the plain C host the same outputs; the ARM64 ones, under qemu-user, the plain C
+host's outputs to the last digit, the Windows ones under wine within wine's rounding; and without
+the toolchain the build says in one line what it left out. The paper scenario's own inputs and the
+closed loop on every platform: tests/test_native_cross_loop.py.
 """
 import re
 import shutil
@@ -78,12 +80,12 @@ def test_every_platform_has_its_binary(unpacked):
 
 @needs_zig
 def test_the_windows_dll_exports_the_fmi_functions_and_imports_only_the_universal_c_runtime(unpacked):
-    folder, version, exports = unpacked
+    folder, version, promised = unpacked
     listing = _read("objdump", "-p", _binary(folder, version, ".dll"))
     assert "file format pei-x86-64" in _read("objdump", "-f", _binary(folder, version, ".dll"))
     table = listing.split("[Ordinal/Name Pointer] Table")[1].split("\n\n")[0]
     exports = set(re.findall(r"\]\s+(\w+)$", table, re.MULTILINE))
-    assert exports == exports
+    assert exports == promised
     imports = set(re.findall(r"DLL Name: (\S+)", listing))
     assert imports and all(re.fullmatch(r"api-ms-win-crt-\w+-l1-1-0\.dll|KERNEL32\.dll", i) for i in imports), imports
 
@@ -118,7 +120,7 @@ def _macho_slices(data: bytes) -> list[str]:
 def test_the_macos_libraries_export_the_fmi_functions_and_link_only_libsystem(unpacked):
     if shutil.which("llvm-objdump") is None:
         pytest.skip("needs llvm-objdump (Debian: apt install llvm) to read Mach-O files")
-    folder, version, exports = unpacked
+    folder, version, promised = unpacked
     dylibs = [folder / p for p in cross_build.cross_binaries(MODEL, version) if p.endswith(".dylib")]
     architectures = sorted(a for d in dylibs for a in _macho_slices(d.read_bytes()))
     assert architectures == ["arm64", "x86_64"]  # FMI 2.0: one universal file; FMI 3.0: one file each
@@ -133,7 +135,7 @@ def test_the_macos_libraries_export_the_fmi_functions_and_link_only_libsystem(un
             trie = _read("llvm-objdump", "--macho", "--exports-trie", f"--arch={arch}", dylib)
             exports = {name[1:] for name in re.findall(r"^0x[0-9A-F]+\s+(_\w+)", trie, re.MULTILINE)}
             # and the two symbols Apple's linker adds to every dylib for dyld (its header, the DSO handle)
-            assert exports == exports | {"_mh_dylib_header", "__dso_handle"}
+            assert exports == promised | {"_mh_dylib_header", "__dso_handle"}
 
 
 def test_a_universal_binary_holds_each_slice_page_aligned():
@@ -151,15 +153,6 @@ def test_a_universal_binary_holds_each_slice_page_aligned():
 PAPER_FMUS = ("ReadhesionController", "TractionMotor", "RollerRig")
 
 
-@pytest.fixture(scope="module")
-def cross_fmus(native_fmus, tmp_path_factory):
-    """The paper scenario's three FMUs built with every platform's binary."""
-    if cross_build.zig() is None:
-        pytest.skip("needs the cross toolchain: pip install '.[cross]'")
-    out = tmp_path_factory.mktemp("cross")
-    return {name: build_native(name, out, cross=True)[0] for name in PAPER_FMUS}
-
-
 def test_the_glibc_2_17_binaries_give_our_master_the_gcc_builds_csv_to_the_byte(native_fmus, cross_fmus,
                                                                                   tmp_path):
     csv = {}
@@ -174,7 +167,7 @@ def test_the_glibc_2_17_binaries_give_our_master_the_gcc_builds_csv_to_the_byte(
     assert len(csv["gcc"].read_bytes()) > 1_000_000  # 3.5 s at 1e-4 s, every variable named
 
 
-# ---- the ARM64 Linux binary runs: the plain C host under qemu-user -------------------------
+# ---- the plain C host on the glibc 2.17 binary, and on the ARM64 Linux one under qemu-user -------
 
 ARM64_ROOT = Path("/usr/aarch64-linux-gnu")  # Debian's libc6-arm64-cross
 
@@ -192,6 +185,30 @@ def gcc_host(tmp_path_factory) -> Path:
     return host
 
 
+def _host_args(native_fmus, cross_fmus, name, tmp_path) -> list[str]:
+    """Both builds of FMU ``name`` unpacked into tmp_path/gcc and tmp_path/cross, and host.c's
+    arguments after the library: 2,000 steps with test_native's constant inputs."""
+    from test_native import DRIVE, H, OUTPUT
+
+    for kind, fmu in (("gcc", native_fmus[name]), ("cross", cross_fmus[name])):
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(tmp_path / kind)
+    md = read_model_description(cross_fmus[name])
+    assert md.guid == read_model_description(native_fmus[name]).guid  # the same sources
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    return [(tmp_path / "cross" / "resources").as_uri(), md.guid, "2000", repr(H), str(vr[OUTPUT[name]]),
+            *(f"{vr[n]}={v!r}" for n, v in DRIVE[name].items())]
+
+
+@pytest.mark.parametrize("name", PAPER_FMUS)
+def test_the_glibc_2_17_binaries_print_in_the_plain_c_host_what_gccs_binaries_print(native_fmus, cross_fmus,
+                                                                                    gcc_host, name, tmp_path):
+    args = _host_args(native_fmus, cross_fmus, name, tmp_path)
+    here = _read(gcc_host, tmp_path / "gcc" / "binaries" / "linux64" / f"{name}.so", *args)
+    there = _read(gcc_host, tmp_path / "cross" / "binaries" / "linux64" / f"{name}.so", *args)
+    assert there == here and len(set(here.split())) > 1  # 2,000 values printed with 17 digits, not flat
+
+
 @pytest.fixture(scope="module")
 def hosts(cross_fmus, gcc_host, tmp_path_factory):
     """tests/c_host/host.c built for this machine (gcc) and for ARM64 Linux (the cross toolchain)."""
@@ -205,16 +222,7 @@ def hosts(cross_fmus, gcc_host, tmp_path_factory):
 @pytest.mark.parametrize("name", PAPER_FMUS)
 def test_the_arm64_binary_under_qemu_prints_what_gccs_binary_prints_to_the_last_digit(native_fmus, cross_fmus,
                                                                                       hosts, name, tmp_path):
-    from test_native import DRIVE, H, OUTPUT
-
-    for kind, fmu in (("gcc", native_fmus[name]), ("cross", cross_fmus[name])):
-        with zipfile.ZipFile(fmu) as archive:
-            archive.extractall(tmp_path / kind)
-    md = read_model_description(cross_fmus[name])
-    assert md.guid == read_model_description(native_fmus[name]).guid  # the same sources
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    args = [(tmp_path / "cross" / "resources").as_uri(), md.guid, "2000", repr(H), str(vr[OUTPUT[name]]),
-            *(f"{vr[n]}={v!r}" for n, v in DRIVE[name].items())]
+    args = _host_args(native_fmus, cross_fmus, name, tmp_path)
     host, arm64 = hosts
     here = _read(host, tmp_path / "gcc" / "binaries" / "linux64" / f"{name}.so", *args)
     there = _read(*arm64, tmp_path / "cross" / "binaries" / "aarch64-linux" / f"{name}.so", *args)
@@ -230,33 +238,32 @@ def test_the_arm64_binary_under_qemu_prints_what_gccs_binary_prints_to_the_last_
 WINE_LIBM_TOLERANCE = {"TractionMotor": 1e-12}
 
 
+def wine(folder: Path) -> tuple[str, dict]:
+    """wine64 (Debian installs it outside PATH) and its environment: quiet, its prefix in ``folder``;
+    skips the test without it."""
+    command = shutil.which("wine64") or shutil.which("wine64", path="/usr/lib/wine")
+    if command is None:
+        pytest.skip("needs wine (Debian: apt install wine64) to run the Windows binaries")
+    return command, {"WINEDEBUG": "-all", "WINEPREFIX": str(folder / "prefix"), "PATH": "/usr/bin:/bin",
+                     "HOME": str(folder)}
+
+
 @pytest.fixture(scope="module")
 def windows_host(cross_fmus, tmp_path_factory):
-    wine = shutil.which("wine64") or shutil.which("wine64", path="/usr/lib/wine")
-    if wine is None:
-        pytest.skip("needs wine (Debian: apt install wine64) to run the Windows binaries")
     folder = tmp_path_factory.mktemp("windows-host")
+    command, env = wine(folder)
     _read(*cross_build.zig(), "cc", "-target", cross_build.WINDOWS, *HOST_FLAGS, "-o", folder / "host.exe")
-    return [wine, str(folder / "host.exe")], {"WINEDEBUG": "-all", "WINEPREFIX": str(folder / "prefix"),
-                                              "PATH": "/usr/bin:/bin", "HOME": str(folder)}
+    return [command, str(folder / "host.exe")], env
 
 
 @pytest.mark.parametrize("name", PAPER_FMUS)
 def test_the_windows_binary_under_wine_prints_what_gccs_binary_prints(native_fmus, cross_fmus, windows_host,
                                                                        gcc_host, name, tmp_path):
-    from test_native import DRIVE, H, OUTPUT
-
-    for kind, fmu in (("gcc", native_fmus[name]), ("cross", cross_fmus[name])):
-        with zipfile.ZipFile(fmu) as archive:
-            archive.extractall(tmp_path / kind)
-    md = read_model_description(cross_fmus[name])
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    args = [(tmp_path / "cross" / "resources").as_uri(), md.guid, "2000", repr(H), str(vr[OUTPUT[name]]),
-            *(f"{vr[n]}={v!r}" for n, v in DRIVE[name].items())]
+    args = _host_args(native_fmus, cross_fmus, name, tmp_path)
     here = _read(gcc_host, tmp_path / "gcc" / "binaries" / "linux64" / f"{name}.so", *args).split()
-    wine, env = windows_host
+    command, env = windows_host
     dll = "Z:" + str(tmp_path / "cross" / "binaries" / "win64" / f"{name}.dll").replace("/", "\\")
-    result = subprocess.run([*wine, dll, *args], capture_output=True, text=True, env=env, timeout=600)
+    result = subprocess.run([*command, dll, *args], capture_output=True, text=True, env=env, timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
     there = result.stdout.split()
     assert len(there) == len(here) == 2000 and len(set(here)) > 1
