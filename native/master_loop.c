@@ -1,11 +1,11 @@
 /* The master's fixed-step loop, compiled (cosim/master/compiled_loop.py): the same steps as
- * Execution.run with the Gauss-Seidel or Jacobi algorithm (cosim/master/algorithm.py) for a
- * run whose FMUs are all in this process, at one rate or several (each FMU steps at the ticks
+ * the Python loop (cosim/master/step_loop.py) with the Gauss-Seidel or Jacobi algorithm
+ * (cosim/master/algorithm.py) for a run whose FMUs are all in this process, at one rate or several (each FMU steps at the ticks
  * that are multiples of its own), without the Python work per call. Python hands over the FMUs' fmi2 functions and components, the wiring (which input
  * slot takes which producer's output slot, or a signal's value from a table Python fills
  * ahead), and the recorded columns; this loop sets the inputs, steps and reads the outputs
  * in the scenario's order, tick by tick over a chunk of ticks, and writes the rows (time,
- * then the columns) on the output grid, each before the tick's steps, as Execution.record.
+ * then the columns) on the output grid, each before the tick's steps, as step_loop.Rows.record.
  *
  * The values passed to the FMUs are the same doubles as the Python loop's, so the results
  * are the same to the bit (tests/test_compiled_loop.py). It stops at the first call that

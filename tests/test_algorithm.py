@@ -4,10 +4,13 @@ from pathlib import Path
 import pytest
 
 from cosim.master.algorithm import FromOutput, FromSignal, GaussSeidel, Jacobi, Node
+from cosim.master.slave import Adapter
 
 
-class Recorder:
-    """A mock simulator: remembers (time, step, inputs) per step; output = a function of them."""
+class Recorder(Adapter):
+    """A mock FMU as the algorithm sees it: remembers (time, step, inputs) per step; output = a function of them."""
+
+    concurrent = False
 
     def __init__(self, name, output=lambda t, h, inputs: [t + h]):
         self.name = name

@@ -115,7 +115,9 @@ def test_runs_the_compiled_loop_cannot_take_are_named(native_fmus, tmp_path):
     scenario = load_scenario(write_scenario(tmp_path, doc, "events.yaml"))
     simulators = _instantiate(scenario, tmp_path / "work")
     try:
-        assert compiled_loop.unfit_reason(Execution(scenario, simulators)) == "the scenario has events"
+        execution = Execution(scenario, simulators)
+        execution.initialise()
+        assert compiled_loop.unfit_reason(execution.loop_plan()) == "the scenario has events"
     finally:
         close_all(simulators)
 

@@ -29,8 +29,6 @@ LONG_C_FILES = {
 }
 #: functions over the limit that wait for a change of their own: (file, function) -> why
 LONG_FUNCTIONS = {
-    ("cosim/master/execution.py", "run"): "issue 28 item 4: Execution.run's closures become observers",
-    ("cosim/master/run.py", "run_scenario"): "issue 28 item 4: one simulator protocol",
     ("tests/conformance_probe.py", "cases"): "a table of FMI calls, one entry a case",
     ("native/ReadhesionController.c", "start"): "the controller's start(), under change with the controller",
     ("tests/c_host/host.c", "main"): "issue 28 item 6: the C hosts' shared dlopen/symbol header",

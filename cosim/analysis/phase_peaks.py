@@ -59,6 +59,7 @@ class PhasePeaks:
     ``positions``: where PHASE_COLUMNS are in a row (time is 0)."""
 
     BATCH = 4096  # rows given one by one (the Python loop) are gathered and taken this many at a time
+    wants_rows = True  # (the master's observer interface, cosim.master.step_loop.Observer)
 
     def __init__(self, positions: list[int], width: int):
         self.positions, self.width = positions, width

@@ -13,7 +13,7 @@ rules (docs/master-algorithm.md):
   takes the newest outputs, including those just computed at this tick by a
   node earlier in the order.
 
-A node whose simulator is ``concurrent`` (an FMU in a process of its own,
+A node whose adapter is ``concurrent`` (an FMU in a process of its own,
 cosim.master.remote) is started first, with its inputs as of tick k, and collected last,
 so it steps while the master steps the others; the others see its new outputs
 from the next tick on. Under Jacobi that is Jacobi's own rule, so the results are
@@ -28,32 +28,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from time import perf_counter
-from typing import Callable, Optional, Protocol, Sequence
+from typing import Callable, Optional
 
 from cosim.errors import RunError
+from cosim.master.slave import Adapter
 
 
 class NonFiniteOutput(ArithmeticError):
     """An FMU gave a NaN or infinite output; the message names instance, variable, time."""
 
-    def __init__(self, sim, values, time):
-        names = getattr(sim, "output_names", [str(k) for k in range(len(values))])
+    def __init__(self, adapter: Adapter, values, time):
+        names = adapter.output_names
         bad = next(n for n, v in zip(names, values) if not math.isfinite(v))
         value = values[names.index(bad)]
-        super().__init__(f"{sim.name}: output {bad} is {value!r} at t={time:.9g} s (after a step "
+        super().__init__(f"{adapter.name}: output {bad} is {value!r} at t={time:.9g} s (after a step "
                          f"that reported ok)")
-
-
-class Steppable(Protocol):
-    """What the algorithm needs of a simulator."""
-
-    name: str
-
-    def write_inputs(self, values: Sequence[float]) -> None: ...
-
-    def step(self, time: float, step_size: float) -> None: ...
-
-    def read_outputs(self) -> list[float]: ...
 
 
 @dataclass
@@ -73,7 +62,10 @@ class FromSignal:
 
 @dataclass
 class Node:
-    sim: Steppable
+    """One FMU instance in the algorithm: its adapter (``slave.Adapter``), its inputs' sources,
+    the scenario events' overrides and biases of them, and its outputs at both ends of its step."""
+
+    adapter: Adapter
     ticks: int
     sources: list = field(default_factory=list)  # one FromOutput / FromSignal per input slot
     override: dict[int, float] = field(default_factory=dict)
@@ -83,15 +75,15 @@ class Node:
     tick: int = 0
     last_inputs: list[float] = field(default_factory=list)
     step_size: float = 0.0  # [s] its communication step (ticks base steps), set by the Algorithm
-    step_seconds: float = 0.0  # wall-clock time inside the simulator's step
+    step_seconds: float = 0.0  # wall-clock time inside the adapter's step
     exchange_seconds: float = 0.0  # and inside its input writes and output reads
     wait_seconds: float = 0.0  # a concurrent node: the master's time starting and awaiting it
     _plan: Optional[list] = None
 
     @property
     def concurrent(self) -> bool:
-        """Does the simulator step in a process of its own (begin_step / end_step)?"""
-        return getattr(self.sim, "concurrent", False)
+        """Does its FMU step in a process of its own (begin_step / end_step)?"""
+        return self.adapter.concurrent
 
     def plan(self) -> "InputPlan":
         """The sources resolved once for the loop (``InputPlan``)."""
@@ -105,6 +97,12 @@ class Node:
         self.tick = 0
         self.last_inputs = list(inputs)
         self._plan = None  # the sources are complete now
+
+    def resume(self, state) -> None:
+        """Take the state another loop left it in (``loop_plan.NodeState``: the loop in C)."""
+        self.current, self.previous, self.last_inputs = state.outputs, state.held, state.inputs
+        self.tick = state.tick
+        self.step_seconds, self.exchange_seconds = state.step_seconds, state.exchange_seconds
 
     def outputs_as_of(self, k: int) -> list[float]:
         """The hold rule: this node's outputs at tick k. A node that has stepped past k (its step
@@ -192,13 +190,13 @@ class Algorithm:
 
     def _advance(self, node: Node, values: list[float], k: int, t: float) -> None:
         clock = perf_counter
-        sim = node.sim
+        adapter = node.adapter
         started = clock()
-        sim.write_inputs(values)
+        adapter.write_inputs(values)
         stepping = clock()
-        sim.step(t, node.step_size)
+        adapter.step(t, node.step_size)
         stepped = clock()
-        outputs = sim.read_outputs()
+        outputs = adapter.read_outputs()
         done = clock()
         node.step_seconds += stepped - stepping
         node.exchange_seconds += (stepping - started) + (done - stepped)
@@ -207,13 +205,13 @@ class Algorithm:
     def _begin(self, node: Node, values: list[float], t: float) -> None:
         """Start a concurrent node's step (it returns at once)."""
         started = perf_counter()
-        node.sim.begin_step(values, t, node.ticks * self.base_ns / 1e9)
+        node.adapter.begin_step(values, t, node.ticks * self.base_ns / 1e9)
         node.wait_seconds += perf_counter() - started
 
     def _end(self, node: Node, values: list[float], k: int) -> None:
         """Await a concurrent node's step begun at tick k."""
         started = perf_counter()
-        outputs = node.sim.end_step()
+        outputs = node.adapter.end_step()
         node.wait_seconds += perf_counter() - started
         self._stepped(node, outputs, values, k)
 
@@ -224,7 +222,7 @@ class Algorithm:
         node.tick = k + node.ticks
         if not math.isfinite(sum(node.current)):  # one check for all: NaN and inf propagate
             if not all(math.isfinite(v) for v in node.current):  # (huge finite values can sum to inf)
-                raise NonFiniteOutput(node.sim, node.current, self.time(node.tick))
+                raise NonFiniteOutput(node.adapter, node.current, self.time(node.tick))
 
     def step(self, k: int, meanwhile: Optional[Callable[[int], None]] = None) -> None:
         """Advance the due nodes from tick k; call ``meanwhile`` (the master's work on the
@@ -255,7 +253,7 @@ class Algorithm:
         except BaseException:  # the started steps end before the first error is reported
             for node, _ in concurrent:
                 try:
-                    node.sim.end_step()
+                    node.adapter.end_step()
                 except RunError:
                     pass
             raise

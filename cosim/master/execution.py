@@ -1,31 +1,26 @@
-"""One co-simulation run of a resolved scenario: set up, initialise, step, record.
+"""One co-simulation run of a resolved scenario: wire, initialise, step, record.
 
-The loop itself is short (``Execution.run``): apply the scenario events due at
-this tick, record a row when the output grid says so, let the algorithm step.
-Recording and progress are observers; events are a manipulator. Closing the FMUs,
-on every path out, errors and interrupts included, is ``master.run``'s
-(``master.simulator.close_all``).
+``Execution`` wires the scenario's FMUs (``slave.Slave``, in this process or their own) into the
+algorithm's nodes, initialises them, and runs them (``Execution.run``): the loop is
+``step_loop.StepLoop``'s, in Python or handed to the loop in C (``compiled_loop``, given one
+``loop_plan.LoopPlan``); recording and progress are observers, the scenario events a manipulator
+(``events.ScenarioEvents``). Closing the FMUs, on every path out, errors and interrupts included,
+is ``master.run``'s (``master.simulator.close_all``).
 """
 from __future__ import annotations
 
 import time as wallclock
 from dataclasses import dataclass
 from operator import itemgetter
-from typing import Callable, Optional, Protocol
+from typing import Callable, Optional
 
-from cosim.master.algorithm import ALGORITHMS, FromOutput, FromSignal, Node, NonFiniteOutput
+from cosim.master.algorithm import ALGORITHMS, FromOutput, FromSignal, Node
 from cosim.errors import RunError
+from cosim.master.events import ScenarioEvents
+from cosim.master.slave import Slave
+from cosim.master.step_loop import Observer, Rows, StepLoop, Watch
 from cosim.scenario.model import Scenario
 from cosim.scenario.signals import Constant
-from cosim.master.simulator import Simulator
-
-
-class Observer(Protocol):
-    def on_row(self, time: float, values: list[float]) -> None: ...
-
-    def on_rows(self, block, n_rows: int) -> None: ...  # rows as the bytes of their doubles (compiled loop)
-
-    def on_progress(self, time: float) -> None: ...
 
 
 @dataclass
@@ -56,18 +51,6 @@ def time_shares(wall_time: float, fmu_seconds: dict) -> tuple[dict, float, float
     return do_step, exchange, 1 - in_master / wall_time
 
 
-#: Ticks between two looks at the stop signal and the wall-clock deadline
-CHECK_EVERY = 16
-
-
-class StopRequested(Exception):
-    """The run was asked to stop (SIGINT or SIGTERM, see ``interrupts``); raised between steps."""
-
-
-class WallClockTimeout(RunError):
-    """The run took longer than the wall-clock time it was given."""
-
-
 def initial_dependencies(model_description) -> set[str]:
     """The inputs an FMU's outputs at the end of initialisation are computed from."""
     return {d.name for u in model_description.initialUnknowns for d in (u.dependencies or ())
@@ -75,15 +58,14 @@ def initial_dependencies(model_description) -> set[str]:
 
 
 class Execution:
-    def __init__(self, scenario: Scenario, simulators: dict[str, Simulator]):
+    def __init__(self, scenario: Scenario, simulators: dict[str, Slave]):
         self.scenario = scenario
         self.simulators = simulators
         self._build_nodes()
-        self._events = sorted(scenario.events, key=lambda e: e.time)
-        self._next_event = 0
+        self.events = ScenarioEvents(scenario.events, self.nodes, self.algorithm.time)
         self.loop_note = ""
         # the FMUs that may ask to end the simulation (FMI 3.0 terminateSimulation, FMI 2.0 fmi2Terminated)
-        self._may_end = [sim for sim in simulators.values() if getattr(sim, "may_terminate", False)]
+        self._may_end = [sim for sim in simulators.values() if sim.may_terminate]
 
     # ---- wiring -----------------------------------------------------------------
     def _build_nodes(self) -> None:
@@ -128,12 +110,12 @@ class Execution:
             sim = self.simulators[name]
             sim.setup(sc.start_time)
             sim.set_values(sc.fmus[name].parameters)
-        self._apply_events(0)
+        self.events.apply(0)
         for name in self._initialisation_order():  # each FMU's inputs from the started ones it needs
             node, adapter = self.nodes[name], self.adapters[name]
             values = self._initial_inputs(node)
             if adapter.input_names:
-                adapter.sim.set_values(dict(zip(adapter.input_names, values)))
+                self.simulators[name].set_values(dict(zip(adapter.input_names, values)))
             self.simulators[name].exit_initialization()
         for name in sc.order:
             node = self.nodes[name]
@@ -166,8 +148,8 @@ class Execution:
         values = []
         for slot, source in enumerate(node.sources):
             if isinstance(source, FromOutput):
-                p = source.node.sim
-                value = p.sim.get_values([p.output_names[source.slot]])[0]
+                producer = source.node.adapter
+                value = producer.simulator.get_values([producer.output_names[source.slot]])[0]
             else:
                 value = source.signal(self.scenario.start_time)
             value = node.override.get(slot, value) + node.bias.get(slot, 0.0)
@@ -182,26 +164,6 @@ class Execution:
             if var not in a.output_names and var not in a.input_names:
                 constants[(inst, var)] = float(self.simulators[inst].get_values([var])[0])
         return constants
-
-    # ---- manipulator: scenario events --------------------------------------------
-    def _events_due(self, k: int) -> bool:
-        """Is a scenario event due at tick k (one comparison when none is)?"""
-        return self._next_event < len(self._events) and \
-            self._events[self._next_event].time <= self.algorithm.time(k) + 1e-9
-
-    def _apply_events(self, k: int) -> None:
-        while self._events_due(k):
-            e = self._events[self._next_event]
-            node = self.nodes[e.target[0]]
-            slot = self.adapters[e.target[0]].input_names.index(e.target[1])
-            if e.action == "override":
-                node.override[slot] = e.value
-            elif e.action == "bias":
-                node.bias[slot] = e.value
-            else:
-                node.override.pop(slot, None)
-                node.bias.pop(slot, None)
-            self._next_event += 1
 
     # ---- recording --------------------------------------------------------------
     def _row_reader(self) -> Callable[[int], tuple]:
@@ -240,96 +202,22 @@ class Execution:
         """Step to the stop time, emitting rows on the output grid; end early on an FMU error,
         a non-finite output, the wall-clock ``timeout`` or a signal recorded in ``stop.received``
         (an ``interrupts.StopSignals``). Every row up to the end is emitted either way."""
-        sc = self.scenario
-        n_ticks = (sc.stop_ns - sc.start_ns) // sc.base_ns
-        out_every = sc.output.interval_ns // sc.base_ns
-        row = self._row_reader()
+        sc, time_of = self.scenario, self.algorithm.time
+        rows = Rows(observers, self._row_reader(), time_of)
         remote_cpu = self._remote_cpu_seconds()
         started, cpu_started = wallclock.perf_counter(), wallclock.process_time()
-        rows, k = 0, 0
-        status, message = "completed", ""
-        deadline = None if timeout is None else started + timeout
-
-        recorders = [o for o in observers if getattr(o, "wants_rows", True)]
-
-        def record(k: int) -> None:  # the row of tick k, from the outputs as of k
-            nonlocal rows
-            self._emit(recorders, k, row(k))
-            rows += 1
-        step, time_of = self.algorithm.step, self.algorithm.time
-        may_end = self._may_end
-        # the stop signal and the deadline are looked at every CHECK_EVERY ticks (a few ms)
-        watch = stop is not None or deadline is not None
-
-        def emit_block(block, n_rows: int) -> None:  # rows from the compiled loop, in one block
-            nonlocal rows
-            for o in recorders:
-                o.on_rows(block, n_rows)
-            rows += n_rows
-
-        def end_if_requested(k: int) -> None:
-            if watch:
-                end = self._end_requested(stop, deadline, timeout, k)
-                if end is not None:  # the row of this tick still goes out
-                    if k % out_every == 0:
-                        record(k)
-                    raise end
-        reported = -1  # the last multiple of progress_every reported (the compiled loop)
-
-        def between_chunks(k: int) -> None:  # before the compiled loop's chunk from tick k
-            nonlocal reported
-            end_if_requested(k)
-            if k // progress_every > reported:  # (as the Python loop: every progress_every ticks)
-                reported = k // progress_every
-                for o in observers:
-                    o.on_progress(time_of(k))
+        loop = StepLoop(self.algorithm, self.events, rows, Watch(stop, timeout, started, time_of), observers,
+                        self._may_end, n_ticks=(sc.stop_ns - sc.start_ns) // sc.base_ns,
+                        out_every=sc.output.interval_ns // sc.base_ns, progress_every=progress_every)
         compiled = self._compiled_loop()
-        try:
-            if compiled is not None:
-                try:
-                    compiled.run(n_ticks, out_every, emit_block, between_chunks)
-                finally:
-                    k = compiled.tick
-            # the Python loop: every tick, or none left after the compiled loop (then only the last row)
-            for k in range(0 if compiled is None else n_ticks, n_ticks):
-                if self._events_due(k):
-                    self._apply_events(k)
-                if k % CHECK_EVERY == 0:
-                    end_if_requested(k)
-                # the row is recorded while FMUs in their own processes step (cosim.master.remote)
-                step(k, record if k % out_every == 0 else None)
-                if may_end and any(sim.terminated for sim in may_end):  # the run ends after this step
-                    k += 1
-                    record(k)
-                    message = self._termination(k)
-                    break
-                if k % progress_every == 0:
-                    for o in observers:
-                        o.on_progress(time_of(k))
-            else:
-                k = n_ticks
-                record(k)
-        except WallClockTimeout as exc:
-            status, message = "timeout", str(exc)
-        except (RunError, NonFiniteOutput) as exc:
-            status, message = "failed", str(exc)
-        except (KeyboardInterrupt, StopRequested) as exc:
-            reason = str(exc) if isinstance(exc, StopRequested) else "KeyboardInterrupt"
-            status, message = "interrupted", f"interrupted ({reason}) at t={self.algorithm.time(k):.9g} s"
-        for o in observers:
-            o.on_progress(self.algorithm.time(k))
+        status, message = loop.run(compiled)
         remote_cpu_end = self._remote_cpu_seconds()  # a process that is gone counts nothing
         remote_cpu_time = sum(remote_cpu_end.get(name, seconds) - seconds for name, seconds in remote_cpu.items())
         return RunStatus(completed=status == "completed", status=status, message=message,
-                         time_reached=self.algorithm.time(k), rows=rows,
+                         time_reached=time_of(loop.k), rows=rows.count,
                          wall_time=wallclock.perf_counter() - started, fmu_seconds=self.fmu_seconds(),
                          cpu_time=wallclock.process_time() - cpu_started + remote_cpu_time,
                          loop="python" if compiled is None else "compiled", loop_note=self.loop_note)
-
-    def _termination(self, k: int) -> str:
-        """The run's message when an FMU asked to end the simulation in the step to tick k."""
-        names = ", ".join(sim.name for sim in self._may_end if sim.terminated)
-        return f"{names} asked to end the simulation at t={self.algorithm.time(k):.9g} s (FMI terminateSimulation)"
 
     def _compiled_loop(self):
         """The C loop for this run (``compiled_loop``) if it fits and is built, else None."""
@@ -339,8 +227,16 @@ class Execution:
         lib = library()
         if lib is None:
             return None
-        self.loop_note = compiled_loop.unfit_reason(self)
-        return None if self.loop_note else compiled_loop.CompiledLoop(self, lib)
+        plan = self.loop_plan()
+        self.loop_note = compiled_loop.unfit_reason(plan)
+        return None if self.loop_note else compiled_loop.CompiledLoop(plan, lib)
+
+    def loop_plan(self):
+        """The initialised run as a loop other than the Python one takes it (``loop_plan.LoopPlan``)."""
+        from cosim.master.loop_plan import plan_of
+
+        columns = [(kind, self.nodes[instance], value) for kind, instance, value in self.column_sources()]
+        return plan_of(self.algorithm, columns, has_events=bool(self.events))
 
     def column_sources(self) -> list[tuple[str, str, object]]:
         """Where each recorded column comes from: ("output" or "input", instance, slot) or
@@ -356,24 +252,16 @@ class Execution:
                 sources.append(("constant", inst, self._constants[(inst, var)]))
         return sources
 
-    def _end_requested(self, stop, deadline: Optional[float], timeout: Optional[float], k: int):
-        """The exception that ends the run before tick k's step (a signal, the timeout), or None."""
-        if stop is not None and stop.received:
-            return StopRequested(stop.received)
-        if deadline is not None and wallclock.perf_counter() > deadline:
-            return WallClockTimeout(f"wall-clock timeout of {timeout:g} s exceeded at "
-                                    f"t={self.algorithm.time(k):.9g} s")
-        return None
-
     def _remote_cpu_seconds(self) -> dict[str, float]:
         """{name: CPU seconds so far} of the FMUs in their own processes (cosim.master.remote) that answer."""
         seconds = {}
         for name, sim in self.simulators.items():
-            if hasattr(sim, "cpu_seconds"):
-                try:
-                    seconds[name] = sim.cpu_seconds()
-                except RunError:
-                    pass
+            try:
+                cpu = sim.cpu_seconds()  # (None in this process: its own process_time counts it)
+            except RunError:
+                continue
+            if cpu is not None:
+                seconds[name] = cpu
         return seconds
 
     def fmu_seconds(self) -> dict:
@@ -381,14 +269,9 @@ class Execution:
         in its own process, measured there, with the master's time waiting for it."""
         seconds = {}
         for name, node in self.nodes.items():
-            if node.concurrent:
-                do_step, exchange = node.sim.worker_seconds
+            if node.adapter.worker_seconds is not None:  # measured in its own process
+                do_step, exchange = node.adapter.worker_seconds
                 seconds[name] = {"doStep": do_step, "exchange": exchange, "wait": node.wait_seconds}
             else:
                 seconds[name] = {"doStep": node.step_seconds, "exchange": node.exchange_seconds}
         return seconds
-
-    def _emit(self, observers, k: int, values: list[float]) -> None:
-        t = self.algorithm.time(k)
-        for o in observers:
-            o.on_row(t, values)

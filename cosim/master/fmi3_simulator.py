@@ -14,7 +14,7 @@ nValues). fmpy (and numpy with it) is imported only by a run with an FMI 3.0 FMU
 The FMI 3.0 types are exchanged as the master's kinds (``fmu_info.KINDS``): Float64 and Float32
 as Real, the integer types and enumerations (read and written as Int64, FMI 3.0, 2.4.7.5) as
 Integer, Boolean as Boolean. A terminateSimulation from fmi3DoStep ends the run after that step
-(``Execution.run``).
+(``step_loop.StepLoop``).
 """
 from __future__ import annotations
 

@@ -11,9 +11,9 @@ LINE_EVERY = 0.1
 
 
 class Progress:
-    """An observer of the run's time only (``Execution``'s observer interface)."""
+    """An observer of the run's time only (``step_loop.Observer``)."""
 
-    wants_rows = False  # (the master sends it no rows: Execution._emit)
+    wants_rows = False  # (the master sends it no rows: step_loop.Rows)
 
     def on_row(self, time, values) -> None:
         pass

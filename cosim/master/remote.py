@@ -4,8 +4,8 @@
 FMU of this project embeds Python, and all of them share the master's interpreter
 and its lock when they run in its process: only separate processes step at once.
 
-The process holds an ordinary ``Simulator``; ``RemoteSimulator`` stands in for it
-in the master with the calls the master makes. Set-up, parameters, reads by name and
+The process holds an ordinary ``Simulator`` (or ``Fmi3Simulator``); ``RemoteSimulator`` stands in
+for it in the master as the same ``slave.Slave``, its ``RemoteAdapter`` a concurrent ``slave.Adapter``. Set-up, parameters, reads by name and
 close go over a pipe as (call, arguments) and raise in the master the RunError they raised
 in the process. The per-step exchange (inputs, fmi2DoStep, outputs) goes through
 shared memory instead: a pipe round trip costs about 75 us on these machines (an
@@ -34,6 +34,7 @@ from typing import Sequence
 
 from cosim.errors import RunError
 from cosim.master.simulator import may_ask_to_end
+from cosim.master.slave import Adapter, Slave
 
 SPIN_SECONDS = 0.0002  # [s] of non-blocking polls of a semaphore before a blocking wait
 _POLLS = 16  # polls between looks at the clock
@@ -69,12 +70,13 @@ def _acquire(semaphore, alive) -> bool:
     return True
 
 
-class RemoteSimulator:
+class RemoteSimulator(Slave):
     """A Simulator in a process of its own: the same calls, and ``adapter`` for the per-step exchange."""
 
     def __init__(self, instance_name: str, model_description, unzip_dir: str):
         """As ``Simulator``'s; the process reads the model description from ``unzip_dir``."""
         self.name = instance_name
+        self.fmi_version = model_description.fmiVersion  # (its process holds the simulator of that version)
         self.messages: list[tuple[int, str]] = []  # the FMU's log, taken at close
         self.may_terminate = may_ask_to_end(model_description)
         self.terminated = False  # its FMU asked to end the simulation (the step's reply says so)
@@ -184,7 +186,7 @@ class RemoteSimulator:
             self._block = None
 
 
-class RemoteAdapter:
+class RemoteAdapter(Adapter):
     """A remote simulator seen by the algorithm: ``begin_step`` returns at once, ``end_step``
     waits for the outputs; write_inputs / step / read_outputs do both in turn."""
 
@@ -192,7 +194,7 @@ class RemoteAdapter:
 
     def __init__(self, sim: RemoteSimulator, input_names: list[str], output_names: list[str]):
         self.name = sim.name
-        self.sim = sim
+        self.simulator = sim
         self.input_names = input_names
         self.output_names = output_names
         self._request = _layout(len(input_names))
@@ -205,18 +207,19 @@ class RemoteAdapter:
 
     def begin_step(self, values: Sequence[float], time: float, step_size: float) -> None:
         self._time = time
-        self._request.pack_into(self.sim._block.buf, 0, _STEP, time, step_size, *values)
-        self.sim._stepping = True
-        self.sim._request.release()
+        sim = self.simulator
+        self._request.pack_into(sim._block.buf, 0, _STEP, time, step_size, *values)
+        sim._stepping = True
+        sim._request.release()
 
     def end_step(self) -> list[float]:
-        sim = self.sim
+        sim = self.simulator
         if not _acquire(sim._reply, sim._alive):
             raise sim._ended(f"during the step from t={self._time:.9g} s")
         sim._stepping = False
         status, do_step, exchange, *outputs = self._reply.unpack_from(sim._block.buf, self._reply_at)
         self.worker_seconds = (do_step, exchange)
-        if status == _TERMINATED:  # the step stands; the run ends after it (Execution.run)
+        if status == _TERMINATED:  # the step stands; the run ends after it (step_loop.StepLoop)
             sim.terminated = True
         elif status:  # the process sent the step's RunError on the pipe
             sim._answer(f"reporting the step from t={self._time:.9g} s")
@@ -233,7 +236,7 @@ class RemoteAdapter:
     def read_outputs(self) -> list[float]:
         """The outputs of the last step; before any, read by name (at initialisation)."""
         if self._outputs is None:
-            return self.sim.get_values(self.output_names) if self.output_names else []
+            return self.simulator.get_values(self.output_names) if self.output_names else []
         return list(self._outputs)
 
 

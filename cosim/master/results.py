@@ -100,6 +100,8 @@ class CsvRecorder:
     ``writer`` names one of ``csv_writers.WRITERS`` instead ("inline": formatted here).
     """
 
+    wants_rows = True  # an observer of the rows (``step_loop.Observer``)
+
     def __init__(self, csv: Path, columns: list[str], writer: str = "auto"):
         self.csv = Path(csv)
         self.columns = list(columns)

@@ -19,7 +19,7 @@ from typing import Optional
 
 from cosim import __version__
 from cosim.errors import RunError
-from cosim.master.execution import Execution, RunStatus, StopRequested
+from cosim.master.execution import Execution, RunStatus
 from cosim.fmu.fmu_build import built_digest
 from cosim.fmu.fmu_info import file_sha256
 from cosim.master.interrupts import StopSignals
@@ -31,8 +31,10 @@ from cosim.master.results import CsvRecorder, check_output_target, package_versi
 from cosim.scenario.model import NS, Overrides, Scenario
 from cosim.scenario.load import load_scenario
 from cosim.master.fmi2 import extract
-from cosim.master.simulator import Simulator, close_all
+from cosim.master.simulator import close_all
 from cosim.master.simulators import simulator_for
+from cosim.master.slave import Slave
+from cosim.master.step_loop import StopRequested
 
 
 @dataclass
@@ -96,8 +98,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
     peaks = _phase_peaks(scenario, columns)
     bar = progress_for(scenario.start_time, scenario.stop_time, scenario.name, progress)
     workdir = Path(tempfile.mkdtemp(prefix="cosim-run-"))
-    simulators: dict[str, Simulator] = {}
-    execution: Optional[Execution] = None
+    simulators: dict[str, Slave] = {}  # (filled as they are instantiated: closed on every path out)
     started = wallclock.perf_counter()
     facts = _facts(scenario)
     status = RunStatus(False, "failed", "", scenario.start_time, 0, 0.0, {})
@@ -108,7 +109,7 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
             partial.unlink(missing_ok=True)  # an earlier attempt's rows: this run's replace them
             write_json_atomically(_metadata(facts, "running"), metadata_path(partial))
             recorder.open()
-            simulators = _instantiate(scenario, workdir)
+            simulators.update(_instantiate(scenario, workdir))
             execution = Execution(scenario, simulators)
             execution.initialise()
             status = execution.run([recorder, bar, *([peaks] if peaks else [])], timeout=timeout, stop=signals)
@@ -120,29 +121,42 @@ def run_scenario(path: Path, overrides: Optional[Overrides] = None, force: bool 
                                scenario.start_time, recorder.rows, wallclock.perf_counter() - started, {})
         finally:
             bar.close()
-            try:
-                recorder.finish(csv if status.completed else partial)
-            except RunError as exc:  # the rows could not all be written: the result is incomplete
-                status = dataclasses.replace(status, completed=False, status="failed",
-                                             message="; ".join(m for m in (status.message, str(exc)) if m))
-            written = csv if status.completed else partial
+            status, written = _finish(recorder, status, csv, partial)
             close_problems = close_all(simulators)
             shutil.rmtree(workdir, ignore_errors=True)
-            fmu_logs = {name: [m for m in sim.messages if m[0] >= 1] for name, sim in simulators.items()}
-            write_json_atomically(_metadata(facts, status.status, {
-                "message": status.message, "time_reached": status.time_reached, "rows": recorder.rows,
-                "wall_time": wallclock.perf_counter() - started, "run_wall_time": status.wall_time,
-                "run_cpu_time": status.cpu_time, "fmu_seconds": status.fmu_seconds, "loop": status.loop,
-                "csv_writer": {"kind": recorder.writer_kind, "wait_seconds": recorder.wait_seconds},
-                "peak_memory_mib": _peak_memory_mib(),
-                "close_problems": close_problems,
-                "fmu_log": {n: [{"status": s, "message": m} for s, m in msgs] for n, msgs in fmu_logs.items()},
-            }), metadata_path(written))
+            write_json_atomically(_metadata(facts, status.status, _outcome(status, recorder, simulators, started,
+                                                                           close_problems)), metadata_path(written))
         if status.completed:
             metadata_path(partial).unlink(missing_ok=True)  # the complete result stands for this run
             figures = _draw_figures(scenario, csv)
     return RunSummary(scenario, written, metadata_path(written), status, figures,
                       phase_lines=peaks.lines() if peaks else None)
+
+
+def _finish(recorder: CsvRecorder, status: RunStatus, csv: Path, partial: Path) -> tuple[RunStatus, Path]:
+    """The rows written out: to the CSV if the run completed, else to the partial CSV; (the
+    run's status, a failure if the rows could not all be written; the file written)."""
+    try:
+        recorder.finish(csv if status.completed else partial)
+    except RunError as exc:  # the rows could not all be written: the result is incomplete
+        status = dataclasses.replace(status, completed=False, status="failed",
+                                     message="; ".join(m for m in (status.message, str(exc)) if m))
+    return status, csv if status.completed else partial
+
+
+def _outcome(status: RunStatus, recorder: CsvRecorder, simulators: dict, started: float,
+             close_problems: list[str]) -> dict:
+    """What the metadata says of how the run went, beside its facts (``_facts``)."""
+    fmu_logs = {name: [m for m in sim.messages if m[0] >= 1] for name, sim in simulators.items()}
+    return {
+        "message": status.message, "time_reached": status.time_reached, "rows": recorder.rows,
+        "wall_time": wallclock.perf_counter() - started, "run_wall_time": status.wall_time,
+        "run_cpu_time": status.cpu_time, "fmu_seconds": status.fmu_seconds, "loop": status.loop,
+        "csv_writer": {"kind": recorder.writer_kind, "wait_seconds": recorder.wait_seconds},
+        "peak_memory_mib": _peak_memory_mib(),
+        "close_problems": close_problems,
+        "fmu_log": {n: [{"status": s, "message": m} for s, m in msgs] for n, msgs in fmu_logs.items()},
+    }
 
 
 def _draw_figures(scenario: Scenario, csv: Path) -> list[Path]:
@@ -177,9 +191,10 @@ def _peak_memory_mib() -> Optional[float]:
     return peak / (1 << 20) if sys.platform == "darwin" else peak / 1024  # bytes on macOS, KiB on Linux
 
 
-def _instantiate(scenario: Scenario, workdir: Path) -> dict[str, Simulator]:
+def _instantiate(scenario: Scenario, workdir: Path) -> dict[str, Slave]:
+    """One slave an instance: in this process by its FMI version, or in a process of its own."""
     unzipped: dict[Path, str] = {}
-    simulators: dict[str, Simulator] = {}
+    simulators: dict[str, Slave] = {}
     try:
         for name in scenario.order:
             fmu = scenario.fmus[name]

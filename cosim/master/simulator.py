@@ -1,4 +1,5 @@
-"""One FMU instance in a co-simulation: its FMI 2.0 calls (``fmi2.Fmi2Slave``) addressed by variable names.
+"""One FMU instance in a co-simulation: its FMI 2.0 calls (``fmi2.Fmi2Slave``) addressed by variable names,
+in the master's process (``slave.Slave``, as ``remote.RemoteSimulator`` is in a process of its own).
 
 Names are resolved to value references once; the per-step calls (set inputs,
 doStep, get outputs) go through ctypes functions bound once, with
@@ -20,6 +21,7 @@ from cosim.master.fmi2 import (Fmi2Slave, FmiCallError, calloc, fmi2Boolean, fmi
 from cosim.fmu import pythonfmu_exit
 from cosim.fmu.fmu_info import NATIVE_GENERATION_TOOL, variables_of
 from cosim.errors import RunError
+from cosim.master.slave import Adapter, CCalls, Slave
 
 STATUS_NAMES = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 DISCARD, FATAL = 2, 4
@@ -78,8 +80,9 @@ def may_ask_to_end(model_description) -> bool:
     return not (model_description.generationTool or "").startswith(("PythonFMU", NATIVE_GENERATION_TOOL))
 
 
-class Simulator:
-    """An instantiated FMU: set, step and get by name; lifecycle errors become RunError."""
+class Simulator(Slave):
+    """An instantiated FMI 2.0 FMU in the master's process: set, step and get by name; lifecycle
+    errors become RunError."""
 
     fmi_version = "2.0"
     CALL_ERRORS: tuple = (FmiCallError,)  # what a lifecycle call raises for a status above warning
@@ -163,6 +166,10 @@ class Simulator:
         (as ``RemoteSimulator.adapter`` for one in its own process)."""
         return FmuAdapter(self, input_names, output_names)
 
+    def cpu_seconds(self) -> None:
+        """None: its CPU time is the master's process's own."""
+        return None
+
     def step(self, time: float, step_size: float) -> None:
         status = self._do_step(self._fmu.component, time, step_size, 1)
         if status > 1 and not (status == DISCARD and self._asks_to_terminate()):
@@ -170,7 +177,7 @@ class Simulator:
 
     def _asks_to_terminate(self) -> bool:
         """After fmi2Discard: does the FMU ask to end the simulation (fmi2GetBooleanStatus(fmi2Terminated),
-        FMI 2.0, 4.2.3)? Then the step stands and the run ends after it (``Execution.run``)."""
+        FMI 2.0, 4.2.3)? Then the step stands and the run ends after it (``step_loop.StepLoop``)."""
         if self.may_terminate:
             self.terminated = self._fmu.terminated()
         return self.terminated
@@ -271,12 +278,14 @@ class VariableBatch:
             self._refused("setting", status)
 
 
-class FmuAdapter:
+class FmuAdapter(Adapter):
     """A Simulator seen by the algorithm: fixed lists of driven inputs and read outputs."""
+
+    concurrent = False  # steps in the master's process, timed there (``algorithm.Node``)
 
     def __init__(self, sim: Simulator, input_names: list[str], output_names: list[str]):
         self.name = sim.name
-        self.sim = sim
+        self.simulator = sim
         self.input_names = input_names
         self.output_names = output_names
         self._in = sim.batch(input_names, getter=False) if input_names else None
@@ -287,18 +296,23 @@ class FmuAdapter:
             self._in.write(values)
 
     def step(self, time, step_size):
-        self.sim.step(time, step_size)
+        self.simulator.step(time, step_size)
 
     def read_outputs(self):
         return self._out.read() if self._out is not None else []
 
-    @property
-    def input_batch(self) -> "VariableBatch | None":
-        return self._in
+    def c_calls(self) -> CCalls:
+        """Its doStep and its batches' calls as C functions (an FMI 3.0 simulator's raise RunError)."""
+        do_step, component = self.simulator.c_calls()
+        return CCalls(do_step, component, self._in.c_calls() if self._in is not None else [],
+                      self._out.c_calls() if self._out is not None else [], self.call_failure)
 
-    @property
-    def output_batch(self) -> "VariableBatch | None":
-        return self._out
+    def call_failure(self, call: str, status: int, time: float) -> RunError:
+        """The error its ``call`` ("setting" its inputs, "doStep" at ``time``, "getting" its outputs)
+        raises for ``status`` (above warning), as the loop in C reports a failed call."""
+        if call == "doStep":
+            return self.simulator.step_failure(time, status)
+        return (self._in if call == "setting" else self._out).failure(call, status)
 
 
 def close_all(simulators: dict) -> list[str]:
