@@ -1,7 +1,7 @@
 import pytest
 
 from cosim.fmu import pythonfmu_exit
-from cosim.fmu.fmu_build import FMU_NAMES, build_all
+from cosim.fmu.fmu_build import build_all
 from cosim.fmu.native_build import NATIVE_FMU_NAMES
 
 # FMUs are loaded into this process too (fmpy.simulate_fmu): release pythonfmu's

@@ -1,9 +1,13 @@
-"""Loading the project's FMUs through fmpy in a test, with their log captured."""
+"""The project's FMUs driven in a test: ``LoadedFmu``, a built FMU loaded through fmpy with its log
+captured; ``Shell``, an FMU's Python class (pythonfmu_src) run in this process through pythonfmu's
+Python slave API, as its C layer calls it."""
 from __future__ import annotations
 
 import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
+from pythonfmu import Boolean, Integer, Real
+from pythonfmu.enums import Fmi2Status
 
 from cosim.fmu import pythonfmu_exit
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
@@ -74,3 +78,48 @@ class LoadedFmu:
             self.fmu.fmi2FreeInstance(self.fmu.component)
             pythonfmu_exit.release(self.fmu.dll)  # before the handle closes (cosim/fmu/pythonfmu_exit.py)
             self.fmu.freeLibrary()
+
+
+H = 1e-4  # [s] the paper scenario's communication step: a Shell's default step
+
+
+class Shell:
+    """One shell instance, set and read by variable name through its value references."""
+
+    def __init__(self, cls, name="inst", start_time=0.0, **values):
+        self.slave = cls(instance_name=name)
+        self.vr = {v.name: v.value_reference for v in self.slave.vars.values()}
+        self.kind = {v.name: type(v) for v in self.slave.vars.values()}
+        self.time = start_time
+        self.slave.setup_experiment(start_time)
+        self.slave.enter_initialization_mode()
+        self.set(**values)
+        self.slave.exit_initialization_mode()
+
+    def set(self, **values):
+        s = self.slave
+        for name, value in values.items():
+            setter = {Real: s.set_real, Integer: s.set_integer, Boolean: s.set_boolean}[self.kind[name]]
+            setter([self.vr[name]], [value])
+
+    def get(self, *names):
+        return self.slave.get_real([self.vr[n] for n in names])
+
+    def step(self, h=H):
+        ok = self.slave.do_step(self.time, h)
+        self.time += h
+        return ok
+
+    def save(self, serialise=True):
+        """The FMU state (through its JSON bytes, as fmi2SerializeFMUstate) and the time."""
+        state = self.slave._get_fmu_state()
+        if serialise:
+            state = self.slave._fmu_state_from_bytes(self.slave._fmu_state_to_bytes(state))
+        return state, self.time
+
+    def restore(self, saved):
+        state, self.time = saved
+        self.slave._set_fmu_state(state)
+
+    def errors(self):
+        return [m.msg for m in self.slave.log_queue if m.status == Fmi2Status.error]

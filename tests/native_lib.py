@@ -1,6 +1,9 @@
-"""Compile some of the C physics (native/traction_physics) with a test's own wrapper into a
-shared library for ctypes: the function-by-function back-to-back tests of the C twins
-against the Python modules use it."""
+"""The native (C) code's test helpers, for every folder of tests that builds or runs it: some of
+the C physics (native/traction_physics) compiled with a test's own wrapper into a shared library
+for ctypes (the function-by-function back-to-back tests of the C twins against the Python
+modules), the C parameter structs filled by name, the tests' C hosts (tests/c_host) built and run
+with nothing of Python in their environment or under the sanitizers, and the worst difference of
+two result tables (the FMU-level back-to-back tests)."""
 from __future__ import annotations
 
 import ctypes
@@ -10,8 +13,11 @@ import subprocess
 from dataclasses import fields
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
+from cosim.errors import InputError
 from cosim.fmu.native_build import CFLAGS, native_source_dir
 from traction_physics.parameters import (ContactParams, FieldWeakeningParams, FocParams, LoadParams, MachineParams,
                                          PolachCondition, RigParams, SpeedLoopParams)
@@ -76,10 +82,47 @@ def compile_physics(folder: Path, modules: tuple[str, ...], wrapper: str, name: 
     return ctypes.CDLL(str(library))
 
 
+C_HOSTS = Path(__file__).parent / "c_host"
+#: a host's environment with nothing of Python: no LD_PRELOAD, no PYTHONPATH, no Python on the PATH
+BARE_ENV = {"PATH": "/nonexistent", "LANG": "C"}
 #: the sanitizers the native code's tests run once under, and the environment of their runs (no Python)
 SANITIZERS = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined")
-SANITIZER_ENV = {"PATH": "/nonexistent", "LANG": "C", "ASAN_OPTIONS": "detect_leaks=1",
-                 "UBSAN_OPTIONS": "print_stacktrace=1"}
+SANITIZER_ENV = {**BARE_ENV, "ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "print_stacktrace=1"}
+
+
+def has_compiler() -> bool:
+    """Does the native build find a C compiler (``native_build.find_compiler``)?"""
+    from cosim.fmu.native_build import find_compiler
+
+    try:
+        return bool(find_compiler())
+    except InputError:
+        return False
+
+
+needs_compiler = pytest.mark.skipif(not has_compiler(), reason="needs a C compiler")
+
+
+def compile_host(folder: Path, flags=()) -> Path:
+    """tests/c_host/host.c (an FMI 2.0 FMU loaded, stepped with constant inputs, an output printed
+    after every step) built with gcc into ``folder``."""
+    import fmpy
+
+    host = folder / "host"
+    subprocess.run(["gcc", "-std=c11", "-Wall", "-Werror", *flags, "-o", str(host), str(C_HOSTS / "host.c"),
+                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-ldl"], check=True)
+    return host
+
+
+def worst_column_difference(a: pd.DataFrame, b: pd.DataFrame) -> tuple[float, str]:
+    """The largest |a - b| of any column over that column's range in a, and its name."""
+    assert list(a.columns) == list(b.columns) and len(a) == len(b)
+    worst = (0.0, "")
+    for column in a.columns:
+        x, y = a[column].to_numpy(float), b[column].to_numpy(float)
+        span = np.ptp(x) or max(abs(x).max(), 1.0)
+        worst = max(worst, (float(np.max(np.abs(x - y)) / span), column))
+    return worst
 
 
 def sanitized_fmu_host(folder: Path, name: str):
@@ -93,7 +136,7 @@ def sanitized_fmu_host(folder: Path, name: str):
 
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")
-    source = Path(__file__).parent / "c_host" / "init_params_host.c"
+    source = C_HOSTS / "init_params_host.c"
     host = folder / "host"
     subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", *SANITIZERS, "-o", str(host), str(source),
                     f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-ldl"], check=True)

@@ -5,6 +5,8 @@ from pathlib import Path
 import yaml
 
 PROJECT = Path(__file__).resolve().parent.parent
+#: the folder of the tests' shared helpers (this module's): a subprocess's sys.path entry to import them
+HELPERS = Path(__file__).resolve().parent
 
 
 def plant_step_document(built_fmus, **changes) -> dict:

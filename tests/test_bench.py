@@ -64,7 +64,7 @@ def test_the_single_run_bench_times_every_engine_and_reports_every_target(tmp_pa
     import pytest
 
     pytest.importorskip("libcosimpy")
-    from ssp_hosts import load_ecospy
+    from third_party_hosts import load_ecospy
 
     try:
         load_ecospy()

@@ -70,7 +70,6 @@ def test_build_of_an_unknown_fmu_is_bad_input():
 import json
 import os
 import shutil
-from pathlib import Path
 
 import yaml
 from scenario_util import PROJECT, plant_step_document, write_scenario

@@ -117,9 +117,9 @@ def test_a_native_export_has_no_python_anywhere_and_runs_in_a_c_host(tmp_path):
 
     from fmu_util import LoadedFmu
     from scenario_util import PROJECT
-    from test_native import BARE_ENV, _compile_host, _has_compiler
+    from native_lib import BARE_ENV, compile_host, has_compiler
 
-    if not (_has_compiler() and shutil.which("gcc")):
+    if not (has_compiler() and shutil.which("gcc")):
         pytest.skip("needs gcc")
     shutil.copytree(PROJECT / "scenarios", tmp_path / "scenarios")
     scenario = tmp_path / "scenarios" / "plant-step.yaml"
@@ -138,7 +138,7 @@ def test_a_native_export_has_no_python_anywhere_and_runs_in_a_c_host(tmp_path):
     # the container in the tests' C host, nothing of Python in its environment, as fmpy steps it
     md = read_model_description(str(plant))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    host = _compile_host(tmp_path)
+    host = compile_host(tmp_path)
     run = subprocess.run([str(host), str(tmp_path / "plant" / "binaries" / "linux64" / "Plant.so"),
                           (tmp_path / "plant" / "resources").as_uri(), md.guid, "30", repr(1e-4),
                           str(vr["rig.omega_wheel"]), f"{vr['motor.T_e_ref']}=100.0"],

@@ -1,7 +1,5 @@
 """Building the FMUs: validity, units, start values, source hash, incremental rebuild."""
-import math
 import zipfile
-from xml.etree import ElementTree
 
 import pytest
 from fmpy import read_model_description

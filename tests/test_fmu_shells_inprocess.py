@@ -14,8 +14,7 @@ from dataclasses import fields
 from pathlib import Path
 
 import pytest
-from pythonfmu import Boolean, Integer, Real
-from pythonfmu.enums import Fmi2Status
+from pythonfmu import Integer, Real
 
 SRC = str(Path(__file__).resolve().parent.parent / "pythonfmu_src")
 sys.path.insert(0, SRC)  # as the FMU's resources folder is: the shells import fmu_support, traction_physics
@@ -29,50 +28,9 @@ finally:
 
 from traction_physics.parameters import ContactParams, FocParams, MachineParams, RigParams, SpeedLoopParams
 from traction_physics.speed_control import SpeedController
+from fmu_util import Shell
 
 H = 1e-4  # the paper scenario's communication step
-
-
-class Shell:
-    """One shell instance, set and read by variable name through its value references."""
-
-    def __init__(self, cls, name="inst", start_time=0.0, **values):
-        self.slave = cls(instance_name=name)
-        self.vr = {v.name: v.value_reference for v in self.slave.vars.values()}
-        self.kind = {v.name: type(v) for v in self.slave.vars.values()}
-        self.time = start_time
-        self.slave.setup_experiment(start_time)
-        self.slave.enter_initialization_mode()
-        self.set(**values)
-        self.slave.exit_initialization_mode()
-
-    def set(self, **values):
-        s = self.slave
-        for name, value in values.items():
-            setter = {Real: s.set_real, Integer: s.set_integer, Boolean: s.set_boolean}[self.kind[name]]
-            setter([self.vr[name]], [value])
-
-    def get(self, *names):
-        return self.slave.get_real([self.vr[n] for n in names])
-
-    def step(self, h=H):
-        ok = self.slave.do_step(self.time, h)
-        self.time += h
-        return ok
-
-    def save(self, serialise=True):
-        """The FMU state (through its JSON bytes, as fmi2SerializeFMUstate) and the time."""
-        state = self.slave._get_fmu_state()
-        if serialise:
-            state = self.slave._fmu_state_from_bytes(self.slave._fmu_state_to_bytes(state))
-        return state, self.time
-
-    def restore(self, saved):
-        state, self.time = saved
-        self.slave._set_fmu_state(state)
-
-    def errors(self):
-        return [m.msg for m in self.slave.log_queue if m.status == Fmi2Status.error]
 
 
 # ---- the declarations come from the dataclasses ------------------------------------------------

@@ -23,7 +23,7 @@ try:
 finally:
     sys.path.remove(SRC)
 
-from test_fmu_shells_inprocess import Shell  # noqa: E402
+from fmu_util import Shell  # noqa: E402
 
 RIG, CONTACT = RigParams(), ContactParams()
 DRY = PolachCondition(mu0=0.55, A=0.4, B=0.6)

@@ -9,7 +9,7 @@ import sys
 import textwrap
 
 from cosim.fmu.fmu_build import build, built_digest
-from scenario_util import copy_fmu_sources
+from scenario_util import HELPERS, copy_fmu_sources
 
 VARIANT_PATCH = '''
 
@@ -35,21 +35,20 @@ PROBE = textwrap.dedent('''
 ''')
 
 
-def _adhesion_in_one_process(paths, tests_dir):
-    code = PROBE.format(tests=str(tests_dir), paths=[str(p) for p in paths])
+def _adhesion_in_one_process(paths, helpers):
+    code = PROBE.format(tests=str(helpers), paths=[str(p) for p in paths])
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return [float(v) for v in result.stdout.split()]
 
 
-def test_each_build_runs_its_own_bundled_code_in_one_process(tmp_path, request):
+def test_each_build_runs_its_own_bundled_code_in_one_process(tmp_path):
     variant_src = copy_fmu_sources(tmp_path / "variant-src")
     mechanics = variant_src / "traction_physics" / "mechanics.py"
     mechanics.write_text(mechanics.read_text() + VARIANT_PATCH)
     original, _ = build("RollerRig", tmp_path / "original")
     variant, _ = build("RollerRig", tmp_path / "variant", variant_src)
     assert built_digest(original) != built_digest(variant)
-    tests_dir = request.path.parent
     for order in ([original, variant], [variant, original]):
-        values = dict(zip(order, _adhesion_in_one_process(order, tests_dir)))
+        values = dict(zip(order, _adhesion_in_one_process(order, HELPERS)))
         assert values[variant] == -1.0
         assert values[original] > 0.0  # 5 N.m accelerates the roller: positive adhesion

@@ -12,19 +12,17 @@ import sys
 import zipfile
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 from fmpy import read_model_description
 
-import fmpy
 from cosim.errors import InputError
 from cosim.fmu.native_build import NATIVE_FMU_NAMES, build_native, built_native_digest, native_source_dir
 from cosim.master.run import run_scenario
 from cosim.scenario.load import load_scenario
 from fmu_util import LoadedFmu
-from native_lib import SANITIZERS
-from scenario_util import PROJECT, plant_step_document, write_scenario
+from native_lib import BARE_ENV, SANITIZER_ENV, SANITIZERS, compile_host, needs_compiler, worst_column_difference
+from scenario_util import HELPERS, PROJECT, plant_step_document, write_scenario
 
 H = 1e-4
 #: what a step of each model is driven with in the hosts below (the plant-step case's values)
@@ -39,32 +37,9 @@ OUTPUT = {"TractionMotor": "T_e", "RollerRig": "creepage", "ReadhesionController
           "OracleController": "T_e_ref"}
 
 
-def _has_compiler() -> bool:
-    from cosim.fmu.native_build import find_compiler
-
-    try:
-        return bool(find_compiler())
-    except InputError:
-        return False
-
-
-needs_compiler = pytest.mark.skipif(not _has_compiler(), reason="needs a C compiler")
-
-
 def _cosim(*args, **kwargs):
     return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True,
                           **kwargs)
-
-
-def _worst_relative_difference(a: pd.DataFrame, b: pd.DataFrame) -> tuple[float, str]:
-    """The largest |a - b| of any column over that column's range in a, and its name."""
-    assert list(a.columns) == list(b.columns) and len(a) == len(b)
-    worst = (0.0, "")
-    for column in a.columns:
-        x, y = a[column].to_numpy(float), b[column].to_numpy(float)
-        span = np.ptp(x) or max(abs(x).max(), 1.0)
-        worst = max(worst, (float(np.max(np.abs(x - y)) / span), column))
-    return worst
 
 
 @needs_compiler
@@ -74,7 +49,7 @@ def test_paper_scenario_on_the_native_plant_matches_the_python_plant_within_1e_9
     assert result.returncode == 0, result.stderr
     python = pd.read_csv(paper_study / "paper-with-controller.csv")
     native = pd.read_csv(paper_study / "paper-with-controller-native-plant.csv")
-    worst, column = _worst_relative_difference(python, native)
+    worst, column = worst_column_difference(python, native)
     # measured: every signal bit for bit since the C takes CPython's hypot (py_hypot); with
     # libm's it was 5.6e-13 of range in motor.psi_r (docs/native.md)
     assert worst <= 1e-9, (column, worst)
@@ -124,14 +99,6 @@ def test_native_library_links_nothing_of_python(native_fmus, name, tmp_path):
 
 # ---- in a host that is not Python ----------------------------------------------------
 
-def _compile_host(folder: Path, flags=()) -> Path:
-    headers = Path(fmpy.__file__).parent / "c-code"
-    host = folder / "host"
-    subprocess.run(["gcc", "-std=c11", "-Wall", "-Werror", *flags, "-o", str(host),
-                    str(PROJECT / "tests" / "c_host" / "host.c"), f"-I{headers}", "-ldl"], check=True)
-    return host
-
-
 def _host_args(host, fmu_dir: Path, name: str, md, steps: int, output=None, inputs=None):
     vr = {v.name: v.valueReference for v in md.modelVariables}
     output_vr = vr[OUTPUT[name]] if output is None else output
@@ -140,15 +107,11 @@ def _host_args(host, fmu_dir: Path, name: str, md, steps: int, output=None, inpu
             md.guid, str(steps), repr(H), str(output_vr), *(f"{vr[n]}={v!r}" for n, v in drive.items())]
 
 
-#: a host's environment with nothing of Python: no LD_PRELOAD, no PYTHONPATH, no Python on the PATH
-BARE_ENV = {"PATH": "/nonexistent", "LANG": "C"}
-
-
 @pytest.mark.parametrize("name", NATIVE_FMU_NAMES)
 def test_a_c_program_runs_the_native_fmu_with_no_python_anywhere(native_fmus, name, tmp_path):
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")
-    host = _compile_host(tmp_path)
+    host = compile_host(tmp_path)
     md = read_model_description(native_fmus[name])
     with zipfile.ZipFile(native_fmus[name]) as archive:
         archive.extractall(tmp_path / "fmu")
@@ -172,8 +135,8 @@ def test_native_fmus_pass_their_c_host_runs_under_address_and_undefined_behaviou
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")
     flags = SANITIZERS
-    host = _compile_host(tmp_path, flags)
-    env = {**BARE_ENV, "ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "print_stacktrace=1"}
+    host = compile_host(tmp_path, flags)
+    env = SANITIZER_ENV
     for name in NATIVE_FMU_NAMES:
         fmu, _ = build_native(name, tmp_path / "sanitized", extra_flags=flags)
         md = read_model_description(fmu)
@@ -208,9 +171,9 @@ def test_libcosim_runs_the_native_plant_as_our_master_does(native_fmus, tmp_path
     from cosim.interop.export import export_osp
 
     export_osp(load_scenario(path), tmp_path / "osp")
-    script = (f"import sys; sys.path.insert(0, {str(PROJECT / 'tests')!r}); "
-              f"from test_third_party import run_in_libcosim; from pathlib import Path; "
-              f"run_in_libcosim(Path({str(tmp_path / 'osp')!r}), 0.01).to_csv({str(tmp_path / 'lc.csv')!r}, "
+    script = (f"import sys; sys.path.insert(0, {str(HELPERS)!r}); "
+              f"from third_party_hosts import run_osp_in_libcosim; from pathlib import Path; "
+              f"run_osp_in_libcosim(Path({str(tmp_path / 'osp')!r}), 0.01).to_csv({str(tmp_path / 'lc.csv')!r}, "
               f"index=False)")
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH")}
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env)

@@ -38,12 +38,12 @@ def test_the_paper_scenario_all_native_matches_all_python_within_1e_6_of_range(n
     with --native against paper_study's)."""
     import pandas as pd
 
-    from test_native import _worst_relative_difference
+    from native_lib import worst_column_difference
 
     paper_study, _, _ = paper_study_native
     python = pd.read_csv(paper_study / f"{name}.csv")
     native = pd.read_csv(paper_study / f"{name}-native.csv")
-    worst, column = _worst_relative_difference(python, native)
+    worst, column = worst_column_difference(python, native)
     print(f"{name}: worst {column} {worst:.3g} of its range")
     assert worst <= 1e-6, (column, worst)
     assert native["rig.creepage"].abs().max() > 0.04  # the run went through the slip episodes

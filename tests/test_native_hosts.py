@@ -13,8 +13,8 @@ import zipfile
 import pandas as pd
 import pytest
 
-from scenario_util import PROJECT, paper_document, write_scenario
-from ssp_hosts import assert_matches
+from scenario_util import HELPERS, PROJECT, paper_document, write_scenario
+from third_party_hosts import assert_matches
 
 STOP, STEP = 0.3, 1e-4
 SIGNALS = ["rig.omega_motor", "rig.creepage", "rig.creep_force", "motor.T_e", "controller.T_e_ref",
@@ -39,8 +39,8 @@ def exported(native_fmus, tmp_path_factory):
 
 def _run_without_python_in_the_environment(host: str, ssp, folder) -> pd.DataFrame:
     out = folder / f"{host}.csv"
-    script = (f"import sys; sys.path.insert(0, {str(PROJECT / 'tests')!r}); import ssp_hosts; "
-              f"ssp_hosts.run_in_{host}({str(ssp)!r}, {STOP!r}, {STEP!r}, {SIGNALS!r}).to_csv({str(out)!r}, "
+    script = (f"import sys; sys.path.insert(0, {str(HELPERS)!r}); import third_party_hosts; "
+              f"third_party_hosts.run_in_{host}({str(ssp)!r}, {STOP!r}, {STEP!r}, {SIGNALS!r}).to_csv({str(out)!r}, "
               f"index=False)")
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=600)
@@ -72,7 +72,7 @@ def test_libcosim_runs_the_all_native_loop_as_our_master_does(exported, tmp_path
 
 
 def test_ecos_runs_the_all_native_loop_as_our_master_does(exported, tmp_path):
-    from ssp_hosts import load_ecospy
+    from third_party_hosts import load_ecospy
 
     try:
         load_ecospy()
@@ -122,7 +122,7 @@ def test_a_c_program_runs_the_all_native_loop_in_ecos_with_no_python_anywhere(ex
     import sys
     from pathlib import Path
 
-    from ssp_hosts import load_ecospy
+    from third_party_hosts import load_ecospy
 
     try:
         ecospy = load_ecospy()

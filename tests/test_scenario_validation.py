@@ -1,5 +1,4 @@
 """Every scenario check: the one-line message that names file and key, and exit code 2."""
-import copy
 
 import pytest
 from click.testing import CliRunner

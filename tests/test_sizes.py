@@ -31,9 +31,6 @@ LONG_C_FILES = {
 LONG_FUNCTIONS = {
     ("tests/conformance_probe.py", "cases"): "a table of FMI calls, one entry a case",
     ("native/ReadhesionController.c", "start"): "the controller's start(), under change with the controller",
-    ("tests/c_host/host.c", "main"): "issue 28 item 6: the C hosts' shared dlopen/symbol header",
-    ("tests/c_host/libcosim_host.c", "main"): "issue 28 item 6: the C hosts' shared dlopen/symbol header",
-    ("tests/c_host/misuse.c", "main"): "issue 28 item 6: the C hosts' shared dlopen/symbol header",
 }
 
 

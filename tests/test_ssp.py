@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from scenario_util import PROJECT, write_scenario
-from ssp_hosts import assert_matches, load_ecospy, run_in_ecos, run_in_libcosim
+from third_party_hosts import assert_matches, load_ecospy, run_in_ecos, run_in_libcosim
 
 PART, STEP = 1.5, 1e-4
 SIGNALS = ["rig.omega_motor", "rig.omega_roller", "rig.creepage", "rig.creep_force", "motor.T_e",

@@ -5,12 +5,10 @@ import os
 import subprocess
 import sys
 import zipfile
-from pathlib import Path
 
 import pytest
-import yaml
 
-from scenario_util import plant_step_document, write_scenario
+from scenario_util import HELPERS, plant_step_document, write_scenario
 
 
 def _run(path, **env):
@@ -95,8 +93,8 @@ def test_in_libcosim_and_ecos_the_host_python_without_scipy(built_fmus, tmp_path
     (fake / "__init__.py").write_text("raise ModuleNotFoundError(\"No module named 'scipy'\", name='scipy')\n")
     script = (
         "import sys\n"
-        f"sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})\n"
-        "from ssp_hosts import run_in_ecos, run_in_libcosim\n"
+        f"sys.path.insert(0, {str(HELPERS)!r})\n"
+        "from third_party_hosts import run_in_ecos, run_in_libcosim\n"
         "run = run_in_libcosim if sys.argv[1] == 'libcosim' else run_in_ecos\n"
         f"frame = run({str(ssp)!r}, 0.01, 1e-4, ['controller.T_e_ref'])\n"
         "print('rows', len(frame), 'largest command', frame['controller.T_e_ref'].abs().max())\n")
@@ -106,7 +104,7 @@ def test_in_libcosim_and_ecos_the_host_python_without_scipy(built_fmus, tmp_path
     shown = libcosim.stdout + libcosim.stderr  # (libcosim's log goes to standard output)
     assert "No module named 'scipy'" in shown and "pip install scipy" in shown
     try:
-        from ssp_hosts import load_ecospy
+        from third_party_hosts import load_ecospy
 
         load_ecospy()
     except (ImportError, OSError) as exc:

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from scenario_util import PROJECT
-from test_native import needs_compiler
+from native_lib import needs_compiler
 
 
 @needs_compiler

@@ -14,32 +14,15 @@ from fmpy import read_model_description, simulate_fmu
 
 import fmpy
 from cosim.analysis.compare import Tolerances, compare_frames
-from cosim.interop.libcosim_logs import read_libcosim_logs
 from cosim.interop.export import export_osp
 from cosim.master.run import run_scenario
 from cosim.scenario.load import load_scenario
 from fmu_util import LoadedFmu
+from native_lib import compile_host
+from third_party_hosts import run_osp_in_libcosim
 from scenario_util import PROJECT, plant_step_document, write_scenario
 
 H = 1e-4
-
-
-def run_in_libcosim(folder: Path, stop_time: float) -> pd.DataFrame:
-    """Run an exported system with libcosim and read its CSV logs as one table."""
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimManipulator import CosimManipulator
-    from libcosimpy.CosimObserver import CosimObserver
-
-    log_output_level(CosimLogLevel.ERROR)
-    execution = CosimExecution.from_osp_config_file(str(folder))
-    execution.add_observer(CosimObserver.create_to_dir(str(folder / "logs")))
-    manager = CosimManipulator.create_scenario_manager()
-    execution.add_manipulator(manager)
-    execution.load_scenario(manager, str(folder / "scenario.yaml"))
-    assert execution.simulate_until(round(stop_time * 1e9))  # libcosim counts integer nanoseconds
-    del execution  # frees the FMUs; the logs are complete
-    return read_libcosim_logs(folder / "logs")
 
 
 # libcosim's CSV observer writes 6 significant digits
@@ -66,7 +49,7 @@ def test_libcosim_runs_the_controller_alone_from_a_libcosim_scenario_as_our_mast
     path = write_scenario(tmp_path, controller_alone_document(built_fmus))
     ours = pd.read_csv(run_scenario(path, progress=False).csv)
     export_osp(load_scenario(path), tmp_path / "osp")
-    theirs = run_in_libcosim(tmp_path / "osp", 0.01)
+    theirs = run_osp_in_libcosim(tmp_path / "osp", 0.01)
     results = compare_frames(ours, theirs, LIBCOSIM, ["controller.T_e_ref", "controller.*_est",
                                                       "controller.T_e_limit"])
     assert len(results) == 9  # T_e_ref, T_e_limit and the seven estimates (inertia_est among them)
@@ -91,7 +74,7 @@ def test_libcosim_runs_the_exported_paper_scenario_and_matches_our_master(tmp_pa
 
     exported = cosim("export", "scenarios/paper-with-controller.yaml", "--out", "export")
     assert exported.returncode == 0, exported.stderr
-    theirs = run_in_libcosim(tmp_path / "export", PART)
+    theirs = run_osp_in_libcosim(tmp_path / "export", PART)
     merged = cosim("libcosim-csv", tmp_path / "export" / "logs", "--out", "libcosim.csv")
     assert merged.returncode == 0, merged.stderr
     jacobi = cosim("run", "scenarios/paper-with-controller.yaml", "--algorithm", "jacobi", "--out",
@@ -133,11 +116,7 @@ def test_simulate_fmu_replays_recorded_measurements_into_the_controller_alone(bu
 def c_host(tmp_path_factory):
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")
-    folder = tmp_path_factory.mktemp("c_host")
-    headers = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run(["gcc", "-std=c11", "-Wall", "-Werror", "-o", str(folder / "host"),
-                    str(PROJECT / "tests" / "c_host" / "host.c"), f"-I{headers}", "-ldl"], check=True)
-    return folder / "host"
+    return compile_host(tmp_path_factory.mktemp("c_host"))
 
 
 def libpython() -> str:

@@ -6,10 +6,11 @@
  * usage: ecos_host LIBECOSC SSP STEP STEPS INSTANCE::VARIABLE [...]
  * (the prototypes are libecosc's, as ecospy declares them; libecosc needs Intel TBB's
  * libtbb.so.12 on the library path) */
-#include <dlfcn.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
+
+#include "dynamic_library.h"
 
 typedef void* (*create_fn)(const char*, double);
 typedef bool (*init_fn)(void*, double, const char*);
@@ -20,27 +21,13 @@ typedef void (*destroy_fn)(void*);
 typedef const char* (*last_error_fn)(void);
 typedef void (*log_level_fn)(const char*);
 
-static void* symbol(void* library, const char* name)
-{
-    void* f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "libecosc has no %s\n", name);
-        exit(2);
-    }
-    return f;
-}
-
 int main(int argc, char** argv)
 {
     if (argc < 6) {
         fprintf(stderr, "usage: ecos_host LIBECOSC SSP STEP STEPS INSTANCE::VARIABLE [...]\n");
         return 2;
     }
-    void* lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen failed: %s\n", dlerror());
-        return 2;
-    }
+    void* lib = open_library(argv[1]);
     last_error_fn last_error = (last_error_fn)symbol(lib, "ecos_last_error_msg");
     ((log_level_fn)symbol(lib, "ecos_set_log_level"))("err"); /* stdout carries the values */
     void* simulation = ((create_fn)symbol(lib, "ecos_simulation_create_from_ssp"))(argv[2], atof(argv[3]));

@@ -8,20 +8,11 @@
  * host releases pythonfmu's global state through its exported finalizePythonInterpreter
  * (pythonfmu 0.7 otherwise frees it twice at exit).
  */
-#ifdef _WIN32 /* the same host for Windows (cross-built and run under wine: tests/test_native_cross.py) */
-#include <windows.h>
-#define RTLD_NOW 0
-#define RTLD_LOCAL 0
-static void* dlopen(const char* path, int flags) { return (void)flags, (void*)LoadLibraryA(path); }
-static void* dlsym(void* library, const char* name) { return (void*)GetProcAddress((HMODULE)library, name); }
-static const char* dlerror(void) { return "LoadLibraryA failed"; }
-#else
-#include <dlfcn.h>
-#endif
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "dynamic_library.h" /* (also for Windows: cross-built and run under wine, tests/test_native_cross.py) */
 #include "fmi2Functions.h"
 
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
@@ -32,12 +23,24 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     fprintf(stderr, "[%s status %d] %s\n", instance ? instance : "", (int)status, message ? message : "");
 }
 
-#define LOAD(type, name)                                                              \
-    type* name = (type*)dlsym(library, #name);                                        \
-    if (!name) {                                                                      \
-        fprintf(stderr, "missing %s\n", #name);                                       \
-        return 2;                                                                     \
+#define LOAD(name) name##TYPE* name = (name##TYPE*)symbol(library, #name);
+
+/* the inputs VR=VALUE: their value references and values (room for one at least) */
+static void read_inputs(int n, char** specs, fmi2ValueReference** vrs, fmi2Real** values)
+{
+    *vrs = calloc((size_t)n + 1, sizeof **vrs);
+    *values = calloc((size_t)n + 1, sizeof **values);
+    for (int k = 0; k < n; ++k) {
+        char* eq = strchr(specs[k], '=');
+        if (!eq) {
+            fprintf(stderr, "input %s is not VR=VALUE\n", specs[k]);
+            exit(2);
+        }
+        *eq = '\0';
+        (*vrs)[k] = (fmi2ValueReference)atoi(specs[k]);
+        (*values)[k] = atof(eq + 1);
     }
+}
 
 int main(int argc, char** argv)
 {
@@ -45,37 +48,18 @@ int main(int argc, char** argv)
         fprintf(stderr, "usage: host LIBRARY RESOURCE_URI GUID STEPS STEP_SIZE OUTPUT_VR [VR=VALUE ...]\n");
         return 2;
     }
-    void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!library) {
-        fprintf(stderr, "dlopen failed: %s\n", dlerror());
-        return 2;
-    }
-    LOAD(fmi2InstantiateTYPE, fmi2Instantiate)
-    LOAD(fmi2SetupExperimentTYPE, fmi2SetupExperiment)
-    LOAD(fmi2EnterInitializationModeTYPE, fmi2EnterInitializationMode)
-    LOAD(fmi2ExitInitializationModeTYPE, fmi2ExitInitializationMode)
-    LOAD(fmi2SetRealTYPE, fmi2SetReal)
-    LOAD(fmi2GetRealTYPE, fmi2GetReal)
-    LOAD(fmi2DoStepTYPE, fmi2DoStep)
-    LOAD(fmi2TerminateTYPE, fmi2Terminate)
-    LOAD(fmi2FreeInstanceTYPE, fmi2FreeInstance)
+    void* library = open_library(argv[1]);
+    LOAD(fmi2Instantiate) LOAD(fmi2SetupExperiment) LOAD(fmi2EnterInitializationMode)
+    LOAD(fmi2ExitInitializationMode) LOAD(fmi2SetReal) LOAD(fmi2GetReal) LOAD(fmi2DoStep)
+    LOAD(fmi2Terminate) LOAD(fmi2FreeInstance)
 
     int steps = atoi(argv[4]);
     double h = atof(argv[5]);
     fmi2ValueReference output = (fmi2ValueReference)atoi(argv[6]);
     int n_inputs = argc - 7;
-    fmi2ValueReference* vrs = calloc((size_t)n_inputs + 1, sizeof *vrs);
-    fmi2Real* values = calloc((size_t)n_inputs + 1, sizeof *values);
-    for (int k = 0; k < n_inputs; ++k) {
-        char* eq = strchr(argv[7 + k], '=');
-        if (!eq) {
-            fprintf(stderr, "input %s is not VR=VALUE\n", argv[7 + k]);
-            return 2;
-        }
-        *eq = '\0';
-        vrs[k] = (fmi2ValueReference)atoi(argv[7 + k]);
-        values[k] = atof(eq + 1);
-    }
+    fmi2ValueReference* vrs;
+    fmi2Real* values;
+    read_inputs(n_inputs, argv + 7, &vrs, &values);
 
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     fmi2Component c = fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &callbacks,
@@ -98,9 +82,7 @@ int main(int argc, char** argv)
     }
     fmi2Terminate(c);
     fmi2FreeInstance(c);
-    void (*release)(void) = (void (*)(void))dlsym(library, "finalizePythonInterpreter");
-    if (release)
-        release();
+    release_pythonfmu(library);
     free(vrs);
     free(values);
     return failed ? 1 : 0;

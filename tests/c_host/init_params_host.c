@@ -4,10 +4,10 @@
  * before every step to VALUE + SLOPE t (moving inputs: every sample a fresh measurement). It prints
  * the output after each step. For the native FMUs' runs under the sanitizers
  * (tests/test_native_line_speed.py, tests/test_native_speed_reference.py). */
-#include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "dynamic_library.h"
 #include "fmi2Functions.h"
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
@@ -15,11 +15,10 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     (void)env; (void)category;
     fprintf(stderr, "[%d] %s: %s\n", (int)status, name, message);
 }
-#define LOAD(f) f##TYPE* f = (f##TYPE*)dlsym(library, #f); if (!f) { fprintf(stderr, "no " #f "\n"); return 2; }
+#define LOAD(f) f##TYPE* f = (f##TYPE*)symbol(library, #f);
 int main(int argc, char** argv) {
     if (argc < 7) return 2;
-    void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!library) { fprintf(stderr, "%s\n", dlerror()); return 2; }
+    void* library = open_library(argv[1]);
     LOAD(fmi2Instantiate) LOAD(fmi2SetupExperiment) LOAD(fmi2EnterInitializationMode)
     LOAD(fmi2ExitInitializationMode) LOAD(fmi2SetReal) LOAD(fmi2SetBoolean) LOAD(fmi2SetInteger)
     LOAD(fmi2DoStep) LOAD(fmi2GetReal)

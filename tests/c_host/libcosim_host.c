@@ -5,11 +5,12 @@
  *
  * usage: libcosim_host LIBCOSIMC SSP STEPS SLAVE=VR [SLAVE=VR ...]
  * (the prototypes below are libcosimc's, as libcosimpy declares them) */
-#include <dlfcn.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "dynamic_library.h"
 
 #define SLAVE_NAME_MAX_SIZE 1024
 
@@ -28,27 +29,13 @@ typedef int (*get_real_fn)(void*, int, const uint32_t*, size_t, double*);
 typedef int (*destroy_fn)(void*);
 typedef const char* (*last_error_fn)(void);
 
-static void* symbol(void* library, const char* name)
-{
-    void* f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "libcosimc has no %s\n", name);
-        exit(2);
-    }
-    return f;
-}
-
 int main(int argc, char** argv)
 {
     if (argc < 5) {
         fprintf(stderr, "usage: libcosim_host LIBCOSIMC SSP STEPS SLAVE=VR [SLAVE=VR ...]\n");
         return 2;
     }
-    void* lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen failed: %s\n", dlerror());
-        return 2;
-    }
+    void* lib = open_library(argv[1]);
     last_error_fn last_error = (last_error_fn)symbol(lib, "cosim_last_error_message");
     ((int (*)(int))symbol(lib, "cosim_log_set_output_level"))(4); /* errors only: stdout carries the values */
     void* execution = ((ssp_create_fn)symbol(lib, "cosim_ssp_execution_create"))(argv[2], 0, 0);

@@ -14,12 +14,12 @@
  * Python objects when it turns an exception into fmi2Fatal and again in fmi2FreeInstance; a host
  * that goes on calling corrupts the interpreter: about 1 in 40 such runs crashed at exit.)
  */
-#include <dlfcn.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "dynamic_library.h"
 #include "fmi2Functions.h"
 
 #define H 1e-4
@@ -138,27 +138,13 @@ static const struct { const char* name; enum state state; fmi2Status (*call)(fmi
     {"deserialise garbage as FMU state", STEPPING, deserialise_garbage},
 };
 
-static void* symbol(void* library, const char* name)
-{
-    void* f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "missing %s\n", name);
-        exit(2);
-    }
-    return f;
-}
-
 int main(int argc, char** argv)
 {
     if (argc != 8 && argc != 9) {
         fprintf(stderr, "usage: misuse LIBRARY RESOURCE_URI GUID INPUT_VR OUTPUT_VR FIXED_VR INTEGER_VR [FIRST]\n");
         return 2;
     }
-    void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!library) {
-        fprintf(stderr, "dlopen failed: %s\n", dlerror());
-        return 2;
-    }
+    void* library = open_library(argv[1]);
     resources = argv[2];
     guid = argv[3];
     input_vr = (fmi2ValueReference)atoi(argv[4]);
@@ -209,7 +195,6 @@ int main(int argc, char** argv)
         api.free_instance(c);
     }
     /* a pythonfmu FMU: release its interpreter state before exit (as host.c does; docs/fmus.md) */
-    void (*release)(void) = (void (*)(void))dlsym(library, "finalizePythonInterpreter");
-    if (release) release();
+    release_pythonfmu(library);
     return 0;
 }

@@ -8,12 +8,12 @@
  *
  * usage: misuse3 LIBRARY RESOURCE_PATH TOKEN INPUT_VR OUTPUT_VR FIXED_VR INTEGER_VR TIME_VR
  */
-#include <dlfcn.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "dynamic_library.h"
 #include "fmi3Functions.h"
 
 #define H 1e-4
@@ -151,16 +151,6 @@ static const struct { const char* name; enum state state; fmi3Status (*call)(fmi
     {"deserialise garbage as FMU state", STEPPING, deserialise_garbage},
 };
 
-static void* symbol(void* library, const char* name)
-{
-    void* f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "missing %s\n", name);
-        exit(2);
-    }
-    return f;
-}
-
 static void bind(void* library)
 {
     api.instantiate = symbol(library, "fmi3InstantiateCoSimulation");
@@ -192,11 +182,7 @@ int main(int argc, char** argv)
         fprintf(stderr, "usage: misuse3 LIBRARY RESOURCE_PATH TOKEN INPUT_VR OUTPUT_VR FIXED_VR INTEGER_VR TIME_VR\n");
         return 2;
     }
-    void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!library) {
-        fprintf(stderr, "dlopen failed: %s\n", dlerror());
-        return 2;
-    }
+    void* library = open_library(argv[1]);
     resources = argv[2];
     token = argv[3];
     fmi3ValueReference* refs[] = {&input_vr, &output_vr, &fixed_vr, &integer_vr, &time_vr};

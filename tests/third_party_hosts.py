@@ -1,6 +1,7 @@
-"""Running an exported SSP archive in the two SSP hosts tested, libcosim (libcosimpy) and Ecos
-(ecospy), each returning the named signals at every step at full precision (their CSV loggers
-keep only 6 digits), as a table with the columns of our result CSVs (``time``, ``instance.variable``)."""
+"""Running our exports in the third-party hosts tested: an SSP archive in libcosim (libcosimpy) and
+Ecos (ecospy), each returning the named signals at every step at full precision (their CSV loggers
+keep only 6 digits), as a table with the columns of our result CSVs (``time``, ``instance.variable``);
+an OSP folder in libcosim, read back from its CSV logs (``run_osp_in_libcosim``)."""
 from __future__ import annotations
 
 import ctypes
@@ -9,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from cosim.interop.libcosim_logs import read_libcosim_logs
 
 
 def run_in_libcosim(ssp: Path, stop_time: float, step: float, signals: list[str]) -> pd.DataFrame:
@@ -84,3 +87,22 @@ def assert_matches(theirs: pd.DataFrame, ours: pd.DataFrame, signals: list[str],
         worst = np.max(np.abs(joined[signal] - joined[f"{signal}_theirs"]))
         assert worst <= 1e-6 * scale, f"{signal}: {worst:.3g} against {1e-6 * scale:.3g}"
     assert ours["rig.creepage"].abs().max() > slip
+
+
+def run_osp_in_libcosim(folder: Path, stop_time: float) -> pd.DataFrame:
+    """Run an exported OSP system (``cosim export``'s folder) with libcosim, its scenario loaded, and
+    read its CSV logs as one table."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_osp_config_file(str(folder))
+    execution.add_observer(CosimObserver.create_to_dir(str(folder / "logs")))
+    manager = CosimManipulator.create_scenario_manager()
+    execution.add_manipulator(manager)
+    execution.load_scenario(manager, str(folder / "scenario.yaml"))
+    assert execution.simulate_until(round(stop_time * 1e9))  # libcosim counts integer nanoseconds
+    del execution  # frees the FMUs; the logs are complete
+    return read_libcosim_logs(folder / "logs")
