@@ -7,7 +7,7 @@ unless ``--algorithm`` says otherwise), the engine runs with logging on, and
 tolerances (no time tolerance: the time grids are the same):
 
 - libcosim: its CSV observer writes 6 significant digits, so relative 1e-4 of the
-  signal's range, absolute 1e-5 (as tests/test_third_party.py);
+  signal's range, absolute 1e-5 (as tests/interop/test_third_party.py);
 - CoFmuPy: exact floats, but its clock adds up the step, so the FMUs see communication
   points off by rounding (3e-12 s by 3.5 s) and the results differ in the last digits,
   growing through the run: relative 1e-6, absolute 1e-6 (with this master's clock,

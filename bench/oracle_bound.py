@@ -12,7 +12,7 @@ controller that sees the slip in the very sample it begins and acts at once, whi
 estimator from the motor's measurements can (the slip must first show in the speed);
 Gauss-Seidel in the order controller-motor-rig gives a real controller lag 1 at best, Jacobi
 and the orders that step the controller after the motor add a sample or two.
-``tests/test_oracle.py`` checks that the OracleController FMU in a scenario gives these peaks.
+``tests/controller/test_oracle.py`` checks that the OracleController FMU in a scenario gives these peaks.
 
     python bench/oracle_bound.py [--mu0 0.06 --B 0.2] [--jacobi] [--torque 452]
 

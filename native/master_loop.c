@@ -8,7 +8,7 @@
  * then the columns) on the output grid, each before the tick's steps, as step_loop.Rows.record.
  *
  * The values passed to the FMUs are the same doubles as the Python loop's, so the results
- * are the same to the bit (tests/test_compiled_loop.py). It stops at the first call that
+ * are the same to the bit (tests/master/test_compiled_loop.py). It stops at the first call that
  * returns more than fmi2Warning or the first non-finite output, and says where; Python
  * then raises the error the Python loop would have. */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime */

@@ -4,7 +4,7 @@ description: >
   with the FMI 3.0 native controller (cosim build --native --fmi3) beside the FMI 2.0 native motor and
   rig (cosim build --native): one master runs both FMI versions. The same C model behind either
   interface, so the result is paper-with-controller.yaml's with --native, to the byte
-  (tests/test_fmi3_master.py). The compiled loop calls FMI 2.0 only: this run takes the Python loop.
+  (tests/master/test_fmi3_master.py). The compiled loop calls FMI 2.0 only: this run takes the Python loop.
 start_time: 0.0
 stop_time: 3.5
 algorithm: gauss-seidel

@@ -6,7 +6,7 @@ library from ``<Model>/model.c``, ``src/fmi<N>Functions.c`` and ``src/cosimulati
 modelDescription.xml, and the model's reference result (``<Model>_out.csv``, the output of its
 default experiment) kept beside the FMU.
 
-They are third-party FMUs for our master: ``tests/test_reference_fmus.py`` runs each from a
+They are third-party FMUs for our master: ``tests/interop/test_reference_fmus.py`` runs each from a
 one-FMU scenario and compares it with its reference result (docs/third-party.md).
 
     python -m cosim.fmu.reference_fmus OUT     # OUT/fmi2/<Model>.fmu, OUT/fmi3/<Model>.fmu

@@ -10,7 +10,7 @@ of ticks (at most ``CHUNK``, and as many as take about ``CHUNK_SECONDS``, so the
 signal and the wall-clock deadline are looked at every few milliseconds even for slow FMUs), the rows go to the recorders in blocks, progress is reported
 per chunk, and a failure becomes the error the Python loop would raise. The FMUs get the
 same doubles as from the Python loop, in the same order, so the results are the same to
-the bit (tests/test_compiled_loop.py).
+the bit (tests/master/test_compiled_loop.py).
 
 The loop is handed one ``loop_plan.LoopPlan`` (the nodes' adapters, state, links and signals in
 plain values) and hands back the nodes' states after each chunk (``Chunks.after_chunk``): it
@@ -32,7 +32,7 @@ from cosim.master.slave import CCalls
 
 CHUNK = 256  # most ticks per call into C: the stop signal and the deadline are looked at between chunks
 CHUNK_SECONDS = 0.005  # and at least this often (slow FMUs get shorter chunks, down to a tick)
-#: native/master_loop.h's enums (tests/test_compiled_loop.py holds the two alike)
+#: native/master_loop.h's enums (tests/master/test_compiled_loop.py holds the two alike)
 LOOP_REAL, LOOP_INT = 0, 1  # Batch.type
 COLUMN_KINDS = {"output": 0, "input": 1, "constant": 2}  # Columns.kind: COLUMN_OUTPUT, _INPUT, _CONSTANT
 FAILED_NOTHING, FAILED_SETTING_INPUTS, FAILED_DO_STEP, FAILED_GETTING_OUTPUTS, FAILED_NON_FINITE_OUTPUT = range(5)

@@ -9,7 +9,7 @@
 - ``InlineWriter``: formatted in the master itself (``inline``, or no interpreter to start).
 
 ``open_writer`` picks the first that can run here (or the one named). All three write the same bytes
-(tests/test_csv_recorder.py). A writer that cannot write says so in one line naming the file
+(tests/master/test_csv_recorder.py). A writer that cannot write says so in one line naming the file
 (``RunError``): the thread when the file is opened, the others when they are closed.
 """
 from __future__ import annotations

@@ -3,7 +3,7 @@
 
 A paper run's CSV holds 1.6 million doubles; ``repr`` writes one in about 0.6 us, so the
 CSV writer took longer than an all-native run's loop. The compiled formatter writes the
-same text about ten times faster (tests/test_float_format.py compares it with repr).
+same text about ten times faster (tests/master/test_float_format.py compares it with repr).
 (Its tables of powers of five are computed where the library is built: ``native_library``.)
 """
 from __future__ import annotations

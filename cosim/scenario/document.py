@@ -17,7 +17,7 @@ from cosim.errors import InputError
 
 #: PyYAML's safe loader on its C parser (libyaml) where PyYAML was built with it (a tenth of the
 #: pure-Python loader's time a scenario), else the pure-Python one: the same documents either way
-#: (tests/test_scenario_document.py)
+#: (tests/scenario/test_scenario_validation.py)
 SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 

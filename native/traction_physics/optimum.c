@@ -19,9 +19,9 @@ static double np_maximum(double a, double b)
     return a >= b ? a : b;
 }
 
-/* A faithful port (FAITHFUL PORT: tests/test_sizes.py lets it run over 60 lines): scipy's
+/* A faithful port (FAITHFUL PORT: tests/architecture/test_sizes.py lets it run over 60 lines): scipy's
  * _minimize_scalar_bounded statement by statement, one function as scipy has it, so that a
- * reader can hold the two side by side and its iterates stay scipy's (tests/test_native_optimum.py). */
+ * reader can hold the two side by side and its iterates stay scipy's (tests/controller/test_native_optimum.py). */
 int tp_minimize_scalar_bounded(tp_scalar_function func, const void* context, double x1, double x2, double xatol,
                                int maxiter, TpBoundedResult* result, tp_error* err)
 {

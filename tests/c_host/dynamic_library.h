@@ -8,7 +8,7 @@
  *   release_pythonfmu(library)  a pythonfmu FMU's global state released before the host exits
  *                               (pythonfmu 0.7 otherwise frees it twice at exit; docs/fmus.md)
  *
- * On Windows (host.c cross-built and run under wine: tests/test_native_cross.py) the same
+ * On Windows (host.c cross-built and run under wine: tests/native/test_native_cross.py) the same
  * calls go through LoadLibraryA and GetProcAddress. */
 #ifndef DYNAMIC_LIBRARY_H
 #define DYNAMIC_LIBRARY_H

@@ -1,5 +1,5 @@
 /* A plain C program that runs an SSP archive in Ecos through its C API (libecosc, the library
- * ecospy ships), with no Python in the process: tests/test_native_hosts.py runs the all-native
+ * ecospy ships), with no Python in the process: tests/native/test_native_hosts.py runs the all-native
  * loop in it. It initialises the archive's parameter set "initialValues", steps one step at a
  * time and prints, after each step, the listed real variables (tab-separated, full precision).
  *

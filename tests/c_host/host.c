@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dynamic_library.h" /* (also for Windows: cross-built and run under wine, tests/test_native_cross.py) */
+#include "dynamic_library.h" /* (also for Windows: cross-built and run under wine, tests/native/test_native_cross.py) */
 #include "fmi2Functions.h"
 
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,

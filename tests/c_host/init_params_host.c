@@ -3,7 +3,7 @@
  * p, b, i: a Real, Boolean or Integer parameter, set in initialisation mode; r: a Real input, set
  * before every step to VALUE + SLOPE t (moving inputs: every sample a fresh measurement). It prints
  * the output after each step. For the native FMUs' runs under the sanitizers
- * (tests/test_native_line_speed.py, tests/test_native_speed_reference.py). */
+ * (tests/line_speed/test_native_line_speed.py, tests/controller/test_native_speed_reference.py). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>

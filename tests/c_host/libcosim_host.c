@@ -1,5 +1,5 @@
 /* A plain C program that runs an SSP archive in libcosim through its C API (libcosimc, the
- * library libcosimpy wraps), with no Python in the process: tests/test_native_hosts.py runs the
+ * library libcosimpy wraps), with no Python in the process: tests/native/test_native_hosts.py runs the
  * all-native loop in it. It steps the system one base step at a time and prints, after each
  * step, the listed real variables (tab-separated, full precision, one line a step).
  *

@@ -1,4 +1,4 @@
-/* native/master_loop.c driven by a C program, for the sanitizers (tests/test_compiled_loop.py):
+/* native/master_loop.c driven by a C program, for the sanitizers (tests/master/test_compiled_loop.py):
  * two fake FMUs (a gain every tick, an integrator every second tick: fmi2-shaped functions) wired in a loop, one signal,
  * Gauss-Seidel then Jacobi, rows recorded every other tick, a failing step at last. Prints the
  * rows and the failure; the test checks them against the arithmetic done here by hand. */

@@ -1,7 +1,7 @@
 /* A plain C host that misuses an FMI 2.0 co-simulation FMU on purpose: 29 wrong calls and bad
  * arguments, each in a fresh instance, and prints a line per case:
  *     <case>\t<status returned>\t<messages logged at error level>\t<output unchanged: 1 or 0>
- * (tests/test_conformance.py reads it; the Python twin of this host is tests/conformance_probe.py).
+ * (tests/fmus/test_conformance.py reads it; the Python twin of this host is tests/fmus/conformance_probe.py).
  *
  * usage: misuse LIBRARY RESOURCE_URI GUID REAL_INPUT_VR REAL_OUTPUT_VR FIXED_REAL_PARAMETER_VR INTEGER_VR [FIRST]
  * (a pythonfmu FMU needs libpython preloaded and its packages on PYTHONPATH, as for host.c)

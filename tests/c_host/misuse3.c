@@ -1,7 +1,7 @@
 /* misuse.c's FMI 3.0 twin: a plain C host that misuses an FMI 3.0 co-simulation FMU on purpose,
  * each wrong call in a fresh instance, and prints a line per case:
  *     <case>\t<status returned>\t<messages logged at error level>\t<output unchanged: 1 or 0>
- * (tests/test_native_fmi3.py reads it). The cases are misuse.c's, in FMI 3.0's calls (Real is
+ * (tests/native/test_native_fmi3.py reads it). The cases are misuse.c's, in FMI 3.0's calls (Real is
  * Float64, Integer Int32; fmi3EnterInitializationMode takes fmi2SetupExperiment's start time),
  * and those FMI 3.0 adds: a count of values that is not the count of references, the types, the
  * clocks, event and step mode of an FMU that has none.
