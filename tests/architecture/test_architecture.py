@@ -3,7 +3,11 @@ its own layer and the ones below, no import runs in a loop, and no module takes 
 private name. Below every layer of ``cosim`` lies the physics (``pythonfmu_src/traction_physics``,
 imported as ``traction_physics``), which imports nothing of the project but itself; the FMU
 scripts beside it (``pythonfmu_src/*.py``) import the physics and pythonfmu, never ``cosim``.
-Read from the source (every import, also those inside functions)."""
+Above them all stand the developers' tools, ``tests/`` and ``bench/``, which nothing of ``cosim`` or
+``pythonfmu_src`` imports; a folder of tests imports, of the tests' own modules, only its own and
+the shared helpers beside ``tests/conftest.py`` (the folders are not packages: each test's folder
+and ``tests/`` are on sys.path, so a module name is one module). Read from the source (every
+import, also those inside functions)."""
 import ast
 import re
 import shutil
@@ -17,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "cosim"
 FMU_SCRIPTS = ROOT / "pythonfmu_src"
 PHYSICS = FMU_SCRIPTS / "traction_physics"
+TESTS, BENCH = ROOT / "tests", ROOT / "bench"
 
 #: Top to bottom; a module may import from its own layer and every layer below it.
 LAYERS = {
@@ -166,7 +171,7 @@ def test_only_the_fmu_boundary_reads_the_fmu_sources():
     assert readers == []
 
 
-# (the size rules, over the whole checkout: tests/test_sizes.py)
+# (the size rules, over the whole checkout: tests/architecture/test_sizes.py)
 
 
 def test_no_tracked_file_is_ignored():
@@ -190,3 +195,40 @@ def test_installed_names_are_the_ones_documented():
     documented = dict(re.findall(r"^\| `([\w/]+)/` \| `(\w+)` \|", section, re.M))
     assert {folder: name for name, folder in package_dir.items()} == documented
     assert all((ROOT / folder / "__init__.py").is_file() for folder in package_dir.values())
+
+
+# ---- the developers' tools: tests/ and bench/ ----------------------------------------------
+def _python_files(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+TEST_MODULES = {}  # module name -> its file, of every Python file under tests/ but conftest.py
+for _path in _python_files(TESTS):
+    if _path.name != "conftest.py":
+        TEST_MODULES.setdefault(_path.stem, []).append(_path)
+
+
+def test_each_module_of_the_tests_has_a_name_of_its_own():
+    """An import by name finds one module only if no two files of tests/ share the name."""
+    assert {name: paths for name, paths in TEST_MODULES.items() if len(paths) > 1} == {}
+
+
+@pytest.mark.parametrize("path", _python_files(TESTS), ids=lambda p: p.relative_to(TESTS).as_posix())
+def test_a_folder_of_tests_imports_only_its_own_modules_and_the_shared_helpers(path):
+    """Of the tests' modules, a test file imports those of its folder and the shared helpers (the
+    modules beside tests/conftest.py); a shared helper imports only the other helpers."""
+    wrong = []
+    for name, _ in _top_level_imports(ast.parse(path.read_text(), str(path))):
+        (target,) = TEST_MODULES.get(name, [None])
+        if target is not None and target.parent not in ({path.parent, TESTS} if path.parent != TESTS else {TESTS}):
+            wrong.append(target.relative_to(TESTS).as_posix())
+    assert wrong == [], f"tests/{path.relative_to(TESTS).as_posix()} imports {wrong}"
+
+
+def test_nothing_of_the_tool_or_the_fmus_imports_the_tests_or_bench():
+    tools = set(TEST_MODULES) | {p.stem for p in BENCH.glob("*.py")}
+    trees = {**{m: t for m, t in MODULES.items()},
+             **{p.relative_to(ROOT).as_posix(): ast.parse(p.read_text()) for p in _python_files(FMU_SCRIPTS)}}
+    readers = sorted({(m, n) for m, tree in trees.items() for n, _ in _top_level_imports(tree)
+                      if n in tools | {"tests", "bench"}})
+    assert readers == []
