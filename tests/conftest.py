@@ -1,7 +1,7 @@
 import pytest
 
 from cosim.fmu import pythonfmu_exit
-from cosim.fmu.fmu_build import FMU_NAMES, build_all
+from cosim.fmu.fmu_build import build_all
 from cosim.fmu.native_build import NATIVE_FMU_NAMES
 
 # FMUs are loaded into this process too (fmpy.simulate_fmu): release pythonfmu's
@@ -103,7 +103,7 @@ def signal_sources(native_fmus, tmp_path_factory):
 @pytest.fixture(scope="session")
 def cross_fmus(native_fmus, tmp_path_factory):
     """The paper scenario's three native FMUs built with every platform's binary (the cross
-    toolchain: tests/test_native_cross.py, tests/test_native_cross_loop.py)."""
+    toolchain: tests/native/test_native_cross.py, tests/native/test_native_cross_loop.py)."""
     from cosim.fmu import cross_build
     from cosim.fmu.native_build import build_native
 

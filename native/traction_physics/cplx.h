@@ -64,7 +64,7 @@ static inline cplx cplx_exp(cplx z)
  * (C. F. Borges, "Algorithm 1014: An Improved Algorithm for hypot(x, y)", ACM TOMS 47(1), 2021),
  * huge and tiny arguments scaled by 2^-600 as glibc does. CPython's cmath.sqrt calls libm's hypot,
  * so the Python models round as this does on x86-64; ARM64 glibc takes the fused variant, which
- * rounds otherwise in 1 case in 8 (tests/test_native_arithmetic.py, docs/third-party.md). */
+ * rounds otherwise in 1 case in 8 (tests/native/test_native_arithmetic.py, docs/third-party.md). */
 static inline double cplx_hypot_kernel(double ax, double ay) /* ax >= ay >= 0, squares in range */
 {
     double h = sqrt(ax * ax + ay * ay), t1, t2;

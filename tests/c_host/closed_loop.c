@@ -1,6 +1,6 @@
 /* A small FMI 2.0 co-simulation master in plain C, for running the paper scenario's FMUs on
  * other platforms (cross-built with the FMUs' toolchain, run under wine and qemu-user:
- * tests/test_native_cross_loop.py). Fixed step, one communication step for all FMUs, Gauss-Seidel
+ * tests/native/test_native_cross_loop.py). Fixed step, one communication step for all FMUs, Gauss-Seidel
  * in the given order with zero-order hold, as our master does it (docs/master-algorithm.md):
  *
  *   initialisation: every FMU instantiated, fmi2SetupExperiment at the start time,

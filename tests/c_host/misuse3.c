@@ -1,19 +1,19 @@
 /* misuse.c's FMI 3.0 twin: a plain C host that misuses an FMI 3.0 co-simulation FMU on purpose,
  * each wrong call in a fresh instance, and prints a line per case:
  *     <case>\t<status returned>\t<messages logged at error level>\t<output unchanged: 1 or 0>
- * (tests/test_native_fmi3.py reads it). The cases are misuse.c's, in FMI 3.0's calls (Real is
+ * (tests/native/test_native_fmi3.py reads it). The cases are misuse.c's, in FMI 3.0's calls (Real is
  * Float64, Integer Int32; fmi3EnterInitializationMode takes fmi2SetupExperiment's start time),
  * and those FMI 3.0 adds: a count of values that is not the count of references, the types, the
  * clocks, event and step mode of an FMU that has none.
  *
  * usage: misuse3 LIBRARY RESOURCE_PATH TOKEN INPUT_VR OUTPUT_VR FIXED_VR INTEGER_VR TIME_VR
  */
-#include <dlfcn.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "dynamic_library.h"
 #include "fmi3Functions.h"
 
 #define H 1e-4
@@ -151,16 +151,6 @@ static const struct { const char* name; enum state state; fmi3Status (*call)(fmi
     {"deserialise garbage as FMU state", STEPPING, deserialise_garbage},
 };
 
-static void* symbol(void* library, const char* name)
-{
-    void* f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "missing %s\n", name);
-        exit(2);
-    }
-    return f;
-}
-
 static void bind(void* library)
 {
     api.instantiate = symbol(library, "fmi3InstantiateCoSimulation");
@@ -192,11 +182,7 @@ int main(int argc, char** argv)
         fprintf(stderr, "usage: misuse3 LIBRARY RESOURCE_PATH TOKEN INPUT_VR OUTPUT_VR FIXED_VR INTEGER_VR TIME_VR\n");
         return 2;
     }
-    void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!library) {
-        fprintf(stderr, "dlopen failed: %s\n", dlerror());
-        return 2;
-    }
+    void* library = open_library(argv[1]);
     resources = argv[2];
     token = argv[3];
     fmi3ValueReference* refs[] = {&input_vr, &output_vr, &fixed_vr, &integer_vr, &time_vr};
