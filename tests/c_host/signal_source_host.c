@@ -8,7 +8,7 @@
  * non-zero naming what failed: the texts read back as set; a state saved half-way, serialised and
  * restored, repeats the second half to the bit; a truncated serialised state is refused; after a
  * reset, a malformed first table is an error when the outputs (its own among them) are read in
- * initialisation mode, and fails the first doStep (tests/native/test_native_signal_source.py, plain and under ASan/UBSan). */
+ * initialisation mode, and fails the first doStep (tests/fmus/test_native_signal_source.py, plain and under ASan/UBSan). */
 #include <dlfcn.h>
 #include <locale.h>
 #include <stdio.h>
