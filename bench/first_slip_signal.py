@@ -22,7 +22,9 @@ the signal at the next sample, (1 - rho) |s|, is compared with
 - the model's error of the momentum speed's gain over the sample, |J / J_model - 1| |d omega_c|
   (the inertia's share of the model error only, before anything is learnt: generous again).
 
-    python bench/first_slip_signal.py results/robustness-envelope
+    cosim sweep scenarios/robustness-envelope.yaml         # its runs without control, the lag-1 scorecard
+    cosim sweep scenarios/robustness-envelope-lag2.yaml    # the same cases' lag-2 scorecard
+    python bench/first_slip_signal.py results/robustness-envelope --lag2 results/robustness-envelope-lag2/scorecard.csv
 
 prints the share of onsets (and of cases, at their first onset) whose signal exceeds 3 and 4
 noise standard deviations, and the inertia error's share of the gain; with the lag-1 and lag-2
@@ -169,9 +171,11 @@ def _one_false_alarm_z(samples: int) -> float:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder", type=Path, help="an envelope sweep's output folder")
-    parser.add_argument("--lag1", type=Path, help="the envelope's scorecard.csv with the oracle at lag 1")
+    parser.add_argument("--lag1", type=Path, help="the envelope's scorecard.csv with the oracle at lag 1 (default: the folder's own)")
     parser.add_argument("--lag2", type=Path, help="the scorecard.csv of the same envelope with the oracle at lag 2")
     args = parser.parse_args(argv)
+    if args.lag1 is None and (args.folder / "scorecard.csv").exists():
+        args.lag1 = args.folder / "scorecard.csv"  # an envelope sweep's own: the lag-1 one
     drawn_csv = args.folder / "envelope-cases.csv"  # a sweep without a scorecard writes none: the lag-1 one's
     if not drawn_csv.exists() and args.lag1:
         drawn_csv = args.lag1.parent / "envelope-cases.csv"
