@@ -109,6 +109,21 @@ int tp_check_set(tp_instance* inst, const char* call, const unsigned int* vr, si
     return check_access(inst, call, vr, n, values, type, type_name, 1);
 }
 
+int tp_set_texts(tp_instance* inst, const char* call, const unsigned int* vr, size_t n, const char* const* values,
+                 const char* type_name)
+{
+    if (tp_check_set(inst, call, vr, n, values, TP_STRING, type_name)) return TP_ERROR;
+    for (size_t k = 0; k < n; ++k) {
+        if (values[k]) continue;
+        tp_log(inst, TP_ERROR, "%s: %s: the text for %s is NULL", inst->name, call, inst->model->variables[vr[k]].name);
+        return TP_ERROR;
+    }
+    char** copies = tp_copy_texts(values, n);
+    if (!copies) return tp_refuse(inst, "out of memory");
+    tp_replace_texts(inst, vr, n, copies);
+    return TP_OK;
+}
+
 static void set_starts(tp_instance* inst)
 {
     for (int k = 0; k < inst->model->n_variables; ++k) inst->v[k] = inst->model->variables[k].start;

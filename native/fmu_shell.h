@@ -126,9 +126,14 @@ int tp_deserialize(tp_instance* inst, const char* call, const char* bytes, size_
 int tp_do_step(tp_instance* inst, const char* call, double t, double h);
 
 /* ---- the String variables' texts (fmu_texts.c) ----------------------------------- */
-/* set String variables (each text copied), after tp_check_set's checks; a NULL text is refused */
+/* set String variables (each text copied), after tp_check_set's checks; a NULL text is refused
+ * (fmu_shell.c: the FMI rules; fmu_texts.c below keeps the texts and knows nothing of them) */
 int tp_set_texts(tp_instance* inst, const char* call, const unsigned int* vr, size_t n, const char* const* values,
                  const char* type_name);
+/* copies of n texts, none NULL; NULL if out of memory (nothing then allocated) */
+char** tp_copy_texts(const char* const* values, size_t n);
+/* the texts of vr[0..n) replaced by `copies` (tp_copy_texts'), which it takes and frees */
+void tp_replace_texts(tp_instance* inst, const unsigned int* vr, size_t n, char** copies);
 /* a texts array by value reference: the String variables' texts from `packed` (as an FMU state
  * holds them) or, packed NULL, their starts; NULL if out of memory */
 char** tp_new_texts(const tp_model* model, const char* packed);

@@ -46,15 +46,8 @@ void tp_use_texts(tp_instance* inst, char** texts)
     inst->texts_version += 1;
 }
 
-int tp_set_texts(tp_instance* inst, const char* call, const unsigned int* vr, size_t n, const char* const* values,
-                 const char* type_name)
+char** tp_copy_texts(const char* const* values, size_t n)
 {
-    if (tp_check_set(inst, call, vr, n, values, TP_STRING, type_name)) return TP_ERROR;
-    for (size_t k = 0; k < n; ++k) {
-        if (values[k]) continue;
-        tp_log(inst, TP_ERROR, "%s: %s: the text for %s is NULL", inst->name, call, inst->model->variables[vr[k]].name);
-        return TP_ERROR;
-    }
     char** copies = calloc(n ? n : 1, sizeof *copies);
     for (size_t k = 0; copies && k < n; ++k) {
         if ((copies[k] = copy_text(values[k]))) continue;
@@ -62,14 +55,17 @@ int tp_set_texts(tp_instance* inst, const char* call, const unsigned int* vr, si
         free(copies);
         copies = NULL;
     }
-    if (!copies) return tp_refuse(inst, "out of memory");
+    return copies;
+}
+
+void tp_replace_texts(tp_instance* inst, const unsigned int* vr, size_t n, char** copies)
+{
     for (size_t k = 0; k < n; ++k) {
         free(inst->texts[vr[k]]);
         inst->texts[vr[k]] = copies[k];
     }
     free(copies);
     inst->texts_version += 1;
-    return TP_OK;
 }
 
 /* the bytes an FMU state holds after the core block: each String's text and its NUL */
