@@ -49,6 +49,8 @@ def test_the_paper_scenario_all_native_matches_all_python_within_1e_6_of_range(n
     assert native["rig.creepage"].abs().max() > 0.04  # the run went through the slip episodes
 
 
+@pytest.mark.slow  # 34 s: the campaign's subset twice; the two controllers' bit-for-bit runs (above, and
+# tests/controller/test_native_robust_controller.py) are what makes their scorecards the same
 def test_the_campaigns_scorecard_is_the_same_on_the_native_controller(tmp_path, built_fmus, native_fmus):
     """The cut-down robustness campaign (tests/controller/test_robustness_campaign.py: nominal and noise-1,
     0.6 s) unchanged, once with the Python controller and once with --fmu controller=<native>."""

@@ -60,6 +60,8 @@ def test_libcosim_runs_the_controller_alone_from_a_libcosim_scenario_as_our_mast
 PART = 1.5  # s of the paper scenario
 
 
+@pytest.mark.slow  # 21 s: libcosim on the OSP export; tests/interop/test_ssp.py and
+# tests/native/test_native_hosts.py run libcosim in the normal suite
 def test_libcosim_runs_the_exported_paper_scenario_and_matches_our_master(tmp_path):
     """docs/third-party.md's recipe, command for command (libcosim's fixedStep is Jacobi:
     compared with this master's Jacobi run of the same system), over the scenario's first 1.5 s
