@@ -123,7 +123,18 @@ def _second_step(scenario: Path) -> float:
     return changes[1] if len(changes) > 1 else math.inf
 
 
-def _bound(table: pd.DataFrame, lag1: Path, lag2: Path) -> None:
+def lag2_fails(lag1: Path, lag2: Path) -> pd.Series:
+    """By case: whether the lag-2 oracle's low-adhesion peak exceeds the limit the lag-1 scorecard
+    judged (a) by (its ``_limit`` column: max(6 %, 1.1 x the lag-1 oracle's peak), the nominal
+    case's own); NaN where either oracle has no peak."""
+    key = "low_adhesion_peak_creepage"
+    base = pd.read_csv(lag1).set_index("case")
+    late = pd.read_csv(lag2).set_index("case").reindex(base.index)
+    measured = base[f"{key}_oracle"].notna() & late[f"{key}_oracle"].notna()
+    return (late[f"{key}_oracle"] > base[f"{key}_limit"]).where(measured).rename("lag2_fails")
+
+
+def _bound(table: pd.DataFrame, fails: pd.Series) -> None:
     """The cases a controller reading the motor alone cannot pass (a) in: the lag-2 oracle fails
     them, and at their first low-adhesion slip the signal at the lag-1 cut is hidden
 
@@ -135,16 +146,11 @@ def _bound(table: pd.DataFrame, lag1: Path, lag2: Path) -> None:
       prediction interval of a least-squares fit of the speed to the torque's impulse over every
       adhering sample before (``learnt_spread``), at z = 3 and at the z of one false alarm a run
       (35,000 samples); the noise-free cases, with nothing to hide a slip, are never lost."""
-    key = "low_adhesion_peak_creepage"
-    base, lag2 = pd.read_csv(lag1).set_index("case"), pd.read_csv(lag2).set_index("case")
-    oracle1 = base[f"{key}_oracle"]
-    limit = np.maximum(0.06, 1.1 * oracle1)
-    lag2_fails = ((lag2[f"{key}_oracle"] > limit) & oracle1.notna()).rename("lag2_fails")
-    first = table[table["first"]].set_index("case").join(lag2_fails)
+    first = table[table["first"]].set_index("case").join(fails)
     first["lag2_fails"] = first["lag2_fails"].fillna(False).astype(bool)
     noise = np.where(first["noisy"], NOISE_SPEED, 0.0)
     e_max = table["J_error"].max()
-    n = len(base)
+    n = len(fails)
     by_noise = first["signal"] < 3.0 * noise * first["spread"]  # hidden even from the best-learnt model
     hidden = by_noise | (first["unlearnt"] & (first["signal"] < e_max * first["gain"] + 3.0 * noise))
     lost = hidden & first["lag2_fails"]
@@ -217,14 +223,10 @@ def main(argv=None) -> int:
               f"signal within the inertia error's share of the gain: {beaten:.1%}; beyond 3 sigma of noise and a "
               f"gain known to a relative sigma: {prior}; signal / gain median {(part['signal'] / part['gain']).median():.2f}")
     if args.lag2 and args.lag1:
-        _bound(table, args.lag1, args.lag2)
-        lag2 = pd.read_csv(args.lag2).set_index("case")
-        lag1 = pd.read_csv(args.lag1).set_index("case")
-        key = "low_adhesion_peak_creepage"
-        limit = np.maximum(lag1[f"{key}_limit"], 1.1 * lag1[f"{key}_oracle"])
-        measured = lag1[f"{key}_oracle"].notna() & lag2[f"{key}_oracle"].notna()
-        passed = (lag2[f"{key}_oracle"] <= limit)[measured]
-        print(f"the lag-2 oracle against the lag-1 limits of (a): {int(passed.sum())} of {int(measured.sum())} "
+        fails = lag2_fails(args.lag1, args.lag2)
+        _bound(table, fails)
+        passed = fails.dropna() == False  # noqa: E712
+        print(f"the lag-2 oracle against the lag-1 limits of (a): {int(passed.sum())} of {len(passed)} "
               f"cases ({passed.mean():.1%})")
     return 0
 
