@@ -27,22 +27,17 @@
  * OUT gets a line per tick: the tick, then each recorded value (a Real as its 16 hex digits).
  * A wrong spec or a failed FMI call: one line on stderr, exit 2 or 1.
  */
+#include "dynamic_library.h" /* load_library, optional_symbol: dlopen or LoadLibraryA */
 #ifdef _WIN32
-#include <windows.h>
 #define PLATFORM "win64"
 #define EXTENSION ".dll"
-static void* load_library(const char* path) { return (void*)LoadLibraryA(path); }
-static void* symbol(void* library, const char* name) { return (void*)GetProcAddress((HMODULE)library, name); }
 #else
-#include <dlfcn.h>
 #if defined(__aarch64__)
 #define PLATFORM "aarch64-linux" /* FMI 3.0's name: FMI 2.0 has none (cosim/fmu/cross_build.py) */
 #else
 #define PLATFORM "linux64"
 #endif
 #define EXTENSION ".so"
-static void* load_library(const char* path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void* symbol(void* library, const char* name) { return dlsym(library, name); }
 #endif
 #include <inttypes.h>
 #include <stdarg.h>
@@ -203,7 +198,7 @@ static int type(const char* what) /* 0 Real, 1 Integer, 2 Boolean */
 /* ---- loading an FMU ---------------------------------------------------------------- */
 static void* need(void* library, const char* name, const char* fmu)
 {
-    void* f = symbol(library, name);
+    void* f = optional_symbol(library, name); /* missing: this host's own message and exit code */
     if (!f)
         fail(1, "%s: the library exports no %s", fmu, name);
     return f;

@@ -1,6 +1,8 @@
 /* Loading a shared library and its functions, for the tests' C hosts (host.c, init_params_host.c,
- * misuse.c, misuse3.c, libcosim_host.c, ecos_host.c): each ends the host with exit code 2 and a line
- * naming what could not be loaded, as a host cannot go on without it.
+ * misuse.c, misuse3.c, libcosim_host.c, ecos_host.c, closed_loop.c, signal_source_host.c). open_library and
+ * symbol end the host with exit code 2 and a line naming what could not be loaded, as a host cannot go on
+ * without it; closed_loop.c and signal_source_host.c, which say so in their own words, take the
+ * platform's calls beneath them: load_library, find_symbol/optional_symbol, load_error.
  *
  *   open_library(path)          the library, loaded with all its symbols bound at once (RTLD_NOW)
  *   symbol(library, name)       a function it must have

@@ -9,13 +9,13 @@
  * restored, repeats the second half to the bit; a truncated serialised state is refused; after a
  * reset, a malformed first table is an error when the outputs (its own among them) are read in
  * initialisation mode, and fails the first doStep (tests/fmus/test_native_signal_source.py, plain and under ASan/UBSan). */
-#include <dlfcn.h>
 #include <locale.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "dynamic_library.h" /* load_library, optional_symbol, load_error */
 
 #define MAX_OUTPUTS 8
 #define MAX_LINE (MAX_OUTPUTS * 17 + 2)
@@ -72,7 +72,7 @@ typedef struct { /* what the command line asks */
 } Run;
 
 /* (POSIX's way to take a function from dlsym: through a void pointer of the same representation) */
-#define LOAD(field, name) if (!(*(void**)&api->field = dlsym(library, name))) return fprintf(stderr, "no %s\n", name), 2;
+#define LOAD(field, name) if (!(*(void**)&api->field = optional_symbol(library, name))) return fprintf(stderr, "no %s\n", name), 2;
 
 static int load(void* library, Api* api)
 {
@@ -193,8 +193,8 @@ int main(int argc, char** argv)
     if (argc < 7) return 2;
     setlocale(LC_ALL, "");
     fprintf(stderr, "the host's decimal point: '%s'\n", localeconv()->decimal_point);
-    void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!library) return fprintf(stderr, "%s\n", dlerror()), 2;
+    void* library = load_library(argv[1]);
+    if (!library) return fprintf(stderr, "%s\n", load_error()), 2;
     Api api;
     Run run = {0};
     if (load(library, &api) || parse(argc, argv, &run)) return 2;
