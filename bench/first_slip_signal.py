@@ -55,13 +55,21 @@ PRIOR_SIGMAS = (0.03, 0.1, 0.15)  # the gain's relative uncertainty: learnt well
 COLUMNS = ["time", "rig.creepage", "rig.mu", "rig.mu0", "rig.omega_motor", "rig.omega_roller", "motor.T_e"]
 
 
-def onsets(run: pd.DataFrame, h: float, low_mu0: float, oracle: RailCapacity) -> list[int]:
-    """Row indices of the controller samples at which a saturated spell begins in the low phase."""
+def saturated_rows(run: pd.DataFrame, oracle: RailCapacity) -> np.ndarray:
+    """Row by row, whether the contact is saturated (the oracle's test, Polach's epsilon >= 3)."""
+    return np.vectorize(oracle.saturated, otypes=[bool])(run["rig.creepage"].to_numpy(), run["rig.mu"].to_numpy())
+
+
+def onsets(run: pd.DataFrame, h: float, low_mu0: float, oracle: RailCapacity,
+           saturated: np.ndarray | None = None) -> list[int]:
+    """Row indices of the controller samples at which a saturated spell begins in the low phase
+    (``saturated``: saturated_rows of the run, where the caller has it)."""
+    saturated = saturated_rows(run, oracle) if saturated is None else saturated
     on_grid = np.isclose(np.mod(run["time"].to_numpy() + 1e-9, h), 0.0, atol=2e-9)
     rows = np.flatnonzero(on_grid & (run["rig.mu0"].to_numpy() <= low_mu0 + 1e-12))
     found, before = [], False
     for row in rows:
-        now = oracle.saturated(run["rig.creepage"].iat[row], run["rig.mu"].iat[row])
+        now = bool(saturated[row])
         if now and not before:
             found.append(int(row))
         before = now
@@ -76,9 +84,9 @@ def signals(run: pd.DataFrame, h: float, low_mu0: float, rig: RigParams, oracle:
     to_motor = rig.gear_ratio * rig.R_roller / rig.R_wheel  # omega_R per omega_roller
     step_rows = max(int(round(h / (run["time"].iat[1] - run["time"].iat[0]))), 1)
     impulse = _impulse(run, rig)
-    adhering = ~np.vectorize(oracle.saturated)(run["rig.creepage"].to_numpy(), run["rig.mu"].to_numpy())
+    saturated = saturated_rows(run, oracle)
     out = []
-    for row in onsets(run, h, low_mu0, oracle):
+    for row in onsets(run, h, low_mu0, oracle, saturated):
         after = row + step_rows
         if after >= len(run):
             continue
@@ -86,7 +94,7 @@ def signals(run: pd.DataFrame, h: float, low_mu0: float, rig: RigParams, oracle:
         torque = 0.5 * (run["motor.T_e"].iat[row] + run["motor.T_e"].iat[after])
         gain = abs(torque) * h / rig.J_total
         before = np.arange(row - step_rows, -1, -step_rows)  # the controller's samples before the onset
-        spread = learnt_spread(impulse[before[adhering[before]]], impulse[after])
+        spread = learnt_spread(impulse[before[~saturated[before]]], impulse[after])
         out.append(((1.0 - rho) * abs(s), J_error * gain, gain, run["time"].iat[row], spread))
     return out
 
