@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from scenario_util import PROJECT, plant_step_document, write_scenario
+from scenario_util import plant_step_document, write_scenario
 
 REFERENCES = Path(__file__).resolve().parent / "reference_data"
 _spec = importlib.util.spec_from_file_location("regenerate", REFERENCES / "regenerate.py")

@@ -12,7 +12,6 @@ import pandas as pd
 import pytest
 from fmpy import read_model_description, simulate_fmu
 
-import fmpy
 from cosim.analysis.compare import Tolerances, compare_frames
 from cosim.interop.export import export_osp
 from cosim.master.run import run_scenario

@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 
 import pytest
-import yaml
 
 from scenario_util import plant_step_document, write_scenario
 
