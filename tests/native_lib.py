@@ -69,13 +69,14 @@ def c_structs(header: str) -> dict[str, list[tuple[str, str, int]]]:
 
 def compile_physics(folder: Path, modules: tuple[str, ...], wrapper: str, name: str = "physics") -> ctypes.CDLL:
     """``wrapper`` (C source; may include "traction_physics/<module>.h") compiled with the given
-    physics modules, with the flags of the FMU build, warnings as errors; skips without gcc."""
+    physics modules and the elementary functions they all call (elementary.c), with the flags of
+    the FMU build, warnings as errors; skips without gcc."""
     if shutil.which("gcc") is None:
         pytest.skip("needs gcc")
     source = native_source_dir()
     (folder / f"{name}_wrapper.c").write_text(wrapper)
     library = folder / f"{name}.so"
-    files = [str(source / "traction_physics" / f"{m}.c") for m in modules]
+    files = [str(source / "traction_physics" / f"{m}.c") for m in dict.fromkeys(("elementary", *modules))]
     flags = [f for f in CFLAGS if f != "-fvisibility=hidden"]
     subprocess.run(["gcc", *flags, "-Werror", f"-I{source}", str(folder / f"{name}_wrapper.c"), *files,
                     "-o", str(library), "-lm"], check=True)
