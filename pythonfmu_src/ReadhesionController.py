@@ -23,10 +23,10 @@ model parameters (``model_*``) are separate from the plant's, so a mismatch can 
 studied.
 """
 import math
-import random
 
 from pythonfmu import Boolean, Fmi2Slave, Integer
 
+from traction_physics.elementary import square
 from fmu_support import VARIANCE_UNITS, FmuShell, SampleClock
 from traction_physics.adhesion_limit import ADHESION_LIMIT, NO_LIMIT, AdhesionLimitParams
 from traction_physics.clarke import abc_to_alpha_beta
@@ -35,6 +35,7 @@ from traction_physics.parameters import (SPEED_LOOP_BANDWIDTH, ContactParams, Ma
                                          RigParams, SpeedLoopParams, speed_loop)
 from traction_physics.readhesion import ReadhesionParams, TorqueLimit, TorqueTrim
 from traction_physics.robust_controller import RobustController
+from traction_physics.sensor_noise import SensorNoise
 from traction_physics.slip_observer import SlipObserverTuning
 from traction_physics.speed_control import SpeedController
 
@@ -147,8 +148,8 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         model_contact = self._from_fields(ContactParams, "model_")
         speed = speed_loop(self.sample_time, self.T_max, model_rig.J_total, self.speed_bandwidth, self.K_p, self.K_i)
         self._check_sensor_model()
-        r_current = self.r_current or max(self.noise_current**2 + self.quantum_current**2 / 12, 1e-2)
-        r_speed = self.r_speed or max(self.noise_speed**2 + self.quantum_speed**2 / 12, 1e-6)
+        r_current = self.r_current or max(square(self.noise_current) + square(self.quantum_current) / 12, 1e-2)
+        r_speed = self.r_speed or max(square(self.noise_speed) + square(self.quantum_speed) / 12, 1e-6)
         self._r_speed = r_speed  # the speed reference's too: the same kind of sensor
         tuning = self._from_fields(EkfTuning, q=(self.q_current, self.q_current, self.q_flux, self.q_flux,
                                                  self.q_speed, self.q_roller, self.q_force, self.q_mu0),
@@ -159,12 +160,12 @@ class ReadhesionController(FmuShell, Fmi2Slave):
         self._trim = TorqueTrim(readhesion)
         self._clock = SampleClock(self._start_time, speed.sample_time)
         self._L_m = model_machine.L_m
-        self._rng = random.Random(self.noise_seed)
+        self._rng = SensorNoise(self.noise_seed)
         self._sensor_model = any((self.noise_current, self.noise_voltage, self.noise_speed,
                                   self.quantum_current, self.quantum_speed))  # else ideal sensors
         self._started_filter = False
         self.T_e_limit = speed.T_max
-        q_momentum = self.q_momentum or max(self.noise_current**2 * 1e-4, 1e-8)
+        q_momentum = self.q_momentum or max(square(self.noise_current) * 1e-4, 1e-8)
         observer = self._from_fields(SlipObserverTuning, q_momentum=q_momentum, r_speed=r_speed,
                                      mu0_start=self.mu0_start)
         limit = self._from_fields(AdhesionLimitParams)

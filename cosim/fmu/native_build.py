@@ -47,12 +47,12 @@ SHARED_SOURCES = {2: ("fmu_shell.c", "fmu_shell.h", "fmu_texts.c", "fmi2_functio
 NATIVE_FOLDERS = {2: "native", 3: "native-fmi3"}
 #: The physics modules each model compiles (native/traction_physics/<module>.c)
 MODEL_PHYSICS = {
-    "TractionMotor": ("errors", "parameters", "clarke", "machine", "foc"),
-    "RollerRig": ("errors", "parameters", "polach", "mechanics"),
-    "ReadhesionController": ("errors", "parameters", "polach", "machine", "clarke", "random", "speed_control",
+    "TractionMotor": ("errors", "elementary", "parameters", "clarke", "machine", "foc"),
+    "RollerRig": ("errors", "elementary", "parameters", "polach", "mechanics"),
+    "ReadhesionController": ("errors", "elementary", "parameters", "polach", "machine", "clarke", "random", "speed_control",
                              "optimum", "estimator", "readhesion", "flux_observer", "rigid_body", "slip_observer",
                              "adhesion_limit", "robust_controller"),
-    "OracleController": ("errors", "parameters", "speed_control", "oracle"),
+    "OracleController": ("errors", "elementary", "parameters", "speed_control", "oracle"),
     SIGNAL_SOURCE: ("errors",),
 }
 _TYPES = {"Real": "TP_REAL", "Integer": "TP_INTEGER", "Boolean": "TP_BOOLEAN", "String": "TP_STRING"}

@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "pyfloat.h"
+#include "elementary.h"
 
 
 AdhesionLimitParams tp_adhesion_limit_params_default(void)
@@ -41,7 +42,7 @@ void tp_adhesion_limit_init(AdhesionLimit* a, const RigParams* rig, const Contac
     tp_friction_interpolation_init(&a->friction, TP_TABLE1_BY_MU0, TP_TABLE1_SIZE);
     a->rho = tp_rig_J_eqv(rig) / tp_rig_J_total(rig);
     a->torque_per_force = 2.0 * rig->R_wheel / rig->gear_ratio / (1.0 - a->rho); /* eq. 4-1 */
-    a->bin = log(1.02);
+    a->bin = tpm_log(1.02);
     a->has_cache = 0;
     a->cache_V_bin = a->cache_mu0_bin = a->cache_gamma = 0.0;
     a->memory = INFINITY;
@@ -50,7 +51,7 @@ void tp_adhesion_limit_init(AdhesionLimit* a, const RigParams* rig, const Contac
 /* the creep force at log gamma, at V and the condition (_target_creepage's force) */
 static double force_at(const AdhesionLimit* a, const PolachCondition* cond, double V, double log_gamma)
 {
-    return tp_polach_force(cond, &a->contact, a->rig.F_N, exp(log_gamma), V); /* eq. 2-8 to 2-10 */
+    return tp_polach_force(cond, &a->contact, a->rig.F_N, tpm_exp(log_gamma), V); /* eq. 2-8 to 2-10 */
 }
 
 /* The smallest creepage with force_share of the peak force, at most creepage_cap: golden section
@@ -59,7 +60,7 @@ static double force_at(const AdhesionLimit* a, const PolachCondition* cond, doub
 static double target_creepage(AdhesionLimit* a, double V, double mu0)
 {
     const PolachCondition cond = tp_friction_interpolation(&a->friction, mu0);
-    const double lo = log(1e-5), hi = 0.0; /* gamma in (1e-5, 1] */
+    const double lo = tpm_log(1e-5), hi = 0.0; /* gamma in (1e-5, 1] */
     double x = lo, y = hi;
     const double golden = (sqrt(5.0) - 1.0) / 2.0;
     for (int k = 0; k < 40; ++k) {
@@ -76,16 +77,16 @@ static double target_creepage(AdhesionLimit* a, double V, double mu0)
         if (force_at(a, &cond, V, m) < wanted) x = m;
         else y = m;
     }
-    return py_min(exp(y), a->params.creepage_cap);
+    return py_min(tpm_exp(y), a->params.creepage_cap);
 }
 
 void tp_adhesion_limit_target(AdhesionLimit* a, double V, double mu0, double* gamma, double* F_opt)
 {
     V = py_max(fabs(V), a->contact.creep_speed_floor);
     /* Python's round(): half to even, as rint in the default rounding mode */
-    const double V_bin = rint(log(V) / a->bin), mu0_bin = rint(log(mu0) / a->bin);
+    const double V_bin = rint(tpm_log(V) / a->bin), mu0_bin = rint(tpm_log(mu0) / a->bin);
     if (!a->has_cache || V_bin != a->cache_V_bin || mu0_bin != a->cache_mu0_bin) {
-        a->cache_gamma = target_creepage(a, exp(V_bin * a->bin), exp(mu0_bin * a->bin));
+        a->cache_gamma = target_creepage(a, tpm_exp(V_bin * a->bin), tpm_exp(mu0_bin * a->bin));
         a->cache_V_bin = V_bin;
         a->cache_mu0_bin = mu0_bin;
         a->has_cache = 1;

@@ -10,6 +10,7 @@
 
 #include <float.h>
 #include <math.h>
+#include "elementary.h"
 
 #define CPLX_E 2.718281828459045 /* Py_MATH_E */
 
@@ -52,11 +53,11 @@ static inline cplx cplx_div(cplx a, cplx b)
 static inline cplx cplx_exp(cplx z)
 {
     if (z.re > 708.3964185322641) { /* CM_LOG_LARGE_DOUBLE */
-        const double l = exp(z.re - 1.0);
-        return cplx_of(l * cos(z.im) * CPLX_E, l * sin(z.im) * CPLX_E);
+        const double l = tpm_exp(z.re - 1.0);
+        return cplx_of(l * tpm_cos(z.im) * CPLX_E, l * tpm_sin(z.im) * CPLX_E);
     }
-    const double l = exp(z.re);
-    return cplx_of(l * cos(z.im), l * sin(z.im));
+    const double l = tpm_exp(z.re);
+    return cplx_of(l * tpm_cos(z.im), l * tpm_sin(z.im));
 }
 
 /* hypot(x, y) as x86-64 glibc (2.35 and later) computes it, whatever the platform's libm: the

@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "pyfloat.h"
+#include "elementary.h"
 #include <stdio.h>
 #include <string.h>
 
@@ -108,7 +109,7 @@ int tp_ekf_init(ExtendedKalmanFilter* ekf, const MachineParams* machine, const R
     ekf->roller_per_force = 2.0 * r->R_roller / r->J_roller;                 /* eq. 2-3 */
     /* force per torque while the contact adheres: the roller's share of the inertia */
     ekf->force_per_torque_stuck =
-        r->J_roller * r->R_wheel / (2.0 * py_pow(r->R_roller, 2) * r->gear_ratio * tp_rig_J_total(r));
+        r->J_roller * r->R_wheel / (2.0 * tpm_square(r->R_roller) * r->gear_ratio * tp_rig_J_total(r));
     ekf->J_eqv = tp_rig_J_eqv(r);
     tp_creep_law_init(&ekf->law, contact, r->F_N);
     tp_friction_interpolation_init(&ekf->friction, TP_TABLE1_BY_MU0, TP_TABLE1_SIZE);

@@ -5,6 +5,7 @@
 #include "pyfloat.h"
 
 #include "clarke.h"
+#include "elementary.h"
 
 #define TP_TWO_PI (2.0 * 3.141592653589793)
 
@@ -25,7 +26,7 @@ void tp_foc_init(FieldOrientedControl* foc, const MachineParams* machine, const 
     foc->K_p = alpha * sigma * machine->L_s;        /* internal-model design (Harnefors & Nee 1998) */
     foc->K_i_d = alpha * tp_machine_R_sigma(machine);
     foc->K_i_q = alpha * machine->R_s;
-    foc->flux_drop = machine->L_m * machine->R_r / py_pow(machine->L_r, 2);
+    foc->flux_drop = machine->L_m * machine->R_r / tpm_square(machine->L_r);
     foc->sigma_L_s = sigma * machine->L_s;
     foc->L_m = machine->L_m;
     foc->Lm_over_Lr = machine->L_m / machine->L_r;
@@ -36,7 +37,7 @@ void tp_foc_init(FieldOrientedControl* foc, const MachineParams* machine, const 
     foc->psi_floor = 0.05 * params->psi_r_ref;
     foc->U_max = params->U_max;
     foc->i_d_ref = params->psi_r_ref / foc->L_m; /* the flux current of psi_r* */
-    foc->i_q_max = sqrt(py_max(py_pow(params->I_max, 2) - py_pow(foc->i_d_ref, 2), 0.0));
+    foc->i_q_max = sqrt(py_max(tpm_square(params->I_max) - tpm_square(foc->i_d_ref), 0.0));
     tp_foc_reset_magnetised(foc, params->psi_r_ref);
 }
 
@@ -87,7 +88,7 @@ static double voltage_limited(const FieldOrientedControl* foc, double i_d, doubl
     v.sigma_L_s = foc->sigma_L_s;
     v.L_s = foc->machine.L_s;
     v.R_s = foc->machine.R_s;
-    v.u_max_sq = py_pow(foc->weakening.voltage_margin * foc->U_max, 2);
+    v.u_max_sq = tpm_square(foc->weakening.voltage_margin * foc->U_max);
     double f, slope, f0, unused;
     f_and_slope(&v, q_max, &f, &slope);
     if (f <= 0.0) return q_max;
@@ -119,7 +120,7 @@ static const double* field_weakening(FieldOrientedControl* foc, double omega_mot
     double psi = foc->params.psi_r_ref;
     if (no_load_volts_per_wb * psi > budget) psi = budget / no_load_volts_per_wb;
     const double i_d = psi / foc->L_m;
-    const double i_q_current = sqrt(py_max(py_pow(foc->params.I_max, 2) - py_pow(i_d, 2), 0.0));
+    const double i_q_current = sqrt(py_max(tpm_square(foc->params.I_max) - tpm_square(i_d), 0.0));
     const double driving = voltage_limited(foc, i_d, psi, omega_r, 1.0, i_q_current);
     const double braking = voltage_limited(foc, i_d, psi, omega_r, -1.0, i_q_current);
     foc->weakened_value[0] = i_d;
@@ -169,7 +170,7 @@ void tp_foc_sample(FieldOrientedControl* foc, double i_alpha, double i_beta, dou
     const double psi = py_max(foc->psi_est, foc->psi_floor);
     const double omega_slip = foc->L_m * foc->inv_tau_r * i_q_ref / psi; /* L_m R_r i_q* / (L_r psi_r) */
     const double omega_e = foc->n_p * omega_motor + omega_slip;
-    const double cos_t = cos(foc->theta), sin_t = sin(foc->theta);
+    const double cos_t = tpm_cos(foc->theta), sin_t = tpm_sin(foc->theta);
     tp_park(i_alpha, i_beta, cos_t, sin_t, &i_d, &i_q);
     const double e_d = i_d_ref - i_d, e_q = i_q_ref - i_q;
     /* PI plus decoupling of the cross-coupling and back-EMF terms */

@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "polach.h"
+#include "elementary.h"
 
 /* np.sign for a float: -1, 0 or 1 (NaN for NaN) */
 static double np_sign(double v)
@@ -127,10 +128,10 @@ typedef struct {
     double F_N, V;
 } CurveAt;
 
-/* force(log_gamma) of optimum_creepage: eq. 2-8 at gamma = exp(log_gamma) */
+/* force(log_gamma) of optimum_creepage: eq. 2-8 at gamma = tpm_exp(log_gamma) */
 static double force(double log_gamma, const CurveAt* curve)
 {
-    return tp_polach_force(curve->cond, curve->contact, curve->F_N, exp(log_gamma), curve->V);
+    return tp_polach_force(curve->cond, curve->contact, curve->F_N, tpm_exp(log_gamma), curve->V);
 }
 
 /* the minimiser's function: -force(x) */
@@ -152,7 +153,7 @@ int tp_optimum_creepage(const PolachCondition* cond, const ContactParams* contac
         return tp_fail(err, "ParameterError", "optimum_creepage needs 0 < gamma_max <= 2, got %s",
                        tp_repr(gamma_max, text, sizeof text));
     const CurveAt curve = {cond, contact, F_N, V};
-    const double lo = log(1e-6), hi = log(gamma_max);
+    const double lo = tpm_log(1e-6), hi = tpm_log(gamma_max);
     const int n = GRID_INTERVALS;
     double grid[GRID_INTERVALS + 1];
     for (int k = 0; k <= n; ++k) grid[k] = lo + (hi - lo) * (double)k / (double)n;
@@ -172,7 +173,7 @@ int tp_optimum_creepage(const PolachCondition* cond, const ContactParams* contac
     if (tp_minimize_scalar_bounded(negative_force, &curve, grid[k_best - 1 > 0 ? k_best - 1 : 0], grid[k_best + 1],
                                    1e-10, 500, &result, err))
         return -1;
-    *gamma_opt = exp(result.x);
+    *gamma_opt = tpm_exp(result.x);
     *F_max = -result.fun;
     return 0;
 }

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "pyfloat.h"
+#include "elementary.h"
 
 #define TP_PI 3.141592653589793
 
@@ -29,33 +30,33 @@ int tp_oracle_params_check(const OracleParams* p, tp_error* err)
 double tp_creep_shape(double k_A, double k_S, double eps)
 {
     const double ka_eps = k_A * eps;
-    return ka_eps / (1.0 + ka_eps * ka_eps) + atan(k_S * eps);
+    return ka_eps / (1.0 + ka_eps * ka_eps) + tpm_atan(k_S * eps);
 }
 
 void tp_carried_epsilon(double k_A, double k_S, double force_share, double* eps, double* peak)
 {
-    const double lo = log(1e-3), hi = log(1e6);
+    const double lo = tpm_log(1e-3), hi = tpm_log(1e6);
     double a = lo, b = hi;
     const double golden = (sqrt(5.0) - 1.0) / 2.0;
     for (int k = 0; k < 60; ++k) {
         const double m1 = b - golden * (b - a), m2 = a + golden * (b - a);
-        if (tp_creep_shape(k_A, k_S, exp(m1)) < tp_creep_shape(k_A, k_S, exp(m2)))
+        if (tp_creep_shape(k_A, k_S, tpm_exp(m1)) < tp_creep_shape(k_A, k_S, tpm_exp(m2)))
             a = m1;
         else
             b = m2;
     }
     const double peak_at = 0.5 * (a + b);
-    *peak = tp_creep_shape(k_A, k_S, exp(peak_at));
+    *peak = tp_creep_shape(k_A, k_S, tpm_exp(peak_at));
     a = lo;
     b = peak_at;
     for (int k = 0; k < 60; ++k) {
         const double m = 0.5 * (a + b);
-        if (tp_creep_shape(k_A, k_S, exp(m)) < force_share * *peak)
+        if (tp_creep_shape(k_A, k_S, tpm_exp(m)) < force_share * *peak)
             a = m;
         else
             b = m;
     }
-    *eps = exp(b);
+    *eps = tpm_exp(b);
 }
 
 void tp_rail_capacity_init(RailCapacity* c, const RigParams* rig, const ContactParams* contact,

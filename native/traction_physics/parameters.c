@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "pyfloat.h"
+#include "elementary.h"
 
 #define TP_PI 3.141592653589793
 
@@ -102,19 +103,19 @@ int tp_field_weakening_check(const FieldWeakeningParams* p, tp_error* err)
     return 0;
 }
 
-double tp_machine_sigma(const MachineParams* p) { return 1.0 - py_pow(p->L_m, 2) / (p->L_s * p->L_r); }
+double tp_machine_sigma(const MachineParams* p) { return 1.0 - tpm_square(p->L_m) / (p->L_s * p->L_r); }
 double tp_machine_tau_r(const MachineParams* p) { return p->L_r / p->R_r; }
-double tp_machine_R_sigma(const MachineParams* p) { return p->R_s + p->R_r * py_pow(p->L_m / p->L_r, 2); }
+double tp_machine_R_sigma(const MachineParams* p) { return p->R_s + p->R_r * tpm_square(p->L_m / p->L_r); }
 double tp_machine_torque_constant(const MachineParams* p) { return 1.5 * p->pole_pairs * p->L_m / p->L_r; }
 
-double tp_rig_J_eqv(const RigParams* p) { return p->J_motor + p->J_wheel / py_pow(p->gear_ratio, 2); }
+double tp_rig_J_eqv(const RigParams* p) { return p->J_motor + p->J_wheel / tpm_square(p->gear_ratio); }
 double tp_rig_J_total(const RigParams* p)
 {
     const double ratio = p->R_wheel / (p->gear_ratio * p->R_roller);
-    return tp_rig_J_eqv(p) + p->J_roller * py_pow(ratio, 2);
+    return tp_rig_J_eqv(p) + p->J_roller * tpm_square(ratio);
 }
-double tp_rig_M_wheel(const RigParams* p) { return py_pow(p->gear_ratio, 2) * tp_rig_J_eqv(p) / py_pow(p->R_wheel, 2); }
-double tp_rig_M_roller(const RigParams* p) { return p->J_roller / py_pow(p->R_roller, 2); }
+double tp_rig_M_wheel(const RigParams* p) { return tpm_square(p->gear_ratio) * tp_rig_J_eqv(p) / tpm_square(p->R_wheel); }
+double tp_rig_M_roller(const RigParams* p) { return p->J_roller / tpm_square(p->R_roller); }
 
 double tp_load_resistance(const LoadParams* p, double v)
 {

@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "pyfloat.h"
+#include "elementary.h"
 
 #define TP_PI 3.141592653589793
 
@@ -15,7 +16,7 @@ double tp_creepage(double v_roller, double v_wheel, double speed_floor)
 
 double tp_traction_coefficient(const PolachCondition* cond, double slip_velocity)
 {
-    return cond->mu0 * ((1.0 - cond->A) * exp(-cond->B * fabs(slip_velocity)) + cond->A);
+    return cond->mu0 * ((1.0 - cond->A) * tpm_exp(-cond->B * fabs(slip_velocity)) + cond->A);
 }
 
 void tp_creep_law_init(CreepLaw* law, const ContactParams* contact, double F_N)
@@ -35,7 +36,7 @@ void tp_creep_law_partials(const CreepLaw* law, const PolachCondition* cond, dou
     const double V_eff = py_max(fabs(V), floor_);
     const double gamma = dv / V_eff;
     const double A = cond->A, mu0 = cond->mu0;
-    const double decay = exp(-cond->B * fabs(dv)); /* slip velocity w = |gamma| V = |dv| */
+    const double decay = tpm_exp(-cond->B * fabs(dv)); /* slip velocity w = |gamma| V = |dv| */
     const double shape_factor = (1.0 - A) * decay + A; /* mu / mu0, eq. 2-10 */
     const double mu = mu0 * shape_factor;
     const double eps = law->eps_scale * gamma / mu; /* eq. 2-9 */
@@ -44,7 +45,7 @@ void tp_creep_law_partials(const CreepLaw* law, const PolachCondition* cond, dou
     const double ka_eps2 = ka_eps * ka_eps;
     const double ks_eps = k_S * eps;
     const double q = 1.0 + ka_eps2;
-    const double h = ka_eps / q + atan(ks_eps); /* the bracket of eq. 2-8 */
+    const double h = ka_eps / q + tpm_atan(ks_eps); /* the bracket of eq. 2-8 */
     const double h_slope = k_A * (1.0 - ka_eps2) / (q * q) + k_S / (1.0 + ks_eps * ks_eps);
     *force = law->force_scale * mu * h; /* eq. 2-8 */
     const double dforce_dgamma = law->slope_scale * h_slope;
@@ -61,7 +62,7 @@ void tp_creep_law_partials(const CreepLaw* law, const PolachCondition* cond, dou
 static double shape(const PolachCondition* cond, double eps)
 {
     const double ka_eps = cond->k_A * eps;
-    return ka_eps / (1.0 + ka_eps * ka_eps) + atan(cond->k_S * eps);
+    return ka_eps / (1.0 + ka_eps * ka_eps) + tpm_atan(cond->k_S * eps);
 }
 
 double tp_polach_force(const PolachCondition* cond, const ContactParams* contact, double F_N, double gamma, double V)

@@ -1,4 +1,5 @@
 #include "random.h"
+#include "elementary.h"
 
 #include <math.h>
 
@@ -92,9 +93,9 @@ double tp_random_gauss(RandomGenerator* r, double mu, double sigma)
         r->has_gauss_next = 0;
     } else {
         const double x2pi = tp_random_random(r) * (2.0 * 3.141592653589793); /* TWOPI */
-        const double g2rad = sqrt(-2.0 * log(1.0 - tp_random_random(r)));
-        z = cos(x2pi) * g2rad;
-        r->gauss_next = sin(x2pi) * g2rad;
+        const double g2rad = sqrt(-2.0 * tpm_log(1.0 - tp_random_random(r)));
+        z = tpm_cos(x2pi) * g2rad;
+        r->gauss_next = tpm_sin(x2pi) * g2rad;
         r->has_gauss_next = 1;
     }
     return mu + z * sigma;

@@ -5,6 +5,7 @@
 #include "pyfloat.h"
 
 #include "optimum.h"
+#include "elementary.h"
 
 /* Python's min(a, b) and max(a, b): the first argument unless the second is smaller / larger */
 
@@ -52,7 +53,7 @@ int tp_torque_limit_init(TorqueLimit* t, const RigParams* rig, const ContactPara
         t->upper[k] = x1, t->lower[k] = x0, t->gamma[k] = y0, t->slope[k] = (y1 - y0) / (x1 - x0);
     }
     const RigParams* r = rig;
-    t->torque_per_force = 2.0 * (r->R_wheel / r->gear_ratio + tp_rig_J_eqv(r) * r->gear_ratio * py_pow(r->R_roller, 2) /
+    t->torque_per_force = 2.0 * (r->R_wheel / r->gear_ratio + tp_rig_J_eqv(r) * r->gear_ratio * tpm_square(r->R_roller) /
                                                                   (r->R_wheel * r->J_roller)); /* eq. 4-1 */
     return 0;
 }

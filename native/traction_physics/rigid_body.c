@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "pyfloat.h"
+#include "elementary.h"
 
 
 double tp_delay(int k) { return (k - 4) / 8.0; }
@@ -17,7 +18,7 @@ void tp_timing_weights(double d, double w[4])
     }
     const int whole = d < 2.0 ? (int)d : 2; /* min(int(d), 2) (a NaN d, which Python refuses, gives 2) */
     const double f = d - whole;
-    const double v[3] = {py_pow(1.0 - f, 2) / 2.0, 0.5 + f - f * f, f * f / 2.0};
+    const double v[3] = {tpm_square(1.0 - f) / 2.0, 0.5 + f - f * f, f * f / 2.0};
     for (int j = 0; j < 4; ++j) w[j] = 0.0;
     for (int j = 0; j < 3 && whole + j < 4; ++j) w[whole + j] = v[j];
 }
@@ -59,9 +60,9 @@ void tp_rigid_body_init(RigidBodyModel* r, double J_model, const RigidBodyTuning
     r->tuning = *tuning;
     r->J_model = J_model;
     r->inverse_J = 1.0 / J_model; /* b = 1 / J, learnt */
-    r->inverse_J_var = py_pow(tuning->inertia_sigma / J_model, 2);
+    r->inverse_J_var = tpm_square(tuning->inertia_sigma / J_model);
     r->delay = 0.0;
-    r->delay_var = py_pow(tp_delay(TP_N_DELAYS - 1) - tp_delay(0), 2) / 12.0; /* uniform over the grid's range */
+    r->delay_var = tpm_square(tp_delay(TP_N_DELAYS - 1) - tp_delay(0)) / 12.0; /* uniform over the grid's range */
     r->has_pending = 0;
     r->pending_delay = r->pending_var = 0.0;
     for (int i = 0; i < TP_N_DELAYS; ++i) r->scores[i] = 0.0;
@@ -119,8 +120,8 @@ double tp_rigid_body_gain_variance(const RigidBodyModel* r)
     tp_timing_weights(r->delay + step, ahead);
     tp_timing_weights(r->delay - step, behind);
     const double slope = (mean_torque(ahead, T) - mean_torque(behind, T)) / (2.0 * step);
-    return py_pow(r->gain * py_pow(r->inverse_J_var, 0.5) / b, 2) + r->delay_var * py_pow(r->dt * b * slope, 2)
-        + py_pow(r->tuning.model_error * r->gain, 2);
+    return tpm_square(r->gain * sqrt(r->inverse_J_var) / b) + r->delay_var * tpm_square(r->dt * b * slope)
+        + tpm_square(r->tuning.model_error * r->gain);
 }
 
 /* ---- spells ---------------------------------------------------------------------- */
@@ -190,7 +191,7 @@ static void close_manoeuvre(RigidBodyModel* r, const Spell* last)
             relative_error = t->voltage_error;
         }
     }
-    const double variance = t->speed_variance / both.c_ii + py_pow(relative_error * slope, 2);
+    const double variance = t->speed_variance / both.c_ii + tpm_square(relative_error * slope);
     const double information = 1.0 / r->inverse_J_var + 1.0 / variance;
     r->inverse_J = (r->inverse_J / r->inverse_J_var + slope / variance) / information;
     r->inverse_J_var = 1.0 / information;
@@ -241,8 +242,8 @@ static void score_onset(RigidBodyModel* r, const double* increments, double dt)
             const int lag = TP_ONSET_INTERVALS - 1 - j;
             const double predicted = dt * r->inverse_J * (w[0] * T[lag] + w[1] * T[lag + 1] + w[2] * T[lag + 2]
                                                           + w[3] * T[lag + 3]);
-            const double variance = 2.0 * t->speed_variance + py_pow(t->model_error * predicted, 2);
-            score -= 0.5 * py_pow(increments[j] - predicted, 2) / variance;
+            const double variance = 2.0 * t->speed_variance + tpm_square(t->model_error * predicted);
+            score -= 0.5 * tpm_square(increments[j] - predicted) / variance;
         }
         r->scores[i] += score;
     }

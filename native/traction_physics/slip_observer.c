@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "pyfloat.h"
+#include "elementary.h"
 
 #define N TP_SLIP_N
 #define C TP_SLIP_C
@@ -113,7 +114,7 @@ void tp_slip_observer_reset(SlipObserver* o, double omega_motor)
         for (int j = 0; j < N; ++j) o->P[i][j] = 0.0;
     o->P[C][C] = t->r_speed;
     o->P[S][S] = t->q_slip;
-    o->P[MU0][MU0] = py_pow(t->mu0_std, 2);
+    o->P[MU0][MU0] = tpm_square(t->mu0_std);
     o->gain = 0.0;
     o->dt = o->h;
     o->n_history = 0;
@@ -198,7 +199,7 @@ static double relaxation(SlipObserver* o, double omega_c, double s, double mu0, 
     }
     o->unobserved += o->dt;
     if (o->unobserved < o->tuning.mu0_hold) return 0.0;
-    return 1.0 - exp(-o->dt / o->tuning.mu0_relax_time);
+    return 1.0 - tpm_exp(-o->dt / o->tuning.mu0_relax_time);
 }
 
 void tp_slip_observer_predict(SlipObserver* o, double gain, double dt, double gain_variance, double torque)
@@ -237,14 +238,14 @@ void tp_slip_observer_predict(SlipObserver* o, double gain, double dt, double ga
     congruence(Fm, o->P, P); /* eq. 3-6 */
     /* an error of the gain moves omega_c by itself and s by it / rho (through the slip
      * equation's relaxation D): one noise, correlated */
-    const double g_var = gain_variance + py_pow(t->momentum_error * gain, 2);
+    const double g_var = gain_variance + tpm_square(t->momentum_error * gain);
     P[C][C] += t->q_momentum + g_var;
     P[C][S] += g_var * D / rho;
     P[S][C] += g_var * D / rho;
-    P[S][S] += t->q_slip + g_var * py_pow(D / rho, 2);
+    P[S][S] += t->q_slip + g_var * tpm_square(D / rho);
     /* mu0: a random walk, and while it relaxes an Ornstein-Uhlenbeck process whose stationary
      * variance is the prior's (friction unobservable: back to the prior) */
-    P[MU0][MU0] += t->q_mu0 + relax * (2.0 - relax) * py_pow(t->mu0_std, 2);
+    P[MU0][MU0] += t->q_mu0 + relax * (2.0 - relax) * tpm_square(t->mu0_std);
     for (int i = 0; i < N; ++i)
         for (int j = 0; j < N; ++j) o->P[i][j] = P[i][j];
 }
@@ -275,7 +276,7 @@ static void correct(SlipObserver* o, double z, const double* H, double R)
          * within samples, so a lasting miss is the torque integral's error, not a slip */
         const double excess = residual * residual / t->innovation_gate - S_var;
         if (fabs(o->record.torque) < t->idle_torque) P[C][C] += excess;
-        else P[S][S] += excess / py_pow(H[S], 2); /* the Python's float(H[S]) ** 2 */
+        else P[S][S] += excess / tpm_square(H[S]); /* the Python's float(H[S]) ** 2 */
         innovation(o, z, H, R, &residual, &S_var);
     }
     double PHt[N], K[N];
@@ -336,7 +337,7 @@ static double window_cost(SlipObserver* o, const SlipHistoryEntry* window, int n
         x[S] = s1;
         x[MU0] = mu0;
         const double variance = o->tuning.r_speed + r->gain_variance;
-        total += py_pow(window[k].z - omega_c - (1.0 - o->rho) * s1, 2) / variance;
+        total += tpm_square(window[k].z - omega_c - (1.0 - o->rho) * s1) / variance;
     }
     return total;
 }
@@ -353,14 +354,14 @@ static int refit_window(SlipObserver* o, int j)
     SlipHistoryEntry window[TP_SLIP_WINDOW]; /* a copy: the replay rebuilds the history */
     for (int k = 0; k < j; ++k) window[k] = o->history[o->n_history - j + k];
     const double lo = t->mu0_lo, hi = t->mu0_hi;
-    double a = log(lo), b = log(hi);
+    double a = tpm_log(lo), b = tpm_log(hi);
     const double golden = (sqrt(5.0) - 1.0) / 2.0;
     for (int k = 0; k < 30; ++k) {
         const double m1 = b - golden * (b - a), m2 = a + golden * (b - a);
-        if (window_cost(o, window, j, exp(m1)) < window_cost(o, window, j, exp(m2))) b = m2;
+        if (window_cost(o, window, j, tpm_exp(m1)) < window_cost(o, window, j, tpm_exp(m2))) b = m2;
         else a = m1;
     }
-    const double mu0 = exp(0.5 * (a + b));
+    const double mu0 = tpm_exp(0.5 * (a + b));
     const double best = window_cost(o, window, j, mu0);
     const double before = window_cost(o, window, j, py_min(py_max(window[0].record.start[MU0], lo), hi));
     if (before - best < t->innovation_gate) return 0;
@@ -368,12 +369,12 @@ static int refit_window(SlipObserver* o, int j)
     const double ahead = window_cost(o, window, j, mu0 + step);
     const double behind = window_cost(o, window, j, py_max(mu0 - step, 0.5 * lo));
     const double curvature = (ahead - 2.0 * best + behind) / (step * step);
-    double variance = curvature > 0 ? 2.0 / curvature : py_pow(t->mu0_std, 2);
+    double variance = curvature > 0 ? 2.0 / curvature : tpm_square(t->mu0_std);
     /* a fit of a few samples knows its friction no better than its own scatter says (the
      * residual's reduced chi-square) nor than refit_std of its value: the samples after it,
      * which the friction must also explain, correct it then */
-    variance = py_max(variance * py_max(1.0, best / j), py_pow(t->refit_std * mu0, 2));
-    replay(o, window, j, mu0, py_min(variance, py_pow(t->mu0_std, 2)));
+    variance = py_max(variance * py_max(1.0, best / j), tpm_square(t->refit_std * mu0));
+    replay(o, window, j, mu0, py_min(variance, tpm_square(t->mu0_std)));
     return 1;
 }
 
@@ -437,7 +438,7 @@ SlipEstimates tp_slip_observer_estimates(SlipObserver* o)
     tp_slip_observer_force(o, omega_c, s, mu0, f);
     const double V_eff = py_max(fabs(V), o->speed_floor);
     const PolachCondition cond = tp_friction_interpolation(&o->friction, mu0);
-    const double mu = cond.mu0 * ((1.0 - cond.A) * exp(-cond.B * fabs(dv)) + cond.A); /* eq. 2-10 */
+    const double mu = cond.mu0 * ((1.0 - cond.A) * tpm_exp(-cond.B * fabs(dv)) + cond.A); /* eq. 2-10 */
     SlipEstimates e;
     e.omega_motor = omega_c + (1.0 - o->rho) * s;
     e.omega_roller = (omega_c - o->rho * s) * o->roller_per_R;

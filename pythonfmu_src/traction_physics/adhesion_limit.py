@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .elementary import exp, log
 from .parameters import ContactParams, ParameterError, RigParams, param
 from .polach import TABLE1, FrictionInterpolation, polach_force
 
@@ -88,7 +89,7 @@ class AdhesionLimit:
     #: gamma* is computed at the centre of a bin of V and mu0, bins 2 % wide in each: a
     #: function of (V, mu0) alone (so a restored state gives the same limit), computed
     #: again only when a bin changes
-    BIN = math.log(1.02)
+    BIN = log(1.02)
 
     def __init__(self, rig: RigParams, contact: ContactParams, params: AdhesionLimitParams,
                  h: float, table: dict = TABLE1):
@@ -103,9 +104,9 @@ class AdhesionLimit:
         """(gamma*, F_opt at gamma* [N], eq. 4-2): gamma* for the centre of V's and mu0's bins,
         F_opt at V and mu0 themselves."""
         V = max(abs(V), self.contact.creep_speed_floor)
-        bins = (round(math.log(V) / self.BIN), round(math.log(mu0) / self.BIN))
+        bins = (round(log(V) / self.BIN), round(log(mu0) / self.BIN))
         if self._cache is None or bins != self._cache[:2]:
-            self._cache = (*bins, self._target_creepage(math.exp(bins[0] * self.BIN), math.exp(bins[1] * self.BIN)))
+            self._cache = (*bins, self._target_creepage(exp(bins[0] * self.BIN), exp(bins[1] * self.BIN)))
         gamma = self._cache[2]
         return gamma, polach_force(self._friction(mu0), self.contact, self.rig.F_N, gamma, V)
 
@@ -114,9 +115,9 @@ class AdhesionLimit:
         cond, F_N = self._friction(mu0), self.rig.F_N
 
         def force(log_gamma: float) -> float:
-            return polach_force(cond, self.contact, F_N, math.exp(log_gamma), V)
+            return polach_force(cond, self.contact, F_N, exp(log_gamma), V)
 
-        lo, hi = math.log(1e-5), 0.0  # gamma in (1e-5, 1]
+        lo, hi = log(1e-5), 0.0  # gamma in (1e-5, 1]
         a, b = lo, hi
         golden = (math.sqrt(5.0) - 1.0) / 2.0
         for _ in range(40):  # golden section for the peak (the curve is unimodal in log gamma)
@@ -131,7 +132,7 @@ class AdhesionLimit:
         for _ in range(40):  # bisection on the rising side
             m = 0.5 * (a + b)
             a, b = (m, b) if force(m) < wanted else (a, m)
-        return min(math.exp(b), self.params.creepage_cap)
+        return min(exp(b), self.params.creepage_cap)
 
     def limit(self, creepage: float, slip: float, V: float, mu0: float, saturated: bool, limited: bool,
               omega_motor: float, inertia: float, torque: float, T_max: float) -> Limit:

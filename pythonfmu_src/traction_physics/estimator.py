@@ -146,7 +146,7 @@ class ExtendedKalmanFilter:
         self._roller_per_force = 2.0 * r.R_roller / r.J_roller  # eq. 2-3
         # force per torque while the contact adheres: the roller's share of the inertia
         self._force_per_torque_stuck = r.J_roller * r.R_wheel / (
-            2.0 * r.R_roller**2 * r.gear_ratio * r.J_total)
+            2.0 * (r.R_roller * r.R_roller) * r.gear_ratio * r.J_total)
         self._J_eqv = r.J_eqv
         self._law = CreepLaw(self.contact, r.F_N)
         # the mu0 bounds and the rig's and contact's values every sample reads, as plain attributes

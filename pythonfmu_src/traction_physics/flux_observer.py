@@ -38,8 +38,8 @@ sample: with z = -(1/t_r - j omega_r) and i(s) = i_0 + (i_1 - i_0) s / h,
 """
 from __future__ import annotations
 
-import cmath
 
+from .elementary import complex_exp
 from . import machine
 from .parameters import MachineParams
 
@@ -78,7 +78,7 @@ class FluxObserver:
         key = (omega_r, h)
         if key != self._key:
             z = complex(-self._inv_tau_r, omega_r)
-            decay = cmath.exp(z * h)
+            decay = complex_exp(z * h)
             phi_1 = (decay - 1.0) / z
             phi_2 = (decay - 1.0 - z * h) / (z * z)
             self._key, self._value = key, (decay, self._gain * phi_1, self._gain * phi_2 / h)

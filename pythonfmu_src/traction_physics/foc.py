@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 
+from .elementary import cos, sin, square
 from .clarke import inverse_park, park
 from .parameters import FieldWeakeningParams, FocParams, MachineParams
 
@@ -52,7 +53,7 @@ class FieldOrientedControl:
         self.K_p = alpha * machine.sigma * machine.L_s
         self.K_i_d = alpha * machine.R_sigma
         self.K_i_q = alpha * machine.R_s
-        self._flux_drop = machine.L_m * machine.R_r / machine.L_r**2
+        self._flux_drop = machine.L_m * machine.R_r / square(machine.L_r)
         self._sigma_L_s = machine.sigma * machine.L_s
         self._L_m = machine.L_m
         self._Lm_over_Lr = machine.L_m / machine.L_r
@@ -63,7 +64,7 @@ class FieldOrientedControl:
         self._psi_floor = 0.05 * params.psi_r_ref
         self._U_max = params.U_max
         self._i_d_ref = params.psi_r_ref / self._L_m  # the flux current of psi_r*
-        self._i_q_max = math.sqrt(max(params.I_max**2 - self._i_d_ref**2, 0.0))  # what the limit leaves
+        self._i_q_max = math.sqrt(max(square(params.I_max) - square(self._i_d_ref), 0.0))  # what the limit leaves
         self.reset_magnetised()
 
     def reset_magnetised(self, psi: float | None = None) -> None:
@@ -138,7 +139,7 @@ class FieldOrientedControl:
         if no_load_volts_per_wb * psi > budget:
             psi = budget / no_load_volts_per_wb
         i_d = psi / self._L_m
-        i_q_current = math.sqrt(max(self.params.I_max**2 - i_d**2, 0.0))
+        i_q_current = math.sqrt(max(square(self.params.I_max) - square(i_d), 0.0))
         limits = tuple(self._voltage_limited(i_d, psi, omega_r, sign, i_q_current) for sign in (1.0, -1.0))
         value = (i_d, *limits)
         self._weakened_at = (omega_motor, value)
@@ -150,7 +151,7 @@ class FieldOrientedControl:
         m = self.machine
         slip_per_amp = self._L_m * self._inv_tau_r / psi
         sigma_L_s, L_s, R_s = self._sigma_L_s, m.L_s, m.R_s
-        u_max_sq = (self.weakening.voltage_margin * self._U_max) ** 2
+        u_max_sq = square(self.weakening.voltage_margin * self._U_max)
 
         def f_and_slope(q):
             i_q = sign * q
@@ -189,7 +190,7 @@ class FieldOrientedControl:
         psi = max(self.psi_est, self._psi_floor)
         omega_slip = self._L_m * self._inv_tau_r * i_q_ref / psi  # slip relation L_m R_r i_q* / (L_r psi_r)
         omega_e = self._n_p * omega_motor + omega_slip
-        cos_t, sin_t = math.cos(self.theta), math.sin(self.theta)
+        cos_t, sin_t = cos(self.theta), sin(self.theta)
         i_d, i_q = park(i_alpha, i_beta, cos_t, sin_t)
         e_d, e_q = i_d_ref - i_d, i_q_ref - i_q
         # PI plus decoupling of the cross-coupling and back-EMF terms

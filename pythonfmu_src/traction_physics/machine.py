@@ -13,10 +13,10 @@ with a = R_s/(sigma L_s) + (1 - sigma)/(sigma t_r) and c = L_m/(sigma L_s L_r).
 """
 from __future__ import annotations
 
-import cmath
 import math
 from dataclasses import dataclass
 
+from .elementary import complex_exp, complex_sqrt
 from .parameters import MachineParams
 
 
@@ -92,9 +92,9 @@ def zoh_propagator(k: MachineCoefficients, omega_r: float, h: float) -> tuple:
     det = m11 * m22 - m12 * m21
     # Eigenvalues of M
     half_tr = 0.5 * (m11 + m22)
-    root = cmath.sqrt(half_tr * half_tr - det)
+    root = complex_sqrt(half_tr * half_tr - det)
     lam1, lam2 = half_tr + root, half_tr - root
-    exp1, exp2 = cmath.exp(lam1 * h), cmath.exp(lam2 * h)
+    exp1, exp2 = complex_exp(lam1 * h), complex_exp(lam2 * h)
     # e^{Mh} = f0 I + f1 M with f1 = (e1 - e2)/(l1 - l2), f0 = (l1 e2 - l2 e1)/(l1 - l2)
     diff = lam1 - lam2
     f1 = (exp1 - exp2) / diff

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from .elementary import square
 from .parameters import ContactParams, LoadParams, PolachCondition, RigParams
 from .polach import CreepLaw, creepage, traction_coefficient
 
@@ -43,7 +44,7 @@ def derivatives(rig: RigParams, T_e: float, F: float, load: LoadParams = LoadPar
     (with ``load``: the vehicle's inertia and running resistance at ``omega_roller``)."""
     domega_motor = (T_e - 2.0 * rig.R_wheel * F / rig.gear_ratio) / rig.J_eqv
     resistance = load.resistance(rig.R_roller * omega_roller)
-    J_roller = rig.J_roller + load.vehicle_mass * rig.R_roller**2
+    J_roller = rig.J_roller + load.vehicle_mass * square(rig.R_roller)
     domega_roller = rig.R_roller * (2.0 * F - resistance) / J_roller
     return domega_motor, domega_roller
 

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .elementary import atan, exp, log
 from .parameters import ContactParams, ParameterError, RigParams, param
 
 #: why the command is limited (the controller FMU's ``limit_reason``)
@@ -84,29 +85,29 @@ HISTORY = MAX_LAG + 2
 def creep_shape(k_A: float, k_S: float, eps: float) -> float:
     """The bracket of eq. 2-8: k_A eps / (1 + (k_A eps)^2) + arctan(k_S eps)."""
     ka_eps = k_A * eps
-    return ka_eps / (1.0 + ka_eps * ka_eps) + math.atan(k_S * eps)
+    return ka_eps / (1.0 + ka_eps * ka_eps) + atan(k_S * eps)
 
 
 def carried_epsilon(k_A: float, k_S: float, force_share: float) -> tuple[float, float]:
     """(the smallest epsilon at which the bracket of eq. 2-8 reaches ``force_share`` of its
     peak, the peak's value) over epsilon in (1e-3, 1e6]: golden section for the peak in log
     epsilon (the bracket rises to it and falls after), then bisection on the rising side."""
-    lo, hi = math.log(1e-3), math.log(1e6)
+    lo, hi = log(1e-3), log(1e6)
     a, b = lo, hi
     golden = (math.sqrt(5.0) - 1.0) / 2.0
     for _ in range(60):
         m1, m2 = b - golden * (b - a), a + golden * (b - a)
-        if creep_shape(k_A, k_S, math.exp(m1)) < creep_shape(k_A, k_S, math.exp(m2)):
+        if creep_shape(k_A, k_S, exp(m1)) < creep_shape(k_A, k_S, exp(m2)):
             a = m1
         else:
             b = m2
     peak_at = 0.5 * (a + b)
-    peak = creep_shape(k_A, k_S, math.exp(peak_at))
+    peak = creep_shape(k_A, k_S, exp(peak_at))
     a, b = lo, peak_at
     for _ in range(60):
         m = 0.5 * (a + b)
-        a, b = (m, b) if creep_shape(k_A, k_S, math.exp(m)) < force_share * peak else (a, m)
-    return math.exp(b), peak
+        a, b = (m, b) if creep_shape(k_A, k_S, exp(m)) < force_share * peak else (a, m)
+    return exp(b), peak
 
 
 class RailCapacity:

@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 from dataclasses import MISSING, dataclass, field, fields
 
+from .elementary import square
+
 
 class ParameterError(ValueError):
     """A parameter has a value that makes no physical sense."""
@@ -82,7 +84,7 @@ class MachineParams:
     @property
     def sigma(self) -> float:
         """Leakage factor sigma = 1 - L_m^2 / (L_s L_r) (below eq. 2-7)."""
-        return 1.0 - self.L_m**2 / (self.L_s * self.L_r)
+        return 1.0 - square(self.L_m) / (self.L_s * self.L_r)
 
     @property
     def tau_r(self) -> float:
@@ -92,7 +94,7 @@ class MachineParams:
     @property
     def R_sigma(self) -> float:
         """Total resistance seen by the stator current, R_s + R_r (L_m/L_r)^2 [ohm]."""
-        return self.R_s + self.R_r * (self.L_m / self.L_r) ** 2
+        return self.R_s + self.R_r * square(self.L_m / self.L_r)
 
     @property
     def torque_constant(self) -> float:
@@ -125,23 +127,23 @@ class RigParams:
     @property
     def J_eqv(self) -> float:
         """Inertia at the motor shaft, J_motor + J_wheel / i^2 (below eq. 2-3)."""
-        return self.J_motor + self.J_wheel / self.gear_ratio**2
+        return self.J_motor + self.J_wheel / square(self.gear_ratio)
 
     @property
     def J_total(self) -> float:
         """Inertia of the whole rig at the motor shaft when nothing slips."""
         ratio = self.R_wheel / (self.gear_ratio * self.R_roller)
-        return self.J_eqv + self.J_roller * ratio**2
+        return self.J_eqv + self.J_roller * square(ratio)
 
     @property
     def M_wheel(self) -> float:
         """Wheelset side inertia referred to the wheel surface, i^2 J_eqv / R_wheel^2 [kg]."""
-        return self.gear_ratio**2 * self.J_eqv / self.R_wheel**2
+        return square(self.gear_ratio) * self.J_eqv / square(self.R_wheel)
 
     @property
     def M_roller(self) -> float:
         """Roller inertia referred to its surface, J_roller / R_roller^2 [kg]."""
-        return self.J_roller / self.R_roller**2
+        return self.J_roller / square(self.R_roller)
 
 
 #: [m/s] below this speed the Davis constant A grows linearly from 0 (``LoadParams.resistance``)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from .elementary import atan, exp, log
 from .parameters import ContactParams, ParameterError, PolachCondition
 
 #: The paper's Table 1 in Polach's notation: its "B" (0.4 throughout) is
@@ -57,13 +58,13 @@ def creepage(v_roller: float, v_wheel: float, speed_floor: float = 0.0) -> float
 
 def traction_coefficient(cond: PolachCondition, slip_velocity: float) -> float:
     """Traction coefficient mu, eq. 2-10 in Polach's notation; w = |gamma| V [m/s]."""
-    return cond.mu0 * ((1.0 - cond.A) * math.exp(-cond.B * abs(slip_velocity)) + cond.A)
+    return cond.mu0 * ((1.0 - cond.A) * exp(-cond.B * abs(slip_velocity)) + cond.A)
 
 
 def _shape(cond: PolachCondition, eps: float) -> float:
     """The bracket of eq. 2-8: k_A eps / (1 + (k_A eps)^2) + arctan(k_S eps)."""
     ka_eps = cond.k_A * eps
-    return ka_eps / (1.0 + ka_eps * ka_eps) + math.atan(cond.k_S * eps)
+    return ka_eps / (1.0 + ka_eps * ka_eps) + atan(cond.k_S * eps)
 
 
 def polach_force(cond: PolachCondition, contact: ContactParams, F_N: float,
@@ -110,7 +111,7 @@ class CreepLaw:
         V_eff = max(abs(V), floor)
         gamma = dv / V_eff
         A, mu0 = cond.A, cond.mu0
-        decay = math.exp(-cond.B * abs(dv))  # slip velocity w = |gamma| V = |dv|
+        decay = exp(-cond.B * abs(dv))  # slip velocity w = |gamma| V = |dv|
         shape_factor = (1.0 - A) * decay + A  # mu / mu0, eq. 2-10
         mu = mu0 * shape_factor
         eps = self._eps_scale * gamma / mu  # eq. 2-9
@@ -119,7 +120,7 @@ class CreepLaw:
         ka_eps2 = ka_eps * ka_eps
         ks_eps = k_S * eps
         q = 1.0 + ka_eps2
-        h = ka_eps / q + math.atan(ks_eps)  # the bracket of eq. 2-8
+        h = ka_eps / q + atan(ks_eps)  # the bracket of eq. 2-8
         h_slope = k_A * (1.0 - ka_eps2) / (q * q) + k_S / (1.0 + ks_eps * ks_eps)
         force = self._force_scale * mu * h  # eq. 2-8
         dforce_dgamma = self._slope_scale * h_slope
@@ -153,9 +154,9 @@ def optimum_creepage(cond: PolachCondition, contact: ContactParams, F_N: float,
     from scipy.optimize import minimize_scalar
 
     def force(log_gamma: float) -> float:
-        return polach_force(cond, contact, F_N, math.exp(log_gamma), V)
+        return polach_force(cond, contact, F_N, exp(log_gamma), V)
 
-    lo, hi = math.log(1e-6), math.log(gamma_max)
+    lo, hi = log(1e-6), log(gamma_max)
     n = 400
     grid = [lo + (hi - lo) * k / n for k in range(n + 1)]
     k_best = max(range(n + 1), key=lambda k: force(grid[k]))
@@ -164,7 +165,7 @@ def optimum_creepage(cond: PolachCondition, contact: ContactParams, F_N: float,
     bracket = (grid[max(k_best - 1, 0)], grid[k_best + 1])
     result = minimize_scalar(lambda x: -force(x), bounds=bracket, method="bounded",
                              options={"xatol": 1e-10})
-    return math.exp(result.x), -result.fun
+    return exp(result.x), -result.fun
 
 
 class FrictionInterpolation:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .elementary import square
 from .parameters import ContactParams, ParameterError, RigParams, param
 from .polach import TABLE1, CreepLaw, FrictionInterpolation, optimum_creepage
 
@@ -69,7 +70,7 @@ class TorqueLimit:
                           for (x0, y0), (x1, y1) in zip(points, points[1:])]
         r = rig
         self._torque_per_force = 2.0 * (r.R_wheel / r.gear_ratio
-                                        + r.J_eqv * r.gear_ratio * r.R_roller**2 / (r.R_wheel * r.J_roller))
+                                        + r.J_eqv * r.gear_ratio * square(r.R_roller) / (r.R_wheel * r.J_roller))
 
     def gamma_opt(self, mu0: float) -> float:
         """Optimum creepage interpolated linearly in mu0 between the Table 1 conditions."""

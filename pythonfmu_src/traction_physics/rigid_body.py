@@ -59,6 +59,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .elementary import square
 from .parameters import ParameterError
 
 #: the delays d considered [samples]
@@ -72,7 +73,7 @@ def timing_weights(d: float) -> tuple[float, float, float, float]:
         return 0.5 - d, 0.5 + d, 0.0, 0.0
     whole = min(int(d), 2)
     f = d - whole
-    w = [(1.0 - f) ** 2 / 2.0, 0.5 + f - f * f, f * f / 2.0]
+    w = [square(1.0 - f) / 2.0, 0.5 + f - f * f, f * f / 2.0]
     shifted = [0.0] * whole + w
     return tuple((shifted + [0.0, 0.0, 0.0, 0.0])[:4])
 
@@ -119,7 +120,7 @@ class RigidBodyModel:
         self.tuning = tuning
         self.J_model = J_model
         self.inverse_J = 1.0 / J_model  # b = 1 / J, learnt
-        self.inverse_J_var = (tuning.inertia_sigma / J_model) ** 2
+        self.inverse_J_var = square(tuning.inertia_sigma / J_model)
         self.delay = 0.0
         self.delay_var = _uniform_variance(DELAYS)  # before any onset: any delay of the grid
         self._pending_delay = None  # (delay, variance) learnt in a manoeuvre, applied at the next quiet spell
@@ -167,8 +168,8 @@ class RigidBodyModel:
         step = 1.0 / 64.0
         slope = (_mean(timing_weights(self.delay + step), T) - _mean(timing_weights(self.delay - step), T)) / (
             2.0 * step)
-        return (self._gain * self.inverse_J_var ** 0.5 / b) ** 2 + self.delay_var * (self._dt * b * slope) ** 2 \
-            + (t.model_error * self._gain) ** 2
+        return square(self._gain * math.sqrt(self.inverse_J_var) / b) + self.delay_var * square(self._dt * b * slope) \
+            + square(t.model_error * self._gain)
 
     def observe(self, omega: float, settled: bool, dt: float) -> None:
         """The measured speed at the sample ``gain`` was last called for; ``settled``: the
@@ -218,7 +219,7 @@ class RigidBodyModel:
             slope_v = both.c_vw / both.c_vv
             if 0.0 <= slope_v / slope - 1.0 < t.voltage_agreement:
                 slope, relative_error = slope_v, t.voltage_error
-        variance = t.speed_variance / both.c_ii + (relative_error * slope) ** 2
+        variance = t.speed_variance / both.c_ii + square(relative_error * slope)
         information = 1.0 / self.inverse_J_var + 1.0 / variance
         self.inverse_J = (self.inverse_J / self.inverse_J_var + slope / variance) / information
         self.inverse_J_var = 1.0 / information
@@ -238,8 +239,8 @@ class RigidBodyModel:
                 lag = ONSET_INTERVALS - 1 - j
                 predicted = dt * self.inverse_J * (w[0] * T[lag] + w[1] * T[lag + 1] + w[2] * T[lag + 2]
                                                    + w[3] * T[lag + 3])
-                variance = 2.0 * t.speed_variance + (t.model_error * predicted) ** 2
-                score -= 0.5 * (observed - predicted) ** 2 / variance
+                variance = 2.0 * t.speed_variance + square(t.model_error * predicted)
+                score -= 0.5 * square(observed - predicted) / variance
             self._scores[i] += score
         self._pending_delay = _peak(DELAYS, self._scores)  # (delay, variance), applied when quiet
         self.onsets += 1
@@ -288,7 +289,7 @@ def _mean(weights, torques) -> float:
 
 def _uniform_variance(grid) -> float:
     """Variance of a uniform distribution over the grid's range."""
-    return (grid[-1] - grid[0]) ** 2 / 12.0
+    return square(grid[-1] - grid[0]) / 12.0
 
 
 def _peak(grid, scores) -> tuple[float, float]:

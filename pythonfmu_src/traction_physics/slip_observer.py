@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .elementary import exp, log, square
 from . import plain_products as plain
 from .parameters import ContactParams, ParameterError, PolachCondition, RigParams
 from .polach import TABLE1, CreepLaw, FrictionInterpolation
@@ -105,7 +106,7 @@ class SlipObserver:
         """No slip, the friction prior; the speed as measured."""
         t = self.tuning
         self.x[:] = (omega_motor, 0.0, t.mu0_start)
-        self.P[...] = np.diag((t.r_speed, t.q_slip, t.mu0_std ** 2))
+        self.P[...] = np.diag((t.r_speed, t.q_slip, square(t.mu0_std)))
         self._gain, self._dt = 0.0, self.h
         self._record = None
         self._history = []  # (record, measured speed, normalised innovation) of the last samples
@@ -163,14 +164,14 @@ class SlipObserver:
         P = np.array(plain.sandwich(Fm.tolist(), self.P.tolist()))  # eq. 3-6 (plain_products: in C's order)
         # an error of the gain moves omega_c by itself and s by it / rho (through the slip
         # equation's relaxation D): one noise, correlated
-        g_var = gain_variance + (t.momentum_error * gain) ** 2
+        g_var = gain_variance + square(t.momentum_error * gain)
         P[C, C] += t.q_momentum + g_var
         P[C, S] += g_var * D / rho
         P[S, C] += g_var * D / rho
-        P[S, S] += t.q_slip + g_var * (D / rho) ** 2
+        P[S, S] += t.q_slip + g_var * square(D / rho)
         # mu0: a random walk, and while it relaxes an Ornstein-Uhlenbeck process whose
         # stationary variance is the prior's (friction unobservable: back to the prior)
-        P[MU0, MU0] += t.q_mu0 + relax * (2.0 - relax) * t.mu0_std ** 2
+        P[MU0, MU0] += t.q_mu0 + relax * (2.0 - relax) * square(t.mu0_std)
         self.P[...] = P
 
     def _propagate(self, x, mu0: float, gain: float | None = None,
@@ -217,7 +218,7 @@ class SlipObserver:
         self.unobserved += self._dt
         if self.unobserved < self.tuning.mu0_hold:
             return 0.0
-        return 1.0 - math.exp(-self._dt / self.tuning.mu0_relax_time)
+        return 1.0 - exp(-self._dt / self.tuning.mu0_relax_time)
 
     # ---- correction, eq. 3-7 to 3-9 -------------------------------------------------
     def update(self, omega_motor: float) -> None:
@@ -261,7 +262,7 @@ class SlipObserver:
             if abs(self._record.torque) < t.idle_torque:
                 P[C, C] += excess
             else:
-                P[S, S] += excess / float(H[S]) ** 2  # (Python's float power, as before: C's py_pow)
+                P[S, S] += excess / square(float(H[S]))
             residual, S_var = self._innovation(z, H, R)
         PHt = np.array(plain.matvec(P.tolist(), H.tolist()))
         K = PHt / S_var  # eq. 3-7
@@ -313,29 +314,29 @@ class SlipObserver:
                 omega_c, s1, _c = self._propagate(x, mu0, record.gain, record.dt)
                 x = (omega_c, s1, mu0)
                 variance = self.tuning.r_speed + record.gain_variance
-                total += (z - omega_c - (1.0 - self._rho) * s1) ** 2 / variance
+                total += square(z - omega_c - (1.0 - self._rho) * s1) / variance
             return total
 
-        a, b = math.log(lo), math.log(hi)
+        a, b = log(lo), log(hi)
         golden = (math.sqrt(5.0) - 1.0) / 2.0
         for _ in range(30):
             m1, m2 = b - golden * (b - a), a + golden * (b - a)
-            if cost(math.exp(m1)) < cost(math.exp(m2)):
+            if cost(exp(m1)) < cost(exp(m2)):
                 b = m2
             else:
                 a = m1
-        mu0 = math.exp(0.5 * (a + b))
+        mu0 = exp(0.5 * (a + b))
         best, before = cost(mu0), cost(min(max(start[MU0], lo), hi))
         if before - best < self.tuning.innovation_gate:
             return False
         step = 0.01 * mu0
         curvature = (cost(mu0 + step) - 2.0 * best + cost(max(mu0 - step, 0.5 * lo))) / (step * step)
-        variance = 2.0 / curvature if curvature > 0 else self.tuning.mu0_std ** 2
+        variance = 2.0 / curvature if curvature > 0 else square(self.tuning.mu0_std)
         # a fit of a few samples knows its friction no better than its own scatter says
         # (the residual's reduced chi-square) nor than refit_std of its value: the
         # samples after it, which the friction must also explain, correct it then
-        variance = max(variance * max(1.0, best / j), (self.tuning.refit_std * mu0) ** 2)
-        self._replay(window, mu0, min(variance, self.tuning.mu0_std ** 2))
+        variance = max(variance * max(1.0, best / j), square(self.tuning.refit_std * mu0))
+        self._replay(window, mu0, min(variance, square(self.tuning.mu0_std)))
         return True
 
     def _replay(self, window, mu0: float, variance: float) -> None:
@@ -362,7 +363,7 @@ class SlipObserver:
         F, _, _, _ = self.force(omega_c, s, mu0)
         V_eff = max(abs(V), self._speed_floor)
         cond = self.condition(mu0)
-        mu = cond.mu0 * ((1.0 - cond.A) * math.exp(-cond.B * abs(dv)) + cond.A)
+        mu = cond.mu0 * ((1.0 - cond.A) * exp(-cond.B * abs(dv)) + cond.A)
         return SlipEstimates(
             omega_motor=omega_c + (1.0 - self._rho) * s,
             omega_roller=(omega_c - self._rho * s) * self._roller_per_R,

@@ -1,5 +1,6 @@
 """The C physics' arithmetic against Python's, function by function: the complex
-operations of cplx.h (CPython's algorithms, with x86-64 glibc's hypot on every platform) and
+operations of cplx.h (CPython's algorithms, on elementary.h's exp, cos and sin and x86-64
+glibc's hypot on every platform, as traction_physics/elementary.py computes them) and
 repr(float) of errors.c, compiled into a small library of their own and called through ctypes."""
 import cmath
 import ctypes
@@ -12,6 +13,7 @@ import subprocess
 import pytest
 
 from cosim.fmu.native_build import native_source_dir
+from traction_physics.elementary import TRIG_LIMIT, complex_exp, complex_sqrt
 
 WRAPPER = r"""
 #include "traction_physics/cplx.h"
@@ -56,6 +58,7 @@ def arithmetic(tmp_path_factory):
     source = native_source_dir()
     subprocess.run(["gcc", "-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra",
                     "-Werror", f"-I{source}", str(folder / "wrapper.c"), str(source / "traction_physics" / "errors.c"),
+                    str(source / "traction_physics" / "elementary.c"),
                     "-o", str(library), "-lm"], check=True)
     return ctypes.CDLL(str(library))
 
@@ -80,10 +83,10 @@ def test_complex_operations_round_as_cpythons(arithmetic):
             arithmetic.div_(ca, cb, out)
             assert complex(out[0], out[1]) == za / zb, (za, zb)
         arithmetic.sqrt_(ca, out)
-        assert complex(out[0], out[1]) == cmath.sqrt(za), za
-        if abs(za.real) < 700:
+        assert complex(out[0], out[1]) == complex_sqrt(za), za
+        if abs(za.real) < 700 and abs(za.imag) < TRIG_LIMIT:
             arithmetic.exp_(ca, out)
-            assert complex(out[0], out[1]) == cmath.exp(za), za
+            assert complex(out[0], out[1]) == complex_exp(za), za
 
 
 def _glibc_x86_64_since_2_35() -> bool:

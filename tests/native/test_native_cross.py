@@ -4,7 +4,7 @@ reading them: each exports the FMI functions the host compiler's binary exports 
 imports only the platform's C runtime and math library, the Linux ones no glibc symbol newer than
 2.17; the cross-built Linux x86-64 binaries give our master the paper scenario's CSV to the byte
 as gcc's do, and the plain C host the same outputs; the ARM64 ones, under qemu-user, the plain C
-host's outputs to the last digit, the Windows ones under wine within wine's rounding; and without
+host's outputs to the last digit, and so do the Windows ones under wine; and without
 the toolchain the build says in one line what it left out. The paper scenario's own inputs and the
 closed loop on every platform: tests/native/test_native_cross_loop.py.
 """
@@ -231,13 +231,6 @@ def test_the_arm64_binary_under_qemu_prints_what_gccs_binary_prints_to_the_last_
 
 # ---- the Windows binary runs: the plain C host built for Windows, under wine -------------------
 
-#: wine's C runtime rounds cos, sin, exp and pow otherwise than glibc in the last bit (of 200,000
-#: arguments tried, 3 % of cos and sin, 10 % of exp); the motor turns its rotor angle through cos and
-#: sin every step, so its torque departs from glibc's in the 17th digit (measured: from step 92,
-#: at most 5.1e-14 of its range over 2,000 steps); the rig and the controller print the same digits
-WINE_LIBM_TOLERANCE = {"TractionMotor": 1e-12}
-
-
 def wine(folder: Path) -> tuple[str, dict]:
     """wine64 (Debian installs it outside PATH) and its environment: quiet, its prefix in ``folder``;
     skips the test without it."""
@@ -267,8 +260,4 @@ def test_the_windows_binary_under_wine_prints_what_gccs_binary_prints(native_fmu
     assert result.returncode == 0, result.stderr[-2000:]
     there = result.stdout.split()
     assert len(there) == len(here) == 2000 and len(set(here)) > 1
-    if name not in WINE_LIBM_TOLERANCE:
-        assert there == here
-    else:
-        a, b = [float(x) for x in here], [float(x) for x in there]
-        assert max(abs(x - y) for x, y in zip(a, b)) <= WINE_LIBM_TOLERANCE[name] * (max(a) - min(a))
+    assert there == here  # to the last of 17 digits: the FMUs compute cos, sin, exp themselves

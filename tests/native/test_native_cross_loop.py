@@ -4,14 +4,13 @@ runs them together in closed loop (the scenario's connections, Gauss-Seidel cont
 at its 1e-4 s step, its input step tables: tests/native/closed_loop_spec.py) and each alone on the inputs
 our master gave it in its run (replayed from our master's CSV). Built with gcc it gives on this
 machine our master's outputs to the bit; built by the cross toolchain for ARM64 Linux (run under
-qemu-aarch64) it gives linux64's to the bit, as do Zig's linux64 binaries; for Windows (under wine)
-it departs in the last digits where wine's C runtime rounds cos, sin, exp, atan and log10 otherwise
-than glibc (WINE_TOLERANCE). The whole scenario, 3.5 s: the three friction phases and the slips the
+qemu-aarch64) and for Windows (under wine) it gives linux64's to the bit, as do Zig's linux64
+binaries, and so does gcc's build with glibc's variants for a CPU without fused multiply-add: the
+FMUs compute their elementary functions themselves (traction_physics/elementary.py). The whole scenario, 3.5 s: the three friction phases and the slips the
 controller handles at 2.0 s and 2.5 s.
 """
 import os
 import shutil
-import struct
 import subprocess
 import zipfile
 
@@ -153,14 +152,6 @@ def test_the_arm64_binaries_under_qemu_give_linux64s_outputs_to_the_bit(cross_fo
     assert _run(arm64_master, cross_folder, spec) == reference[spec]
 
 
-#: wine's C runtime rounds cos, sin, exp, atan and log10 otherwise than glibc in the last bit (of
-#: 200,000 arguments: 3 % of cos and sin, 10 % of exp, 6 % of atan, 14 % of log10), and the
-#: controller's estimator carries such a bit on over its steps: each column within this share of its
-#: largest magnitude (measured at most 1.2e-8, the controller alone's creepage_est; the closed loop
-#: 6.6e-9, the motor alone 1.7e-14, the rig alone 1.3e-14), the discrete outputs the same
-WINE_TOLERANCE = 1e-7
-
-
 @pytest.fixture(scope="module")
 def windows_master(cross_fmus, tmp_path_factory):
     """closed_loop.c built by the cross toolchain for Windows, run under wine."""
@@ -170,21 +161,21 @@ def windows_master(cross_fmus, tmp_path_factory):
     return [command, str(folder / "closed_loop.exe")], env
 
 
-def _columns(output: bytes) -> list[list]:
-    """closed_loop.c's output as columns: the tick, then each recorded value (a Real as a float)."""
-    rows = [line.split() for line in output.decode().splitlines()]
-    return [[struct.unpack(">d", bytes.fromhex(v))[0] if len(v) == 16 else int(v) for v in column]
-            for column in zip(*rows)]
+@pytest.mark.parametrize("spec", SPECS)
+def test_the_windows_binaries_under_wine_give_linux64s_outputs_to_the_bit(cross_folder, windows_master, reference,
+                                                                         spec):
+    assert _run(windows_master, cross_folder, spec) == reference[spec]
+
+
+#: glibc's tunable that makes x86-64 glibc take the variants of its functions for a CPU without
+#: fused multiply-add and AVX2 (which differ from the others in the last bit in about 0.07 % of
+#: cos, sin, exp and pow arguments)
+NO_FMA = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA"}
 
 
 @pytest.mark.parametrize("spec", SPECS)
-def test_the_windows_binaries_under_wine_give_linux64s_outputs_within_wines_rounding(cross_folder, windows_master,
-                                                                                    reference, spec):
-    here, there = _columns(reference[spec]), _columns(_run(windows_master, cross_folder, spec))
-    assert len(there) == len(here) and len(there[0]) == len(here[0]) == TICKS + 1
-    for a, b in zip(here, there):
-        if isinstance(a[0], int):
-            assert a == b  # the tick, the controller's readhesion_active, slip_detected, limit_reason
-        else:
-            assert max(abs(x - y) for x, y in zip(a, b)) <= WINE_TOLERANCE * max(abs(x) for x in a)
-    assert here != there  # (that the tolerance is needed: wine's rounding reaches every run)
+def test_the_outputs_do_not_depend_on_the_cpus_fused_multiply_add(paper, native_fmus, gcc_master, reference, spec):
+    """the FMUs call no elementary function of the C library (traction_physics/elementary.py), so
+    glibc's variants for another CPU change nothing: before, the closed loop departed at tick 258"""
+    folder = paper.folder("gcc", native_fmus)
+    assert _run((gcc_master[0], {**os.environ, **NO_FMA}), folder, spec) == reference[spec]
