@@ -86,3 +86,14 @@ def test_the_single_run_bench_times_every_engine_and_reports_every_target(tmp_pa
                 "loop_over_floor"):
         assert data["ratios"][key] > 0
     assert "| floor |" in (tmp_path / "single_run.md").read_text()
+
+
+def test_the_elementary_functions_cost_is_measured_against_the_c_librarys():
+    done = subprocess.run([sys.executable, str(PROJECT / "bench" / "elementary_cost.py"), "--rounds", "1", "--calls", "50"],
+                          capture_output=True, text=True, cwd=PROJECT, timeout=600)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].split() == ["function", "ours", "[us]", "C", "library", "[us]", "ratio"]
+    names = [line[:14].strip() for line in lines[1:]]
+    assert names == ["exp", "log", "sin", "cos", "atan", "complex exp", "complex sqrt", "square", "gauss"]
+    assert all(float(line.split()[-1]) > 0 for line in lines[1:])
