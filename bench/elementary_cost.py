@@ -36,6 +36,7 @@ def cases(calls: int):
     ours_noise, their_noise = SensorNoise(3), random.Random(3)
     return [("exp", elementary.exp, math.exp, decay), ("log", elementary.log, math.log, positive),
             ("sin", elementary.sin, math.sin, angle), ("cos", elementary.cos, math.cos, angle),
+            ("cos_sin", elementary.cos_sin, lambda x: (math.cos(x), math.sin(x)), angle),
             ("atan", elementary.atan, math.atan, slope), ("complex exp", elementary.complex_exp, cmath.exp, step),
             ("complex sqrt", elementary.complex_sqrt, cmath.sqrt, step),
             ("square", elementary.square, lambda x: x ** 2, slope),

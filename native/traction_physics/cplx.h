@@ -54,10 +54,14 @@ static inline cplx cplx_exp(cplx z)
 {
     if (z.re > 708.3964185322641) { /* CM_LOG_LARGE_DOUBLE */
         const double l = tpm_exp(z.re - 1.0);
-        return cplx_of(l * tpm_cos(z.im) * CPLX_E, l * tpm_sin(z.im) * CPLX_E);
+        double c, s;
+        tpm_cos_sin(z.im, &c, &s);
+        return cplx_of(l * c * CPLX_E, l * s * CPLX_E);
     }
     const double l = tpm_exp(z.re);
-    return cplx_of(l * tpm_cos(z.im), l * tpm_sin(z.im));
+    double c, s;
+    tpm_cos_sin(z.im, &c, &s);
+    return cplx_of(l * c, l * s);
 }
 
 /* hypot(x, y) as x86-64 glibc (2.35 and later) computes it, whatever the platform's libm: the

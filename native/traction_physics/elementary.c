@@ -50,13 +50,16 @@ static int exponent_of(double x)
     return e;
 }
 
-/* n mod 4 and *r + *tail = x - n pi/2, |r| <= pi/4 (_reduce_pio2) */
-static int reduce_pio2(double x, double* r_out, double* tail)
+void tpm_cos_sin(double x, double* cos_x, double* sin_x)
 {
+    if (!(fabs(x) < TP_TRIG_LIMIT)) {
+        *cos_x = *sin_x = NAN;
+        return;
+    }
     const double n = nearbyint(x * TWO_OVER_PI);
     double t = x - n * PIO2_HEAD1, w = n * PIO2_TAIL1, r = t - w;
     const int e = exponent_of(x);
-    if (e - exponent_of(r) > 16) {
+    if (e - exponent_of(r) > 16) { /* r cancelled much of x: take pi/2 to 33 more bits */
         double t0 = t;
         w = n * PIO2_HEAD2;
         t = t0 - w;
@@ -70,74 +73,57 @@ static int reduce_pio2(double x, double* r_out, double* tail)
             r = t - w;
         }
     }
-    *r_out = r;
-    *tail = (t - r) - w;
-    return (int)n & 3;
-}
-
-static double sin_kernel(double r, double tail)
-{
-    const double z = r * r;
+    const double tail = (t - r) - w, z = r * r;
     const double* S = SIN_TAYLOR;
     const double p = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * (S[5] + z * (S[6] + z * (S[7] + z * S[8])))))));
-    return r + (z * r * p + tail * (1.0 - 0.5 * z));
-}
-
-static double cos_kernel(double r, double tail)
-{
-    const double z = r * r, half_z = 0.5 * z, w = 1.0 - half_z;
+    const double s = x != 0.0 ? r + (z * r * p + tail * (1.0 - 0.5 * z)) : x; /* sin(r + tail); keeps -0.0 */
+    const double half_z = 0.5 * z;
     const double* C = COS_TAYLOR;
     const double q = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * (C[5] + z * (C[6] + z * C[7]))))));
-    return w + (((1.0 - w) - half_z) + (z * z * q - r * tail));
+    double c = 1.0 - half_z; /* cos(r + tail): 1 - r^2/2 rounded, then its rounding error and the rest */
+    c = c + (((1.0 - c) - half_z) + (z * z * q - r * tail));
+    switch ((int)n & 3) {
+    case 0: *cos_x = c, *sin_x = s; break;
+    case 1: *cos_x = -s, *sin_x = c; break;
+    case 2: *cos_x = -c, *sin_x = -s; break;
+    default: *cos_x = s, *sin_x = -c; break;
+    }
 }
 
 double tpm_sin(double x)
 {
-    if (!(fabs(x) < TP_TRIG_LIMIT)) return NAN;
-    if (fabs(x) < 0x1p-27) return x;
-    double r, tail;
-    switch (reduce_pio2(x, &r, &tail)) {
-    case 0: return sin_kernel(r, tail);
-    case 1: return cos_kernel(r, tail);
-    case 2: return -sin_kernel(r, tail);
-    default: return -cos_kernel(r, tail);
-    }
+    double c, s;
+    tpm_cos_sin(x, &c, &s);
+    return s;
 }
 
 double tpm_cos(double x)
 {
-    if (!(fabs(x) < TP_TRIG_LIMIT)) return NAN;
-    double r, tail;
-    switch (reduce_pio2(x, &r, &tail)) {
-    case 0: return cos_kernel(r, tail);
-    case 1: return -sin_kernel(r, tail);
-    case 2: return -cos_kernel(r, tail);
-    default: return sin_kernel(r, tail);
-    }
-}
-
-static double atan_series(double t)
-{
-    const double z = t * t;
-    const double* A = ATAN_SERIES;
-    return t + t * z * (A[0] + z * (A[1] + z * (A[2] + z * (A[3] + z * (A[4] + z * (A[5] + z * (
-        A[6] + z * (A[7] + z * A[8]))))))));
+    double c, s;
+    tpm_cos_sin(x, &c, &s);
+    return c;
 }
 
 double tpm_atan(double x)
 {
     if (x != x) return x;
     const double a = fabs(x);
-    double result;
+    double t, hi, lo, sign;
     if (a <= 2.4375) {
         const int j = a >= 0.125 ? (int)nearbyint(16.0 * a) : 0;
-        const double c = j * 0.0625, t = (a - c) / (1.0 + a * c);
-        result = ATAN_TABLE_HI[j] + (ATAN_TABLE_LO[j] + atan_series(t));
+        const double c = j * 0.0625;
+        t = (a - c) / (1.0 + a * c); /* atan(a) = atan(c) + atan(t); a - c exact */
+        hi = ATAN_TABLE_HI[j], lo = ATAN_TABLE_LO[j], sign = 1.0;
     } else {
-        const double u = 1.0 / a;
+        const double u = 1.0 / a; /* atan(a) = pi/2 - atan(u) */
         const int j = (int)nearbyint(16.0 * u);
-        const double c = j * 0.0625, t = (u - c) / (1.0 + u * c);
-        result = ATAN_COMPLEMENT_HI[j] - (atan_series(t) - ATAN_COMPLEMENT_LO[j]);
+        const double c = j * 0.0625;
+        t = (u - c) / (1.0 + u * c);
+        hi = ATAN_COMPLEMENT_HI[j], lo = ATAN_COMPLEMENT_LO[j], sign = -1.0;
     }
-    return copysign(result, x);
+    const double z = t * t;
+    const double* A = ATAN_SERIES;
+    const double series = t + t * z * (A[0] + z * (A[1] + z * (A[2] + z * (A[3] + z * (A[4] + z * (A[5] + z * (
+        A[6] + z * (A[7] + z * A[8]))))))));
+    return copysign(hi + (lo + sign * series), x);
 }

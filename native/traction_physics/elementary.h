@@ -9,6 +9,7 @@ double tpm_exp(double x);   /* e^x; 0 below -746, inf above 709.782712893384 */
 double tpm_log(double x);   /* natural logarithm; -inf at 0, NaN below */
 double tpm_sin(double x);   /* |x| < TP_TRIG_LIMIT, NaN beyond */
 double tpm_cos(double x);
+void tpm_cos_sin(double x, double* cos_x, double* sin_x); /* both, from one reduction */
 double tpm_atan(double x);
 
 /* sin and cos are defined for |x| below 2^20 pi/2 */

@@ -170,7 +170,8 @@ void tp_foc_sample(FieldOrientedControl* foc, double i_alpha, double i_beta, dou
     const double psi = py_max(foc->psi_est, foc->psi_floor);
     const double omega_slip = foc->L_m * foc->inv_tau_r * i_q_ref / psi; /* L_m R_r i_q* / (L_r psi_r) */
     const double omega_e = foc->n_p * omega_motor + omega_slip;
-    const double cos_t = tpm_cos(foc->theta), sin_t = tpm_sin(foc->theta);
+    double cos_t, sin_t;
+    tpm_cos_sin(foc->theta, &cos_t, &sin_t);
     tp_park(i_alpha, i_beta, cos_t, sin_t, &i_d, &i_q);
     const double e_d = i_d_ref - i_d, e_q = i_q_ref - i_q;
     /* PI plus decoupling of the cross-coupling and back-EMF terms */

@@ -94,8 +94,10 @@ double tp_random_gauss(RandomGenerator* r, double mu, double sigma)
     } else {
         const double x2pi = tp_random_random(r) * (2.0 * 3.141592653589793); /* TWOPI */
         const double g2rad = sqrt(-2.0 * tpm_log(1.0 - tp_random_random(r)));
-        z = tpm_cos(x2pi) * g2rad;
-        r->gauss_next = tpm_sin(x2pi) * g2rad;
+        double cos_x, sin_x;
+        tpm_cos_sin(x2pi, &cos_x, &sin_x);
+        z = cos_x * g2rad;
+        r->gauss_next = sin_x * g2rad;
         r->has_gauss_next = 1;
     }
     return mu + z * sigma;

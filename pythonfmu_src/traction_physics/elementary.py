@@ -19,7 +19,7 @@ against high-precision values: tests/native/test_elementary.py):
 - log: x = 2^k (1 + f), sqrt(1/2) <= 1 + f < sqrt(2); log(1 + f) = 2 atanh(s) with
   s = f / (2 + f), the series in s^2 to s^22, written as f - (f^2/2 - s (f^2/2 + R)) so that the
   largest term is exact (the scheme of Sun's fdlibm, 1993).
-- sin, cos: x = n pi/2 + r, |r| <= pi/4, r as a head and a tail from pi/2 in up to three
+- sin, cos (cos_sin: both at once): x = n pi/2 + r, |r| <= pi/4, r as a head and a tail from pi/2 in up to three
   33-bit parts (Cody and Waite; more parts where the first cancels), then the Taylor series of
   sin to r^19 and cos to r^18. Defined for |x| < 2^20 pi/2 (about 1.6e6): beyond, where the
   reduction would need pi to more bits, they return NaN, which the FMUs' checks report; the
@@ -88,8 +88,12 @@ def log(x: float) -> float:
     return k * LOG_LN2_HEAD + (f - (half_f2 - (s * (half_f2 + R) + k * LOG_LN2_TAIL)))
 
 
-def _reduce_pio2(x: float) -> tuple[int, float, float]:
-    """n mod 4 and r + r_tail = x - n pi/2, |r| <= pi/4 (|x| < TRIG_LIMIT)."""
+def cos_sin(x: float) -> tuple[float, float]:
+    """(cos x, sin x), |x| < TRIG_LIMIT (NaN beyond and for inf and NaN): x = n pi/2 + r + tail
+    with |r| <= pi/4 (Cody and Waite, pi/2 in 33-bit heads, more of them where r cancelled
+    much of x), then the kernels sin(r + tail) and cos(r + tail) and the quadrant n mod 4."""
+    if not abs(x) < TRIG_LIMIT:
+        return NAN, NAN
     n = round(x * TWO_OVER_PI)
     nf = float(n)
     t = x - nf * PIO2_HEAD1  # exact
@@ -106,64 +110,36 @@ def _reduce_pio2(x: float) -> tuple[int, float, float]:
             t = t0 - w
             w = nf * PIO2_TAIL3 - ((t0 - t) - w)
             r = t - w
-    return n & 3, r, (t - r) - w
-
-
-def _sin_kernel(r: float, tail: float) -> float:
-    """sin(r + tail), |r| <= pi/4, |tail| below half r's last place."""
+    tail = (t - r) - w
     z = r * r
     p = _S3 + z * (_S5 + z * (_S7 + z * (_S9 + z * (_S11 + z * (_S13 + z * (_S15 + z * (_S17 + z * _S19)))))))
-    return r + (z * r * p + tail * (1.0 - 0.5 * z))
-
-
-def _cos_kernel(r: float, tail: float) -> float:
-    """cos(r + tail): 1 - r^2/2 rounded, its rounding error and the rest added after."""
-    z = r * r
+    s = r + (z * r * p + tail * (1.0 - 0.5 * z)) if x != 0.0 else x  # sin(r + tail); keeps -0.0
     half_z = 0.5 * z
-    w = 1.0 - half_z
+    c = 1.0 - half_z  # cos(r + tail): 1 - r^2/2 rounded, then its rounding error and the rest
     q = _C4 + z * (_C6 + z * (_C8 + z * (_C10 + z * (_C12 + z * (_C14 + z * (_C16 + z * _C18))))))
-    return w + (((1.0 - w) - half_z) + (z * z * q - r * tail))
+    c = c + (((1.0 - c) - half_z) + (z * z * q - r * tail))
+    quadrant = n & 3
+    if quadrant == 0:
+        return c, s
+    if quadrant == 1:
+        return -s, c
+    if quadrant == 2:
+        return -c, -s
+    return s, -c
 
 
 def sin(x: float) -> float:
-    """The sine, |x| < TRIG_LIMIT; NaN beyond and for inf and NaN."""
-    if not abs(x) < TRIG_LIMIT:
-        return NAN
-    if abs(x) < 7.450580596923828e-09:  # 2^-27: sin x rounds to x (and keeps -0.0)
-        return x
-    quadrant, r, tail = _reduce_pio2(x)
-    if quadrant == 0:
-        return _sin_kernel(r, tail)
-    if quadrant == 1:
-        return _cos_kernel(r, tail)
-    if quadrant == 2:
-        return -_sin_kernel(r, tail)
-    return -_cos_kernel(r, tail)
+    """The sine (cos_sin's)."""
+    return cos_sin(x)[1]
 
 
 def cos(x: float) -> float:
-    """The cosine, |x| < TRIG_LIMIT; NaN beyond and for inf and NaN."""
-    if not abs(x) < TRIG_LIMIT:
-        return NAN
-    quadrant, r, tail = _reduce_pio2(x)
-    if quadrant == 0:
-        return _cos_kernel(r, tail)
-    if quadrant == 1:
-        return -_sin_kernel(r, tail)
-    if quadrant == 2:
-        return -_cos_kernel(r, tail)
-    return _sin_kernel(r, tail)
-
-
-def _atan_series(t: float) -> float:
-    """atan(t) for |t| < 1/8: t - t^3/3 + ... - t^19/19."""
-    z = t * t
-    return t + t * z * (_A3 + z * (_A5 + z * (_A7 + z * (_A9 + z * (_A11 + z * (_A13 + z * (
-        _A15 + z * (_A17 + z * _A19))))))))
+    """The cosine (cos_sin's)."""
+    return cos_sin(x)[0]
 
 
 def atan(x: float) -> float:
-    """The arctangent, in [-pi/2, pi/2]."""
+    """The arctangent, in [-pi/2, pi/2]: atan(c) + atan(t) with the series to t^19 for |t| < 1/8."""
     if x != x:
         return x
     a = abs(x)
@@ -171,23 +147,28 @@ def atan(x: float) -> float:
         j = round(16.0 * a) if a >= 0.125 else 0
         c = j * 0.0625
         t = (a - c) / (1.0 + a * c)  # atan(a) = atan(c) + atan(t); a - c exact
-        result = ATAN_TABLE_HI[j] + (ATAN_TABLE_LO[j] + _atan_series(t))
+        hi, lo, sign = ATAN_TABLE_HI[j], ATAN_TABLE_LO[j], 1.0
     else:
         u = 1.0 / a  # atan(a) = pi/2 - atan(u)
         j = round(16.0 * u)
         c = j * 0.0625
         t = (u - c) / (1.0 + u * c)
-        result = ATAN_COMPLEMENT_HI[j] - (_atan_series(t) - ATAN_COMPLEMENT_LO[j])
-    return copysign(result, x)
+        hi, lo, sign = ATAN_COMPLEMENT_HI[j], ATAN_COMPLEMENT_LO[j], -1.0
+    z = t * t
+    series = t + t * z * (_A3 + z * (_A5 + z * (_A7 + z * (_A9 + z * (_A11 + z * (_A13 + z * (
+        _A15 + z * (_A17 + z * _A19))))))))
+    return copysign(hi + (lo + sign * series), x)
 
 
 def complex_exp(z: complex) -> complex:
     """cmath.exp for finite z, as CPython computes it (cmath_exp_impl), on these exp, cos, sin."""
     if z.real > 708.3964185322641:  # CM_LOG_LARGE_DOUBLE: e^re would overflow before the product
         scale = exp(z.real - 1.0)
-        return complex(scale * cos(z.imag) * 2.718281828459045, scale * sin(z.imag) * 2.718281828459045)
+        c, s = cos_sin(z.imag)
+        return complex(scale * c * 2.718281828459045, scale * s * 2.718281828459045)
     scale = exp(z.real)
-    return complex(scale * cos(z.imag), scale * sin(z.imag))
+    c, s = cos_sin(z.imag)
+    return complex(scale * c, scale * s)
 
 
 def hypot(x: float, y: float) -> float:

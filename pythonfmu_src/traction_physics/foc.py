@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from .elementary import cos, sin, square
+from .elementary import cos_sin, square
 from .clarke import inverse_park, park
 from .parameters import FieldWeakeningParams, FocParams, MachineParams
 
@@ -190,7 +190,7 @@ class FieldOrientedControl:
         psi = max(self.psi_est, self._psi_floor)
         omega_slip = self._L_m * self._inv_tau_r * i_q_ref / psi  # slip relation L_m R_r i_q* / (L_r psi_r)
         omega_e = self._n_p * omega_motor + omega_slip
-        cos_t, sin_t = cos(self.theta), sin(self.theta)
+        cos_t, sin_t = cos_sin(self.theta)
         i_d, i_q = park(i_alpha, i_beta, cos_t, sin_t)
         e_d, e_q = i_d_ref - i_d, i_q_ref - i_q
         # PI plus decoupling of the cross-coupling and back-EMF terms

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 import random
 
-from .elementary import cos, log, sin
+from .elementary import cos_sin, log
 
 TWO_PI = 2.0 * 3.141592653589793  # Lib/random.py's TWOPI
 
@@ -22,6 +22,7 @@ class SensorNoise(random.Random):
         if z is None:
             x2pi = self.random() * TWO_PI
             g2rad = math.sqrt(-2.0 * log(1.0 - self.random()))
-            z = cos(x2pi) * g2rad
-            self.gauss_next = sin(x2pi) * g2rad
+            cos_x, sin_x = cos_sin(x2pi)
+            z = cos_x * g2rad
+            self.gauss_next = sin_x * g2rad
         return mu + z * sigma

@@ -95,5 +95,5 @@ def test_the_elementary_functions_cost_is_measured_against_the_c_librarys():
     lines = done.stdout.splitlines()
     assert lines[0].split() == ["function", "ours", "[us]", "C", "library", "[us]", "ratio"]
     names = [line[:14].strip() for line in lines[1:]]
-    assert names == ["exp", "log", "sin", "cos", "atan", "complex exp", "complex sqrt", "square", "gauss"]
+    assert names == ["exp", "log", "sin", "cos", "cos_sin", "atan", "complex exp", "complex sqrt", "square", "gauss"]
     assert all(float(line.split()[-1]) > 0 for line in lines[1:])
