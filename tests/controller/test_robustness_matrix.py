@@ -59,9 +59,8 @@ KNOWN = {
     "comes a sample after the slip begins, as in the nominal case (5.1 % there)",
     ("recovery", B_REL): "1.30 against 1.25 (2.5 s step, the rail dry again): the wet rail's remembered limit "
     "(108 N.m) is probed up threefold a sample once the motor gives 90 % of it, which costs four samples",
-    ("combined", A): "23 % against 15.7 % (1.1 x the lag-1 oracle's 14.25 % under Jacobi): the noise's late cut "
+    ("combined", A): "21 % against 15.7 % (1.1 x the lag-1 oracle's 14.25 % under Jacobi): the noise's late cut "
     "on top of Jacobi's loop delay",
-    ("combined", D_END): "29 % against 25 %: noise, Jacobi and inertia together",
     ("combined", B_REL): "1.69 against 1.25: noise, Jacobi and inertia together",
     ("combined", D_HALF): "53 ms against 20 ms: noise, Jacobi and inertia together",
     ("combined", E): "88 % against 95 %: the limit cut a dry step's torque (noise, Jacobi and inertia together; "
