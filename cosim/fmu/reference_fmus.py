@@ -45,6 +45,9 @@ def build_reference_fmu(model: str, fmi_version: int, out_dir: Path, sources: Pa
                         compiler: str | None = None) -> Path:
     """Compile ``model`` as an FMI ``fmi_version`` (2 or 3) co-simulation FMU into ``out_dir/<model>.fmu``."""
     sources = sources or source_dir()
+    if not (sources / model / "model.c").is_file():
+        raise RunError(f"the Reference FMUs' sources are not in {sources} (no {model}/model.c): they are "
+                       "third_party/reference_fmus of a source checkout, which an installed package does not carry")
     compiler = compiler or find_compiler()
     folder = platform_folder()[0] if fmi_version == 2 else platform_tuple()
     extension = platform_folder()[1]
@@ -78,6 +81,16 @@ def build_all(out_dir: Path, models=MODELS, versions=(2, 3), sources: Path | Non
         return dict(zip(jobs, built))
 
 
-if __name__ == "__main__":
-    for (model, version), path in build_all(Path(sys.argv[1] if len(sys.argv) > 1 else "reference-fmus")).items():
+def main(argv: list[str]) -> int:
+    try:
+        built = build_all(Path(argv[0] if argv else "reference-fmus"))
+    except RunError as error:
+        print(f"reference_fmus: {error}", file=sys.stderr)
+        return 1
+    for (model, version), path in built.items():
         print(f"{path}  (FMI {version}.0, reference result {reference_result(model)})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -158,3 +158,16 @@ def test_the_tube_fails_a_run_of_another_computation(reference_fmus, tmp_path):
     run = run_scenario(write_scenario(tmp_path, doc), progress=False)
     result = cosim_compare(reference_result("Dahlquist"), run.csv, ["x"])
     assert result.exit_code == 1 and "FAIL  x  outside the tube" in result.output, result.output
+
+
+def test_without_the_vendored_sources_the_build_says_so_in_one_line(tmp_path, monkeypatch, capsys):
+    """An installed package carries no third_party/: one line naming the folder, exit 1."""
+    from cosim.errors import RunError
+    from cosim.fmu import reference_fmus
+
+    with pytest.raises(RunError, match=r"not in .*missing \(no BouncingBall/model.c\)"):
+        build_all(tmp_path / "out", models=("BouncingBall",), versions=(2,), sources=tmp_path / "missing")
+    monkeypatch.setattr(reference_fmus, "source_dir", lambda: tmp_path / "missing")
+    assert reference_fmus.main([str(tmp_path / "out")]) == 1
+    error = capsys.readouterr().err
+    assert error.startswith("reference_fmus: the Reference FMUs' sources are not in ") and error.count("\n") == 1
