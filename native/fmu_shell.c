@@ -144,9 +144,9 @@ static int check_finite(tp_instance* inst, int causality, const char* role, doub
     for (int k = 0; k < inst->model->n_variables; ++k) {
         const tp_variable* var = &inst->model->variables[k];
         if (var->causality != causality || var->type != TP_REAL || isfinite(inst->v[k])) continue;
-        char value[40];
-        snprintf(message, size, "%s %s is %s at t=%.9g s", role, var->name, tp_repr(inst->v[k], value, sizeof value),
-                 time);
+        char value[40], at[40];
+        snprintf(message, size, "%s %s is %s at t=%s s", role, var->name, tp_repr(inst->v[k], value, sizeof value),
+                 tp_format_g(time, 9, at, sizeof at));
         return 1;
     }
     return 0;
@@ -159,9 +159,9 @@ static int check_internal_finite(tp_instance* inst, double time, char* message, 
     inst->model->internal_state(inst, values);
     for (int k = 0; k < n; ++k) {
         if (isfinite(values[k])) continue;
-        char value[40];
-        snprintf(message, size, "internal state %s is %s at t=%.9g s", inst->model->internal_names[k],
-                 tp_repr(values[k], value, sizeof value), time);
+        char value[40], at[40];
+        snprintf(message, size, "internal state %s is %s at t=%s s", inst->model->internal_names[k],
+                 tp_repr(values[k], value, sizeof value), tp_format_g(time, 9, at, sizeof at));
         return 1;
     }
     return 0;
@@ -362,27 +362,30 @@ int tp_do_step(tp_instance* inst, const char* call, double t, double h)
 {
     if (!inst || tp_refuse_mode(inst, call, TP_MODE_BIT(TP_STEP))) return TP_ERROR;
     tp_core* core = inst->core;
+    char at[40], size[40], last[40];
     if (core->failed) {
-        tp_log(inst, TP_ERROR, "%s: refusing to step at t=%.9g s after an earlier failure: %s", inst->name, t,
-               core->failure);
+        tp_log(inst, TP_ERROR, "%s: refusing to step at t=%s s after an earlier failure: %s", inst->name,
+               tp_format_g(t, 9, at, sizeof at), core->failure);
         return TP_DISCARD;
     }
     if (!(h > 0.0) || !isfinite(h) || !isfinite(t)) {
-        tp_log(inst, TP_ERROR, "%s: %s: the step from t=%.9g s must have a finite size > 0 s, got %.9g", inst->name,
-               call, t, h);
+        tp_log(inst, TP_ERROR, "%s: %s: the step from t=%s s must have a finite size > 0 s, got %s", inst->name,
+               call, tp_format_g(t, 9, at, sizeof at), tp_format_g(h, 9, size, sizeof size));
         return TP_ERROR;
     }
     if (!(fabs(t - core->time) <= 1e-9 * fmax(1.0, fabs(core->time)))) { /* FMI 2.0, 4.2.4 */
         tp_log(inst, TP_ERROR,
-               "%s: %s from t=%.17g s, but the last step ended at t=%.17g s: communication points "
-               "follow on (or the FMU state is restored first)", inst->name, call, t, core->time);
+               "%s: %s from t=%s s, but the last step ended at t=%s s: communication points "
+               "follow on (or the FMU state is restored first)", inst->name, call, tp_format_g(t, 17, at, sizeof at),
+               tp_format_g(core->time, 17, last, sizeof last));
         return TP_ERROR;
     }
     char message[2 * TP_MESSAGE_SIZE];
     if (check_finite(inst, TP_INPUT, "input", t, message, sizeof message)) return fail(inst, message);
     tp_error err = {{0}, {0}};
     if (inst->model->advance(inst, t, h, &err) != 0) {
-        snprintf(message, sizeof message, "step from t=%.9g s failed: %s: %s", t, err.kind, err.message);
+        snprintf(message, sizeof message, "step from t=%s s failed: %s: %s", tp_format_g(t, 9, at, sizeof at), err.kind,
+                 err.message);
         return fail(inst, message);
     }
     if (check_finite(inst, TP_OUTPUT, "output", t + h, message, sizeof message) ||

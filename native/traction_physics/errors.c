@@ -1,5 +1,6 @@
 #include "errors.h"
 
+#include <locale.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -37,7 +38,7 @@ const char* tp_repr(double x, char* buf, size_t size)
     char digits[20];
     size_t n = 0;
     for (const char* p = mantissa; *p; ++p)
-        if (*p != '.') digits[n++] = *p;
+        if (*p >= '0' && *p <= '9') digits[n++] = *p; /* not the point, whatever the locale writes */
     digits[n] = '\0';
     const char* sign = x < 0 || (x == 0 && signbit(x)) ? "-" : "";
     if (exponent < -4 || exponent >= 16) {
@@ -52,6 +53,19 @@ const char* tp_repr(double x, char* buf, size_t size)
         if ((size_t)exponent + 1 == n) snprintf(buf, size, "%s%s.0", sign, digits);
     } else {
         snprintf(buf, size, "%s%.*s.%s", sign, exponent + 1, digits, digits + exponent + 1);
+    }
+    return buf;
+}
+
+const char* tp_format_g(double x, int digits, char* buf, size_t size)
+{
+    snprintf(buf, size, "%.*g", digits, x);
+    const char* point = localeconv()->decimal_point;
+    const size_t width = strlen(point);
+    char* at = width && strcmp(point, ".") != 0 ? strstr(buf, point) : NULL;
+    if (at) {
+        *at = '.';
+        memmove(at + 1, at + width, strlen(at + width) + 1);
     }
     return buf;
 }

@@ -20,4 +20,8 @@ int tp_fail(tp_error* err, const char* kind, const char* format, ...) __attribut
  * ('0.1', '5.0', '1e-05', 'nan', '-inf'); buf of at least 32 chars. */
 const char* tp_repr(double x, char* buf, size_t size);
 
+/* printf's %.*g of x (digits significant digits), the decimal point a '.' whatever the locale the
+ * host has set (one whose point is a comma would write 0,5), as Python writes f"{x:.9g}". */
+const char* tp_format_g(double x, int digits, char* buf, size_t size);
+
 #endif

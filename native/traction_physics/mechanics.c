@@ -3,7 +3,6 @@
 #include <math.h>
 
 #include "pyfloat.h"
-#include <stdio.h>
 
 #define TP_PI 3.141592653589793
 
@@ -98,7 +97,7 @@ static int solve_stage(RigIntegrator* integ, const PolachCondition* cond, double
         x = x_new;
     }
     char t[40], a[40], b[40], c[40];
-    snprintf(t, sizeof t, "%.9g", time);
+    tp_format_g(time, 9, t, sizeof t);
     return tp_fail(err, "SolverError", "rig creep velocity Newton solve did not converge at t=%s s "
                    "(dv=%s m/s, bracket [%s, %s])", t, tp_repr(x, a, sizeof a), tp_repr(lo, b, sizeof b),
                    tp_repr(hi, c, sizeof c));

@@ -2,13 +2,13 @@
 operations of cplx.h (CPython's algorithms, on elementary.h's exp, cos and sin and x86-64
 glibc's hypot on every platform, as traction_physics/elementary.py computes them) and
 repr(float) of errors.c, compiled into a small library of their own and called through ctypes."""
-import cmath
 import ctypes
 import math
 import platform
 import random
 import shutil
 import subprocess
+from pathlib import Path
 
 import pytest
 
@@ -110,3 +110,37 @@ def test_repr_writes_floats_as_python_does(arithmetic):
     specials = [math.nan, math.inf, -math.inf, 1e16, 1e-5, 1e-4, 123456789012345.0, 1e22, 5e-324, 0.1, 2.0]
     for x in specials + _samples(3000):
         assert arithmetic.repr_(ctypes.c_double(x), buffer, 40).decode() == repr(x), x
+
+
+LOCALE_HOST = r"""
+#include <locale.h>
+#include <stdio.h>
+#include "traction_physics/errors.h"
+int main(void)
+{
+    char a[40], b[40], c[40], d[40], e[40];
+    setlocale(LC_ALL, "");
+    printf("%s|%g\n", localeconv()->decimal_point, 0.5);
+    printf("%s %s %s %s %s\n", tp_repr(0.5, a, 40), tp_repr(1e-05, b, 40), tp_repr(-123.25, c, 40),
+           tp_format_g(0.25, 9, d, 40), tp_format_g(1.0000000000000002, 17, e, 40));
+    return 0;
+}
+"""
+
+
+def test_numbers_in_messages_are_written_with_a_point_in_a_decimal_comma_locale(tmp_path):
+    """A host may set a locale whose decimal point is a comma (setlocale(LC_ALL, "")); the FMUs'
+    messages still write numbers as the Python's do (repr, and f"{t:.9g}")."""
+    if shutil.which("gcc") is None or shutil.which("localedef") is None \
+            or not Path("/usr/share/i18n/locales/de_DE").exists():
+        pytest.skip("needs gcc, localedef and the de_DE locale's source")
+    subprocess.run(["localedef", "-i", "de_DE", "-f", "UTF-8", str(tmp_path / "de_DE.UTF-8")], check=True,
+                   capture_output=True)
+    (tmp_path / "host.c").write_text(LOCALE_HOST)
+    source = native_source_dir()
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{source}", str(tmp_path / "host.c"),
+                    str(source / "traction_physics" / "errors.c"), "-o", str(tmp_path / "host"), "-lm"], check=True)
+    out = subprocess.run([str(tmp_path / "host")], capture_output=True, text=True, check=True,
+                         env={"PATH": "/nonexistent", "LOCPATH": str(tmp_path), "LC_ALL": "de_DE.UTF-8"}).stdout
+    assert out.splitlines()[0] == ",|0,5"  # (the locale took)
+    assert out.splitlines()[1] == f"0.5 1e-05 -123.25 {0.25:.9g} {1.0000000000000002:.17g}"
