@@ -4,6 +4,7 @@
  * The re-adhesion controller's interface plus the rig's true creepage and traction
  * coefficient: every sample_time the speed PI (gains from speed_bandwidth on the rig's true
  * inertia), saturated at the oracle's limit. The currents and voltages are not read. */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include <math.h>
 
 #include "OracleController_variables.h"

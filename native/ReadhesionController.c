@@ -18,6 +18,7 @@
  *
  * Written as drive code: no allocation after instantiation (the shell allocates the
  * instance once), fixed-size state, no global state, bounded work per sample. */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include <math.h>
 #include <string.h>
 

@@ -6,6 +6,7 @@
  * steps of at most step_size, each integrated by the L-stable rig integrator. The
  * torque over a step is T_e held (torque_profile 0) or the quadratic through
  * T_e_start, T_e_mean and T_e (torque_profile 1). */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include <math.h>
 #include <string.h>
 

@@ -12,6 +12,7 @@
  *
  * The tables read are the model's cache beside the state block (the texts themselves are in an
  * FMU state: fmu_texts.c), read again when the texts may have changed (texts_version). */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include <locale.h>
 #include <math.h>
 #include <stdio.h>

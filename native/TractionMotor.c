@@ -4,6 +4,7 @@
  * Inputs T_e_ref and omega_motor are held over a communication step. The current
  * controller samples every sample_time (its own clock); between samples the machine
  * is advanced by the exact zero-order-hold solution. */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include <math.h>
 
 #include "TractionMotor_variables.h"

@@ -1,5 +1,6 @@
 /* The FMI 2.0 co-simulation functions on the shell (fmu_shell.h): each checks what is
  * FMI 2.0's own (the FMU type, the types of its arguments) and hands the rest over. */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include <stdlib.h>
 #include <string.h>
 

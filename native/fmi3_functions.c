@@ -5,6 +5,7 @@
  * The binary exports every function of fmi3Functions.h (fmpy binds them all): those of
  * what these FMUs are not (event mode, clocks, model exchange, scheduled execution) are in
  * fmi3_refusals.c (docs/native.md, "FMI 3.0"). */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include <stdlib.h>
 #include <string.h>
 

@@ -2,6 +2,7 @@
  * parameters, model exchange and scheduled execution, derivatives. Each answers fmi3Error
  * with a message naming the model description's attribute that says so (FMI 3.0, 2.2.1:
  * a binary exports them all; fmpy binds every one). */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include "fmi3Functions.h"
 #include "fmu_shell.h"
 

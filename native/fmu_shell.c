@@ -1,5 +1,6 @@
 /* The co-simulation shell, once for every model and both FMI versions (fmu_shell.h):
  * fmi2_functions.c and fmi3_functions.c are thin maps of their FMI calls onto it. */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include "fmu_shell.h"
 
 #include <math.h>

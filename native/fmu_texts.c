@@ -1,6 +1,7 @@
 /* The String variables (fmu_shell.h): texts the instance owns beside its state block, each
  * copied when set; an FMU state holds them after the block, one after another, each ending in its
  * NUL, in value-reference order (a model without Strings has a state of the block alone). */
+#include "traction_physics/unfused.h" /* first: no fused multiply-add in this file */
 #include "fmu_shell.h"
 
 #include <stdlib.h>

@@ -2,6 +2,7 @@
  * sources and their accuracy are described there): the same operations in the same order, each
  * rounded once (the build keeps a*b + c unfused: -ffp-contract=off), Python's round() as
  * nearbyint (ties to even), frexp and ldexp exact as in Python. */
+#include "unfused.h" /* first: no fused multiply-add in this file */
 #include "elementary.h"
 
 #include <math.h>

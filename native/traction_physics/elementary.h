@@ -5,7 +5,7 @@
 #ifndef TRACTION_PHYSICS_ELEMENTARY_H
 #define TRACTION_PHYSICS_ELEMENTARY_H
 
-double tpm_exp(double x);   /* e^x; 0 below -746, inf above 709.782712893384 */
+double tpm_exp(double x);   /* e^x; 0 at and below -746, inf above 709.782712893384 */
 double tpm_log(double x);   /* natural logarithm; -inf at 0, NaN below */
 double tpm_sin(double x);   /* |x| < TP_TRIG_LIMIT, NaN beyond */
 double tpm_cos(double x);

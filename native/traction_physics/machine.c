@@ -1,3 +1,5 @@
+#include "unfused.h" /* first: no fused multiply-add in this file */
+
 #include "machine.h"
 
 MachineCoefficients tp_machine_coefficients(const MachineParams* p)

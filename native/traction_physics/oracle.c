@@ -1,4 +1,5 @@
 /* The oracle (oracle.py's twin, statement by statement). */
+#include "unfused.h" /* first: no fused multiply-add in this file */
 #include "oracle.h"
 
 #include <math.h>

@@ -1,6 +1,6 @@
 /* Python's float operations where C's differ, for the twins of the Python models:
  * max(a, b) and min(a, b) return the first argument unless the second is strictly larger
- * (smaller), and math.hypot(x, y) is CPython's own vector norm (x ** 2 is elementary.h's tp_square). */
+ * (smaller), and math.hypot(x, y) is CPython's own vector norm (x ** 2 is elementary.h's tpm_square). */
 #ifndef TRACTION_PHYSICS_PYFLOAT_H
 #define TRACTION_PHYSICS_PYFLOAT_H
 

@@ -1,3 +1,5 @@
+#include "unfused.h" /* first: no fused multiply-add in this file */
+
 #include "rigid_body.h"
 
 #include <math.h>

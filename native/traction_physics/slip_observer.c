@@ -1,3 +1,5 @@
+#include "unfused.h" /* first: no fused multiply-add in this file */
+
 #include "slip_observer.h"
 
 #include <math.h>
@@ -276,7 +278,7 @@ static void correct(SlipObserver* o, double z, const double* H, double R)
          * within samples, so a lasting miss is the torque integral's error, not a slip */
         const double excess = residual * residual / t->innovation_gate - S_var;
         if (fabs(o->record.torque) < t->idle_torque) P[C][C] += excess;
-        else P[S][S] += excess / tpm_square(H[S]); /* the Python's float(H[S]) ** 2 */
+        else P[S][S] += excess / tpm_square(H[S]); /* the Python's square(float(H[S])) */
         innovation(o, z, H, R, &residual, &S_var);
     }
     double PHt[N], K[N];

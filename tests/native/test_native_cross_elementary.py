@@ -1,11 +1,14 @@
 """The project's elementary functions give the same bits on every platform: tests/c_host/elementary_host.c
 with native/traction_physics/elementary.c, built by gcc for this machine, by the cross toolchain for
 ARM64 Linux (run under qemu-aarch64) and for Windows (run under wine), writes the same bytes for
-exp, log, sin, cos, atan and square of 300,000 arguments of every size and of any bits. (The C
+exp, log, sin, cos, atan and square of 300,000 arguments of every size and of any bits, and so do
+gcc and clang without -ffp-contract=off for a CPU with fused multiply-add. (The C
 libraries' own functions differ between these platforms in 3 to 14 % of arguments:
 docs/native.md, "Our own elementary functions".)"""
+import platform
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -53,6 +56,35 @@ def here(arguments):
     outputs = _outputs([str(host)], arguments)
     assert len(outputs) == 6 * 8 * 300000
     return outputs
+
+
+#: builds as a host might make them from the FMU's sources: no -ffp-contract=off, for a CPU with
+#: fused multiply-add; unfused.h's pragma keeps a*b + c unfused (gcc's GNU modes and clang fuse
+#: by default)
+HOST_BUILDS = {"gcc -std=gnu99 -march=haswell": ["gcc", "-std=gnu99", "-O2", "-march=haswell"],
+               "zig cc (clang) -mcpu=x86_64_v3": ["zig", "cc", "-O2", "-mcpu=x86_64_v3"]}
+
+
+def _cpu_has_fma_and_avx2() -> bool:
+    try:
+        flags = Path("/proc/cpuinfo").read_text().split()
+    except OSError:
+        return False
+    return platform.machine() == "x86_64" and "fma" in flags and "avx2" in flags
+
+
+@pytest.mark.parametrize("build", HOST_BUILDS)
+def test_a_build_without_the_flags_on_a_cpu_with_fma_gives_the_same_bits(arguments, here, build):
+    if not _cpu_has_fma_and_avx2():
+        pytest.skip("needs an x86-64 CPU with FMA and AVX2 (Haswell or later) to run its build")
+    command = HOST_BUILDS[build]
+    if command[0] == "zig":
+        if cross_build.zig() is None:
+            pytest.skip("needs the cross toolchain: pip install '.[cross]'")
+        command = [*cross_build.zig(), *command[1:]]
+    flags = ["-Wall", "-Wextra", "-Werror", f"-I{native_source_dir()}", *FLAGS[-2:]]
+    host = _build([*command, *flags, "-lm"], arguments.parent / f"elementary_host_{list(HOST_BUILDS).index(build)}")
+    assert _outputs([str(host)], arguments) == here
 
 
 def test_arm64_under_qemu_gives_this_machines_bits(arguments, here):

@@ -38,3 +38,17 @@ def test_each_model_compiles_the_physics_its_includes_reach(model):
     assert sorted(needed - listed) == [], f"{model}: included but not in MODEL_PHYSICS"
     assert sorted(listed - needed) == [], f"{model}: in MODEL_PHYSICS but no include reaches it"
     assert len(MODEL_PHYSICS[model]) == len(listed), f"{model}: a module listed twice"
+
+
+@pytest.mark.parametrize("model", MODEL_PHYSICS)
+def test_every_c_file_of_an_fmu_includes_unfused_h_first(model):
+    """unfused.h's pragma keeps a*b + c unfused in a host's own build of the sources; included
+    after other headers, gcc's optimize pragma would leave their inline functions fused, and
+    not included at all, the file's arithmetic"""
+    from cosim.fmu.native_build import model_sources
+
+    for version in (2, 3) if model != "SignalSource" else (2,):
+        for name, path in model_sources(model, NATIVE, version):
+            if name.endswith(".c"):
+                first = re.search(r'^\s*#include\s+[<"]([^">]+)[">]', path.read_text(), re.M)
+                assert first and first.group(1).endswith("unfused.h"), name
