@@ -42,7 +42,7 @@ INF = float("inf")
 NAN = float("nan")
 #: the largest x whose exp is finite (ln of the largest double is 709.78271289338399673...)
 EXP_LARGEST = 709.782712893384
-#: below this exp(x) rounds to 0 (ln of half the smallest subnormal is -745.1332...)
+#: at and below this exp(x) is 0 (ln of half the smallest subnormal is -745.1332...)
 EXP_ZERO_BELOW = -746.0
 #: sin and cos are defined for |x| below 2^20 pi/2, where n pi/2's head is exact
 TRIG_LIMIT = 1647099.3291652855
@@ -55,7 +55,7 @@ _A3, _A5, _A7, _A9, _A11, _A13, _A15, _A17, _A19 = ATAN_SERIES
 
 
 def exp(x: float) -> float:
-    """e^x (Tang's method); 0 below EXP_ZERO_BELOW, inf above EXP_LARGEST, NaN for NaN."""
+    """e^x (Tang's method); 0 at and below EXP_ZERO_BELOW, inf above EXP_LARGEST, NaN for NaN."""
     if not EXP_ZERO_BELOW < x <= EXP_LARGEST:
         if x != x:
             return x
@@ -161,7 +161,8 @@ def atan(x: float) -> float:
 
 
 def complex_exp(z: complex) -> complex:
-    """cmath.exp for finite z, as CPython computes it (cmath_exp_impl), on these exp, cos, sin."""
+    """cmath.exp for finite z, as CPython computes it (cmath_exp_impl), on these exp, cos, sin; where
+    the result overflows it is inf (cmath.exp raises OverflowError), as in the C twin."""
     if z.real > 708.3964185322641:  # CM_LOG_LARGE_DOUBLE: e^re would overflow before the product
         scale = exp(z.real - 1.0)
         c, s = cos_sin(z.imag)

@@ -1,7 +1,7 @@
 /* elementary_host IN OUT: the project's elementary functions (native/traction_physics/elementary.c)
  * on every double of the file IN (raw, little-endian), their results written to OUT in the same
- * form, six a argument: exp, log, sin, cos, atan, square. Built for each platform, the outputs
- * must be the same bytes (tests/native/test_native_cross.py). */
+ * form, six for each argument: exp, log, sin, cos, atan, square. Built for each platform, the
+ * outputs must be the same bytes (tests/native/test_native_cross_elementary.py). */
 #include <stdio.h>
 
 #include "traction_physics/elementary.h"
