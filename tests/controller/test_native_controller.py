@@ -20,7 +20,11 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize("case", list(CASES))
+#: slow (about 6 s each): the noisy runs of the same controllers pass through their code and more
+_SLOW_CASES = ("paper method", "no control")
+
+
+@pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow) if c in _SLOW_CASES else c for c in CASES])
 def test_the_native_controller_gives_the_python_controllers_outputs_for_the_same_inputs(
         case, paper_study, built_fmus, native_fmus):
     name, parameters = CASES[case]

@@ -22,7 +22,7 @@ def _rhs(omega_r, u_of_t):
 @pytest.mark.parametrize("omega_e, omega_slip", [
     (2 * math.pi * 5, 2.0),      # motoring, rig speeds
     (2 * math.pi * 5, 8.0),      # motoring, larger slip
-    (2 * math.pi * 20, -3.0),    # generating
+    pytest.param(2 * math.pi * 20, -3.0, marks=pytest.mark.slow),  # generating (13 s: 20 Hz at rtol 1e-10)
 ])
 def test_steady_state_torque_matches_equivalent_circuit(omega_e, omega_slip):
     u_peak = 100.0

@@ -100,9 +100,9 @@ def test_line_speed_on_dry_rail_is_bit_for_bit_on_the_native_plant(line_speed, b
     assert native["rig.omega_motor"].iloc[-1] > 1.5 * native["rig.omega_motor"].iloc[0]
 
 
+@pytest.mark.slow  # 19 s; the dry-rail run above, and test_native_speed_reference's all-native one, stay
 def test_line_speed_through_the_low_adhesion_patch_is_bit_for_bit_on_the_native_plant(line_speed):
-    """2.4 s: on into the low-adhesion patch at 2 s, where the wheel slips and the controller
-    re-adheres; the native plant's run identical in every column."""
+    """2.4 s: into the low-adhesion patch at 2 s (a slip, re-adhered); the native plant's run identical."""
     native = line_speed("native-plant", 2.4)
     _assert_bit_for_bit(line_speed("python", 2.4), native)
     patch = native[native["rig.mu0"] < native["rig.mu0"].iloc[0]]

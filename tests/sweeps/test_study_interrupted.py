@@ -57,7 +57,8 @@ def interrupt_while_with_runs(study: Path) -> subprocess.CompletedProcess:
     return subprocess.CompletedProcess(process.args, process.returncode, stdout, stderr)
 
 
-@pytest.mark.parametrize("first_changes", [True, False], ids=["first-run-changed", "first-run-unchanged"])
+@pytest.mark.parametrize("first_changes", [True, pytest.param(False, marks=pytest.mark.slow)],  # 9 s each
+                         ids=["first-run-changed", "first-run-unchanged"])
 def test_an_interrupted_study_removes_the_report_and_figures_that_no_longer_match(tmp_path, built_fmus,
                                                                                    first_changes):
     study = write_runs(tmp_path, built_fmus, 0.04, 0.04)
