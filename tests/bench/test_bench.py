@@ -7,9 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 PROJECT = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow  # 11 s: the other bench scripts' runs stay
 def test_benchmark_script_reports_every_figure_for_a_short_run(tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(PROJECT), str(PROJECT / "bench")])}
     done = subprocess.run([sys.executable, str(PROJECT / "bench" / "benchmark.py"), "--stop-time", "0.05",

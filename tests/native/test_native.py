@@ -285,6 +285,7 @@ def test_a_study_runs_on_the_native_builds_beside_its_python_results(paper_study
 
 
 @needs_compiler
+@pytest.mark.slow  # 11 s: the line-speed runs of tests/line_speed stay
 def test_the_line_speed_study_runs_on_the_native_builds_alone_with_its_report(tmp_path):
     """Only fmus/native/ built (no Python rig to read the report's parameters from): the report
     takes the rig's parameters from the FMU the run loaded."""

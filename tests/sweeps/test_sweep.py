@@ -80,6 +80,7 @@ def test_a_2_by_3_grid_with_2_workers_gives_6_rows_with_the_values_in_each_case(
         assert column in result.stdout
 
 
+@pytest.mark.slow  # 8 s: a dask cluster's start; the local workers' sweeps stay
 def test_the_same_sweep_on_a_local_dask_cluster_gives_byte_identical_case_csvs(grid_sweep):
     path, pool_out, _ = grid_sweep
     dask_out = pool_out.parent / "dask"
