@@ -148,6 +148,9 @@ def set_up(work: Path, python_stop: float | None, baseline: Path | None) -> dict
     cosim = [sys.executable, "-m", "cosim.cli", "run", "--quiet", "--force", "--native", "--stop-time", repr(STOP)]
     full = scenario_copy(work, "full")
     sparse = scenario_copy(work, "sparse", interval=0.1)
+    # the exports take the native FMUs from fmus/native/ as they are: build them first (a fresh clone has none)
+    subprocess.run([sys.executable, "-m", "cosim.cli", "build", "--native", "--out", str(PROJECT / "fmus")], check=True,
+                   capture_output=True)
     native = scenario_copy(work, "export", fmu_dir=PROJECT / "fmus" / "native", keep_build=False)
     for kind in ("osp", "ssp"):
         subprocess.run([sys.executable, "-m", "cosim.cli", "export", str(native), "--format", kind,
