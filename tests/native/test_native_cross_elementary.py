@@ -18,6 +18,7 @@ from cosim.fmu.c_flags import CFLAGS
 from cosim.fmu.native_build import native_source_dir
 from scenario_util import PROJECT
 from test_native_cross import ARM64_ROOT, wine
+from test_native_cross_loop import _compile
 
 FLAGS = [f for f in CFLAGS if f not in ("-shared", "-fPIC", "-fvisibility=hidden")] + [
     "-Werror", f"-I{native_source_dir()}", str(PROJECT / "tests" / "c_host" / "elementary_host.c"),
@@ -43,8 +44,8 @@ def _outputs(command, arguments, env=None) -> bytes:
 
 
 def _build(command, output):
-    result = subprocess.run([str(c) for c in command] + ["-o", str(output)], capture_output=True, text=True)
-    assert result.returncode == 0 and not result.stderr.strip(), result.stderr  # and no warning
+    """test_native_cross_loop's _compile (no warning allowed), and the program it wrote."""
+    _compile(command, output)
     return output
 
 
